@@ -1,0 +1,84 @@
+//! Command-line front end. Exit codes: 0 success, 1 a check failed (invalid trajectory),
+//! 2 bad input (the message names the file, field and value).
+
+mod check;
+mod info;
+mod ik;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "tapom", version, about = "Topology-guided motion planning for arms carrying elongated objects")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Robot, object, obstacles, and the validity of start and goal.
+    Info {
+        scene: PathBuf,
+        /// One JSON object instead of the readable summary.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Re-check a trajectory densely; exits 1 at the first invalid state.
+    Check {
+        scene: PathBuf,
+        trajectory: PathBuf,
+        /// Largest joint step (rad) between checked states.
+        #[arg(long, default_value_t = 1e-4)]
+        resolution: f64,
+        /// Do not require the trajectory to start at query.start and end at query.goal.
+        #[arg(long)]
+        any_endpoints: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse kinematics for a tip (or object) pose: every solution with its validity.
+    Ik {
+        scene: PathBuf,
+        /// Position x y z (m) in the world.
+        #[arg(long, num_args = 3, allow_negative_numbers = true, value_names = ["X", "Y", "Z"])]
+        xyz: Vec<f64>,
+        /// Orientation roll pitch yaw (rad), URDF convention.
+        #[arg(long, num_args = 3, allow_negative_numbers = true, value_names = ["R", "P", "Y"], default_values_t = [0.0, 0.0, 0.0])]
+        rpy: Vec<f64>,
+        /// The pose is the object's frame, not the tip link's.
+        #[arg(long)]
+        object: bool,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub fn run() -> i32 {
+    let cli = Cli::parse();
+    let out = match cli.command {
+        Command::Info { scene, json } => info::run(&scene, json),
+        Command::Check { scene, trajectory, resolution, any_endpoints, json } => check::run(&scene, &trajectory, resolution, any_endpoints, json),
+        Command::Ik { scene, xyz, rpy, object, seed, json } => ik::run(&scene, [xyz[0], xyz[1], xyz[2]], [rpy[0], rpy[1], rpy[2]], object, seed, json),
+    };
+    match out {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
+        }
+    }
+}
+
+/// `[x, y, z]` and `[roll, pitch, yaw]` of a pose, for printing.
+pub fn xyz_rpy(p: &tapom::math::Pose) -> ([f64; 3], [f64; 3]) {
+    let t = p.translation.vector;
+    let (r, pi, y) = p.rotation.euler_angles();
+    ([t.x, t.y, t.z], [r, pi, y])
+}
+
+pub fn fmt3(v: [f64; 3]) -> String {
+    format!("[{:.4}, {:.4}, {:.4}]", v[0], v[1], v[2])
+}

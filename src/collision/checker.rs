@@ -1,0 +1,373 @@
+//! State and motion validity on one collision model, shared by every planner and by the
+//! topology stage, with counters so benchmarks can report checks per second.
+
+use super::model::CollisionModel;
+use crate::math::{to_parry, Pose};
+use crate::robot::Robot;
+use parry3d::bounding_volume::BoundingVolume;
+use parry3d::query;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Who takes part in a collision, for messages.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(tag = "kind", content = "name", rename_all = "snake_case")]
+pub enum Who {
+    Link(String),
+    Object,
+    Obstacle(String),
+}
+
+impl std::fmt::Display for Who {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Who::Link(n) => write!(f, "link `{n}`"),
+            Who::Object => write!(f, "the object"),
+            Who::Obstacle(n) => write!(f, "obstacle `{n}`"),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum StateStatus {
+    Valid,
+    OutOfLimits { joint: String, value: f64, lower: f64, upper: f64 },
+    NotFinite { joint: String },
+    Collision { a: Who, b: Who },
+}
+
+impl StateStatus {
+    pub fn is_valid(&self) -> bool {
+        matches!(self, StateStatus::Valid)
+    }
+}
+
+impl std::fmt::Display for StateStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StateStatus::Valid => write!(f, "valid"),
+            StateStatus::OutOfLimits { joint, value, lower, upper } => {
+                write!(f, "joint `{joint}` = {value} is outside its limits [{lower}, {upper}]")
+            }
+            StateStatus::NotFinite { joint } => write!(f, "joint `{joint}` is not a finite number"),
+            StateStatus::Collision { a, b } => write!(f, "{a} collides with {b}"),
+        }
+    }
+}
+
+/// How an edge between two states is checked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MotionCheck {
+    /// States every `resolution` radians (max-norm over joints), end state included.
+    Discrete { resolution: f64 },
+    /// Conservative advancement: step by what the current clearance proves safe. Rejects edges
+    /// that pass within `min_clearance` metres of contact, or need more than `max_steps` steps.
+    Certified { min_clearance: f64, max_steps: usize },
+}
+
+impl MotionCheck {
+    pub const CERTIFIED: MotionCheck = MotionCheck::Certified { min_clearance: 1e-5, max_steps: 20_000 };
+}
+
+/// Counters of work done, readable while planners run on several threads.
+#[derive(Debug, Default)]
+pub struct Counters {
+    pub states: AtomicU64,
+    pub motions: AtomicU64,
+    pub distance_queries: AtomicU64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct CounterSnapshot {
+    pub states: u64,
+    pub motions: u64,
+    pub distance_queries: u64,
+}
+
+pub struct Checker {
+    pub robot: Robot,
+    pub model: CollisionModel,
+    pub counters: Counters,
+}
+
+/// World poses of each body shape for one configuration.
+struct Posed {
+    /// Per body, per shape.
+    shapes: Vec<Vec<parry3d::math::Pose>>,
+}
+
+impl Checker {
+    pub fn new(robot: Robot, model: CollisionModel) -> Checker {
+        Checker { robot, model, counters: Counters::default() }
+    }
+
+    pub fn counters(&self) -> CounterSnapshot {
+        CounterSnapshot {
+            states: self.counters.states.load(Ordering::Relaxed),
+            motions: self.counters.motions.load(Ordering::Relaxed),
+            distance_queries: self.counters.distance_queries.load(Ordering::Relaxed),
+        }
+    }
+
+    pub fn reset_counters(&self) {
+        self.counters.states.store(0, Ordering::Relaxed);
+        self.counters.motions.store(0, Ordering::Relaxed);
+        self.counters.distance_queries.store(0, Ordering::Relaxed);
+    }
+
+    /// World pose of every link.
+    pub fn link_poses(&self, q: &[f64]) -> Vec<Pose> {
+        let mut frames = self.robot.fk_all(q);
+        for f in &mut frames {
+            *f = self.model.base * *f;
+        }
+        frames
+    }
+
+    fn pose_bodies(&self, q: &[f64]) -> Posed {
+        let frames = self.link_poses(q);
+        let shapes = self
+            .model
+            .bodies
+            .iter()
+            .map(|b| {
+                let bp = to_parry(&(frames[b.link] * b.offset));
+                b.shapes.iter().map(|s| bp * s.local).collect()
+            })
+            .collect();
+        Posed { shapes }
+    }
+
+    fn who(&self, body: usize) -> Who {
+        let b = &self.model.bodies[body];
+        if b.is_object {
+            Who::Object
+        } else {
+            Who::Link(b.name.clone())
+        }
+    }
+
+    fn limits_status(&self, q: &[f64]) -> StateStatus {
+        for (i, &j) in self.robot.active.iter().enumerate() {
+            let joint = &self.robot.joints[j];
+            let v = q[i];
+            if !v.is_finite() {
+                return StateStatus::NotFinite { joint: joint.name.clone() };
+            }
+            let (lo, hi) = joint.limits;
+            if joint.kind != crate::robot::JointKind::Continuous && (v < lo - 1e-12 || v > hi + 1e-12) {
+                return StateStatus::OutOfLimits { joint: joint.name.clone(), value: v, lower: lo, upper: hi };
+            }
+        }
+        StateStatus::Valid
+    }
+
+    fn body_vs_obstacles(&self, posed: &Posed, body: usize) -> Option<usize> {
+        let b = &self.model.bodies[body];
+        for (s, pose) in b.shapes.iter().zip(&posed.shapes[body]) {
+            let aabb = s.shape.compute_aabb(pose);
+            for leaf in self.model.bvh.intersect_aabb(&aabb) {
+                let o = &self.model.obstacles[leaf as usize];
+                if query::intersection_test(pose, s.shape.as_ref(), &o.pose, o.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true) {
+                    return Some(leaf as usize);
+                }
+            }
+        }
+        None
+    }
+
+    fn pair_collides(&self, posed: &Posed, a: usize, b: usize) -> bool {
+        let (ba, bb) = (&self.model.bodies[a], &self.model.bodies[b]);
+        for (sa, pa) in ba.shapes.iter().zip(&posed.shapes[a]) {
+            let aabb_a = sa.shape.compute_aabb(pa);
+            for (sb, pb) in bb.shapes.iter().zip(&posed.shapes[b]) {
+                if !aabb_a.intersects(&sb.shape.compute_aabb(pb)) {
+                    continue;
+                }
+                if query::intersection_test(pa, sa.shape.as_ref(), pb, sb.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Full diagnosis of one state: limits, then obstacles, then self-collision.
+    pub fn check_state(&self, q: &[f64]) -> StateStatus {
+        self.counters.states.fetch_add(1, Ordering::Relaxed);
+        if q.len() != self.robot.dof() {
+            return StateStatus::NotFinite { joint: format!("(expected {} values, got {})", self.robot.dof(), q.len()) };
+        }
+        let lim = self.limits_status(q);
+        if !lim.is_valid() {
+            return lim;
+        }
+        let posed = self.pose_bodies(q);
+        for body in 0..self.model.bodies.len() {
+            if let Some(o) = self.body_vs_obstacles(&posed, body) {
+                return StateStatus::Collision { a: self.who(body), b: Who::Obstacle(self.model.obstacles[o].name.clone()) };
+            }
+        }
+        for &(a, b) in &self.model.self_pairs {
+            if self.pair_collides(&posed, a, b) {
+                return StateStatus::Collision { a: self.who(a), b: self.who(b) };
+            }
+        }
+        StateStatus::Valid
+    }
+
+    /// Is `q` within limits and collision-free?
+    pub fn is_valid(&self, q: &[f64]) -> bool {
+        self.check_state(q).is_valid()
+    }
+
+    /// Is the straight joint-space edge a -> b valid? `a` is assumed already checked.
+    pub fn motion_valid(&self, a: &[f64], b: &[f64], mode: MotionCheck) -> bool {
+        self.first_invalid_on_edge(a, b, mode).is_none()
+    }
+
+    /// The parameter s in (0, 1] of an invalid state found on the edge, if any. With the
+    /// certified mode the state at s may itself be valid: it is where clearance ran out.
+    pub fn first_invalid_on_edge(&self, a: &[f64], b: &[f64], mode: MotionCheck) -> Option<f64> {
+        self.counters.motions.fetch_add(1, Ordering::Relaxed);
+        match mode {
+            MotionCheck::Discrete { resolution } => self.discrete(a, b, resolution),
+            MotionCheck::Certified { min_clearance, max_steps } => self.certified(a, b, min_clearance, max_steps),
+        }
+    }
+
+    fn discrete(&self, a: &[f64], b: &[f64], resolution: f64) -> Option<f64> {
+        let span = a.iter().zip(b).map(|(x, y)| (y - x).abs()).fold(0.0, f64::max);
+        let n = ((span / resolution.max(1e-12)).ceil() as usize).max(1);
+        let mut q = vec![0.0; a.len()];
+        let at = |s: f64, q: &mut Vec<f64>| {
+            for i in 0..a.len() {
+                q[i] = a[i] + (b[i] - a[i]) * s;
+            }
+        };
+        // end state first, then the interior in bisection order so collisions in the middle
+        // are found after few checks
+        if !self.is_valid(b) {
+            return Some(1.0);
+        }
+        let mut step = n.next_power_of_two();
+        while step > 1 {
+            let half = step / 2;
+            let mut k = half;
+            while k < n {
+                if k % step != 0 {
+                    let s = k as f64 / n as f64;
+                    at(s, &mut q);
+                    if !self.is_valid(&q) {
+                        return Some(s);
+                    }
+                }
+                k += half;
+            }
+            step = half;
+        }
+        None
+    }
+
+    /// Smallest distance from `body` to any obstacle within `horizon` metres (None: nothing
+    /// that close).
+    fn body_clearance(&self, posed: &Posed, body: usize, horizon: f64) -> Option<f64> {
+        let b = &self.model.bodies[body];
+        let mut best: Option<f64> = None;
+        for (s, pose) in b.shapes.iter().zip(&posed.shapes[body]) {
+            let aabb = s.shape.compute_aabb(pose).loosened(horizon as f32);
+            for leaf in self.model.bvh.intersect_aabb(&aabb) {
+                let o = &self.model.obstacles[leaf as usize];
+                self.counters.distance_queries.fetch_add(1, Ordering::Relaxed);
+                let d = query::distance(pose, s.shape.as_ref(), &o.pose, o.shape.as_ref()).map(|r| r.distance as f64).unwrap_or(0.0);
+                best = Some(best.map_or(d, |x: f64| x.min(d)));
+            }
+        }
+        best
+    }
+
+    fn pair_clearance(&self, posed: &Posed, a: usize, b: usize, horizon: f64) -> Option<f64> {
+        let (ba, bb) = (&self.model.bodies[a], &self.model.bodies[b]);
+        let mut best: Option<f64> = None;
+        for (sa, pa) in ba.shapes.iter().zip(&posed.shapes[a]) {
+            let aabb_a = sa.shape.compute_aabb(pa).loosened(horizon as f32);
+            for (sb, pb) in bb.shapes.iter().zip(&posed.shapes[b]) {
+                if !aabb_a.intersects(&sb.shape.compute_aabb(pb)) {
+                    continue;
+                }
+                self.counters.distance_queries.fetch_add(1, Ordering::Relaxed);
+                let d = query::distance(pa, sa.shape.as_ref(), pb, sb.shape.as_ref()).map(|r| r.distance as f64).unwrap_or(0.0);
+                best = Some(best.map_or(d, |x: f64| x.min(d)));
+            }
+        }
+        best
+    }
+
+    /// Smallest distance between the robot (with object) and obstacles or between checked
+    /// pairs, in metres; 0 when in collision. Used for clearance profiles.
+    pub fn clearance(&self, q: &[f64]) -> f64 {
+        let posed = self.pose_bodies(q);
+        let mut best = f64::INFINITY;
+        for body in 0..self.model.bodies.len() {
+            if let Some(d) = self.body_clearance(&posed, body, 1e3) {
+                best = best.min(d);
+            }
+        }
+        for &(a, b) in &self.model.self_pairs {
+            if let Some(d) = self.pair_clearance(&posed, a, b, 1e3) {
+                best = best.min(d);
+            }
+        }
+        best
+    }
+
+    fn certified(&self, a: &[f64], b: &[f64], min_clearance: f64, max_steps: usize) -> Option<f64> {
+        let delta: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
+        // how far each body can move over the whole edge
+        let travel: Vec<f64> = self
+            .model
+            .bodies
+            .iter()
+            .map(|body| body.motion_bound.iter().zip(&delta).map(|(c, d)| c * d.abs()).sum())
+            .collect();
+        let mut s = 0.0f64;
+        let mut q = a.to_vec();
+        for _ in 0..max_steps {
+            for i in 0..q.len() {
+                q[i] = a[i] + delta[i] * s;
+            }
+            let posed = self.pose_bodies(&q);
+            self.counters.states.fetch_add(1, Ordering::Relaxed);
+            let left = 1.0 - s;
+            let mut step = f64::INFINITY;
+            for (body, &t) in travel.iter().enumerate() {
+                if t <= 0.0 {
+                    continue;
+                }
+                if let Some(d) = self.body_clearance(&posed, body, t * left + min_clearance) {
+                    if d <= min_clearance {
+                        return Some(s.max(f64::MIN_POSITIVE));
+                    }
+                    step = step.min((d - min_clearance) / t);
+                }
+            }
+            for &(x, y) in &self.model.self_pairs {
+                let t = travel[x] + travel[y];
+                if t <= 0.0 {
+                    continue;
+                }
+                if let Some(d) = self.pair_clearance(&posed, x, y, t * left + min_clearance) {
+                    if d <= min_clearance {
+                        return Some(s.max(f64::MIN_POSITIVE));
+                    }
+                    step = step.min((d - min_clearance) / t);
+                }
+            }
+            s += step;
+            if s >= 1.0 {
+                return if self.is_valid(b) { None } else { Some(1.0) };
+            }
+        }
+        Some(s.max(f64::MIN_POSITIVE))
+    }
+}

@@ -1,0 +1,53 @@
+//! The one event stream every stage reports through. The viewer (stepping the planner) and
+//! the rerun recorder (recording everything) are two observers of the same events, so
+//! neither needs hooks inside the algorithms. Stages emit plain data only (no GUI or
+//! recording types).
+
+use serde::Serialize;
+
+/// Something a stage did that a user may want to see.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum Event {
+    /// A stage began ("load", "topology", "keyframes", ...).
+    StageStarted { stage: String },
+    /// A stage ended after `seconds`.
+    StageFinished { stage: String, seconds: f64 },
+    /// Free-form progress text.
+    Message { text: String },
+}
+
+/// Receives events. Implementations may block (a stepping viewer does), which pauses the
+/// emitting stage: that is how "step the planner" works.
+pub trait Observer {
+    fn event(&mut self, event: &Event);
+}
+
+/// Discards everything.
+#[derive(Default)]
+pub struct NullObserver;
+
+impl Observer for NullObserver {
+    fn event(&mut self, _: &Event) {}
+}
+
+/// Keeps every event, for tests and for writing a recording after the fact.
+#[derive(Default)]
+pub struct Collector {
+    pub events: Vec<Event>,
+}
+
+impl Observer for Collector {
+    fn event(&mut self, event: &Event) {
+        self.events.push(event.clone());
+    }
+}
+
+/// Times a stage and emits its start and end.
+pub fn stage<T>(obs: &mut dyn Observer, name: &str, f: impl FnOnce(&mut dyn Observer) -> T) -> T {
+    obs.event(&Event::StageStarted { stage: name.into() });
+    let t = std::time::Instant::now();
+    let out = f(obs);
+    obs.event(&Event::StageFinished { stage: name.into(), seconds: t.elapsed().as_secs_f64() });
+    out
+}

@@ -1,0 +1,20 @@
+//! tapom: task-space topology-guided motion planning for robot arms that carry elongated
+//! objects through narrow passages (Li et al., "TAPOM").
+//!
+//! The core (this library without features) holds the scene model, the robot's kinematics,
+//! collision checking and, in later modules, the topology analysis and the planners. It
+//! never depends on GUI or recording crates: those consume the core's events.
+
+pub mod collision;
+pub mod error;
+pub mod events;
+pub mod geometry;
+pub mod math;
+pub mod mesh;
+pub mod params;
+pub mod robot;
+pub mod scene;
+pub mod trajectory;
+
+pub use error::{Error, Result};
+pub use scene::Scene;

@@ -1,0 +1,132 @@
+//! Every tunable number of the planner, with the defaults of the paper and of
+//! `interpretation.md`. The scene's `[planner]` table overrides any of them (unknown keys are
+//! an error, so a typo never silently falls back to a default); the command line overrides
+//! the scene.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerParams {
+    // --- high level (paper Sec. III) ---
+    /// Weight of reachability in the node weight.
+    pub alpha: f64,
+    /// Weight of passability in the node weight.
+    pub beta: f64,
+    /// Path-length penalty exponent in the path score.
+    pub gamma: f64,
+    /// Maximum number of edges of a high-level path.
+    pub l_max: usize,
+    /// Channel-graph edges are kept when w_e > epsilon.
+    pub epsilon: f64,
+    /// Two sub-obstacles closer than this (m) are in contact.
+    pub contact_tolerance: f64,
+    /// Longest loop (number of sub-obstacles) considered.
+    pub max_loop_len: usize,
+    /// Loops whose contact polygon is smaller (m^2) are degenerate.
+    pub min_channel_area: f64,
+    /// Non-planar when max point-plane distance > planarity_tol * polygon diameter.
+    pub planarity_tol: f64,
+    /// Blocked when less than this fraction of the shrunk polygon is free.
+    pub min_open_fraction: f64,
+    /// Sampled channel poses per channel for w_reach.
+    pub reach_samples: usize,
+    /// Sampled point pairs per channel-graph edge for xi.
+    pub edge_samples: usize,
+    // --- low level (paper Sec. IV) ---
+    /// Keyframes per channel.
+    pub n_key: usize,
+    /// Keyframes kept per channel by Select.
+    pub n_select: usize,
+    /// Padding (rad) of a channel's joint-space box for its local trees.
+    pub local_pad: f64,
+    /// Iterations of each local RRT.
+    pub local_iters: usize,
+    /// Budget growth factor after each connected segment.
+    pub kappa: f64,
+    /// First segment budget, seconds.
+    pub b_min: f64,
+    /// Overall planning time limit, seconds.
+    pub time_limit: f64,
+    // --- collision ---
+    /// Joint-space resolution (rad, max-norm) of discrete motion checks.
+    pub motion_resolution: f64,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        PlannerParams {
+            alpha: 1.0,
+            beta: 2.0,
+            gamma: 3.0,
+            l_max: 4,
+            epsilon: 0.25,
+            contact_tolerance: 1e-3,
+            max_loop_len: 8,
+            min_channel_area: 1e-4,
+            planarity_tol: 0.05,
+            min_open_fraction: 0.5,
+            reach_samples: 32,
+            edge_samples: 16,
+            n_key: 20,
+            n_select: 6,
+            local_pad: 0.3,
+            local_iters: 300,
+            kappa: 2.0,
+            b_min: 20.0,
+            time_limit: 600.0,
+            motion_resolution: 5e-3,
+        }
+    }
+}
+
+impl PlannerParams {
+    /// Checks ranges; returns (field, value, reason) of the first bad one.
+    pub fn validate(&self) -> Result<(), (&'static str, f64, &'static str)> {
+        let pos = [
+            ("contact_tolerance", self.contact_tolerance),
+            ("min_channel_area", self.min_channel_area),
+            ("planarity_tol", self.planarity_tol),
+            ("local_pad", self.local_pad),
+            ("b_min", self.b_min),
+            ("time_limit", self.time_limit),
+            ("motion_resolution", self.motion_resolution),
+        ];
+        let nonneg = [
+            ("alpha", self.alpha),
+            ("beta", self.beta),
+            ("gamma", self.gamma),
+            ("epsilon", self.epsilon),
+        ];
+        for (k, v) in nonneg {
+            if !v.is_finite() || v < 0.0 {
+                return Err((k, v, "must be a finite number >= 0"));
+            }
+        }
+        for (k, v) in pos {
+            if !v.is_finite() || v <= 0.0 {
+                return Err((k, v, "must be a finite number > 0"));
+            }
+        }
+        if !(self.min_open_fraction.is_finite() && (0.0..=1.0).contains(&self.min_open_fraction)) {
+            return Err(("min_open_fraction", self.min_open_fraction, "must be in [0, 1]"));
+        }
+        if !self.kappa.is_finite() || self.kappa < 1.0 {
+            return Err(("kappa", self.kappa, "must be >= 1 (the paper's kappa >= 1)"));
+        }
+        for (k, v) in [
+            ("l_max", self.l_max),
+            ("max_loop_len", self.max_loop_len),
+            ("n_key", self.n_key),
+            ("n_select", self.n_select),
+        ] {
+            if v == 0 {
+                return Err((k, 0.0, "must be at least 1"));
+            }
+        }
+        if self.max_loop_len < 3 {
+            return Err(("max_loop_len", self.max_loop_len as f64, "a loop needs at least 3 sub-obstacles"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,330 @@
+//! The robot as a kinematic chain loaded from a URDF.
+//!
+//! tapom plans for one serial chain: from the URDF's root link to the tip link that holds the
+//! object. Links hanging off that chain by fixed joints only (a flange, a tool, a camera
+//! bracket) ride along with their parent; a movable joint off the chain is an error, because
+//! its value would be unknown to the planner.
+
+use crate::error::{Error, Result};
+use crate::geometry::Primitive;
+use crate::math::{pose, Pose};
+use nalgebra::{Unit, Vector3};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    Revolute,
+    Continuous,
+    Prismatic,
+    Fixed,
+}
+
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    /// Child joint frame in the parent link frame at q = 0.
+    pub origin: Pose,
+    pub axis: Unit<Vector3<f64>>,
+    pub parent: usize,
+    pub child: usize,
+    /// (lower, upper); continuous joints get (-pi, pi) as their sampling range.
+    pub limits: (f64, f64),
+    pub velocity: f64,
+    pub acceleration: Option<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Link {
+    pub name: String,
+    /// Joint whose child this link is (`None` for the root).
+    pub parent_joint: Option<usize>,
+    /// Collision geometry in the link frame.
+    pub collision: Vec<(Pose, Primitive)>,
+    /// Visual geometry in the link frame (primitives only; meshes are drawn from their hulls).
+    pub visual: Vec<(Pose, Primitive)>,
+}
+
+/// A serial chain with fixed attachments. Links are stored parents-first so forward
+/// kinematics is a single pass.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    pub name: String,
+    pub urdf: PathBuf,
+    pub links: Vec<Link>,
+    pub joints: Vec<Joint>,
+    /// Actuated joints in chain order (the order of a configuration vector).
+    pub active: Vec<usize>,
+    /// For each joint: index into the configuration vector, or None when fixed.
+    pub joint_dof: Vec<Option<usize>>,
+    /// Index of the tip link.
+    pub tip: usize,
+    /// Rigid group of each link: links joined only by fixed joints share a group.
+    pub rigid_group: Vec<usize>,
+}
+
+impl Robot {
+    pub fn dof(&self) -> usize {
+        self.active.len()
+    }
+
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    pub fn joint_names(&self) -> Vec<String> {
+        self.active.iter().map(|&j| self.joints[j].name.clone()).collect()
+    }
+
+    pub fn limits(&self) -> Vec<(f64, f64)> {
+        self.active.iter().map(|&j| self.joints[j].limits).collect()
+    }
+
+    /// Loads `urdf` and extracts the chain from its root to `tip`.
+    pub fn from_urdf(urdf: &Path, tip: &str) -> Result<Robot> {
+        let text = std::fs::read_to_string(urdf).map_err(|e| Error::io(urdf, "cannot read URDF", e))?;
+        let parsed = urdf_rs::read_from_string(&text).map_err(|e| Error::urdf(urdf, format!("not a valid URDF: {e}")))?;
+        Self::from_parsed(urdf, &parsed, tip)
+    }
+
+    fn from_parsed(path: &Path, u: &urdf_rs::Robot, tip: &str) -> Result<Robot> {
+        let names: HashMap<&str, usize> = u.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
+        if names.len() != u.links.len() {
+            return Err(Error::urdf(path, "two links share a name"));
+        }
+        let Some(&tip_urdf) = names.get(tip) else {
+            let mut known: Vec<&str> = u.links.iter().map(|l| l.name.as_str()).collect();
+            known.sort_unstable();
+            return Err(Error::urdf(path, format!("unknown tip link {tip:?}; links are: {}", known.join(", "))));
+        };
+        // parent joint of each URDF link
+        let mut parent_of: Vec<Option<usize>> = vec![None; u.links.len()];
+        for (ji, j) in u.joints.iter().enumerate() {
+            let (Some(&p), Some(&c)) = (names.get(j.parent.link.as_str()), names.get(j.child.link.as_str())) else {
+                return Err(Error::urdf(
+                    path,
+                    format!("joint {:?} names a link that does not exist ({:?} -> {:?})", j.name, j.parent.link, j.child.link),
+                ));
+            };
+            if p == c {
+                return Err(Error::urdf(path, format!("joint {:?} connects link {:?} to itself", j.name, j.child.link)));
+            }
+            if parent_of[c].is_some() {
+                return Err(Error::urdf(path, format!("link {:?} has two parent joints: not a tree", j.child.link)));
+            }
+            parent_of[c] = Some(ji);
+        }
+        let roots: Vec<usize> = (0..u.links.len()).filter(|&i| parent_of[i].is_none()).collect();
+        if roots.len() != 1 {
+            let names: Vec<&str> = roots.iter().map(|&i| u.links[i].name.as_str()).collect();
+            return Err(Error::urdf(path, format!("expected one root link, found {}: {}", roots.len(), names.join(", "))));
+        }
+        // chain root -> tip (also detects cycles)
+        let mut on_chain = vec![false; u.links.len()];
+        let mut l = tip_urdf;
+        let mut steps = 0;
+        on_chain[l] = true;
+        while let Some(j) = parent_of[l] {
+            l = names[u.joints[j].parent.link.as_str()];
+            on_chain[l] = true;
+            steps += 1;
+            if steps > u.links.len() {
+                return Err(Error::urdf(path, "the joints form a cycle"));
+            }
+        }
+        // order links parents-first by repeated expansion from the root
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); u.links.len()];
+        for (ji, j) in u.joints.iter().enumerate() {
+            children[names[j.parent.link.as_str()]].push(ji);
+        }
+        let mut order = vec![roots[0]];
+        let mut k = 0;
+        while k < order.len() {
+            for &ji in &children[order[k]] {
+                order.push(names[u.joints[ji].child.link.as_str()]);
+            }
+            k += 1;
+        }
+        let mut new_index = vec![usize::MAX; u.links.len()];
+        for (ni, &li) in order.iter().enumerate() {
+            new_index[li] = ni;
+        }
+        let mut links = Vec::with_capacity(order.len());
+        let mut joints = Vec::new();
+        let mut active = Vec::new();
+        let mut joint_dof = Vec::new();
+        let mut rigid_group = Vec::with_capacity(order.len());
+        let base_dir = path.parent().unwrap_or(Path::new("."));
+        for &li in &order {
+            let ul = &u.links[li];
+            let mut parent_joint = None;
+            let mut group = links.len();
+            if let Some(ji) = parent_of[li] {
+                let uj = &u.joints[ji];
+                let kind = match &uj.joint_type {
+                    urdf_rs::JointType::Revolute => JointKind::Revolute,
+                    urdf_rs::JointType::Continuous => JointKind::Continuous,
+                    urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+                    urdf_rs::JointType::Fixed => JointKind::Fixed,
+                    other => {
+                        return Err(Error::urdf(path, format!("joint {:?}: type {other:?} is not supported (revolute, continuous, prismatic, fixed)", uj.name)))
+                    }
+                };
+                if kind != JointKind::Fixed && !on_chain[li] {
+                    return Err(Error::urdf(
+                        path,
+                        format!(
+                            "not a serial chain to {tip:?}: movable joint {:?} branches off (only fixed joints may hang off the chain)",
+                            uj.name
+                        ),
+                    ));
+                }
+                let axis_v = Vector3::from(uj.axis.xyz.0);
+                if kind != JointKind::Fixed && !(axis_v.norm() > 1e-9 && axis_v.iter().all(|v| v.is_finite())) {
+                    return Err(Error::urdf(path, format!("joint {:?}: axis {:?} is not a direction", uj.name, uj.axis.xyz.0)));
+                }
+                let axis = Unit::try_new(axis_v, 1e-12).unwrap_or(Vector3::x_axis());
+                let origin_vals = uj.origin.xyz.0.iter().chain(uj.origin.rpy.0.iter());
+                if origin_vals.clone().any(|v| !v.is_finite()) {
+                    return Err(Error::urdf(path, format!("joint {:?}: origin has a non-finite number", uj.name)));
+                }
+                let limits = match kind {
+                    JointKind::Continuous => (-std::f64::consts::PI, std::f64::consts::PI),
+                    JointKind::Fixed => (0.0, 0.0),
+                    _ => {
+                        let (lo, hi) = (uj.limit.lower, uj.limit.upper);
+                        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                            return Err(Error::urdf(path, format!("joint {:?}: limits [{lo}, {hi}] are not a range", uj.name)));
+                        }
+                        (lo, hi)
+                    }
+                };
+                let acc = uj.limit.acceleration;
+                let jn = joints.len();
+                joints.push(Joint {
+                    name: uj.name.clone(),
+                    kind,
+                    origin: pose(uj.origin.xyz.0, uj.origin.rpy.0),
+                    axis,
+                    parent: new_index[names[uj.parent.link.as_str()]],
+                    child: links.len(),
+                    limits,
+                    velocity: uj.limit.velocity,
+                    acceleration: (acc.is_finite() && acc > 0.0).then_some(acc),
+                });
+                if kind == JointKind::Fixed {
+                    joint_dof.push(None);
+                    group = rigid_group[new_index[names[uj.parent.link.as_str()]]];
+                } else {
+                    joint_dof.push(Some(active.len()));
+                    active.push(jn);
+                }
+                parent_joint = Some(jn);
+            }
+            rigid_group.push(group);
+            let collision = ul
+                .collision
+                .iter()
+                .map(|c| geometry(path, base_dir, &ul.name, &c.origin, &c.geometry, "collision"))
+                .collect::<Result<Vec<_>>>()?;
+            let visual = ul
+                .visual
+                .iter()
+                .filter_map(|v| match v.geometry {
+                    urdf_rs::Geometry::Mesh { .. } => None,
+                    _ => Some(geometry(path, base_dir, &ul.name, &v.origin, &v.geometry, "visual")),
+                })
+                .collect::<Result<Vec<_>>>()?;
+            links.push(Link { name: ul.name.clone(), parent_joint, collision, visual });
+        }
+        if active.is_empty() {
+            return Err(Error::urdf(path, format!("the chain from {:?} to {tip:?} has no movable joint", u.links[roots[0]].name)));
+        }
+        Ok(Robot {
+            name: u.name.clone(),
+            urdf: path.to_path_buf(),
+            tip: new_index[tip_urdf],
+            links,
+            joints,
+            active,
+            joint_dof,
+            rigid_group,
+        })
+    }
+}
+
+fn geometry(
+    path: &Path,
+    base_dir: &Path,
+    link: &str,
+    origin: &urdf_rs::Pose,
+    g: &urdf_rs::Geometry,
+    what: &str,
+) -> Result<(Pose, Primitive)> {
+    let bad = |m: String| Error::urdf(path, format!("link {link:?} {what}: {m}"));
+    let pos = |v: f64, name: &str| -> Result<f64> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(bad(format!("{name} = {v} must be > 0")))
+        }
+    };
+    let prim = match g {
+        urdf_rs::Geometry::Box { size } => {
+            for (k, v) in size.0.iter().enumerate() {
+                pos(*v, ["size x", "size y", "size z"][k])?;
+            }
+            Primitive::Box { size: size.0 }
+        }
+        urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder { radius: pos(*radius, "radius")?, length: pos(*length, "length")? },
+        urdf_rs::Geometry::Capsule { radius, length } => {
+            if !(length.is_finite() && *length >= 0.0) {
+                return Err(bad(format!("length = {length} must be >= 0")));
+            }
+            Primitive::Capsule { radius: pos(*radius, "radius")?, length: *length }
+        }
+        urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere { radius: pos(*radius, "radius")? },
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let file = resolve_mesh(base_dir, filename).ok_or_else(|| bad(format!("mesh {filename:?} not found (looked next to the URDF, its parent folders and ROS_PACKAGE_PATH)")))?;
+            let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+            let points = crate::mesh::load_points(&file).map_err(|e| bad(format!("mesh {}: {e}", file.display())))?;
+            let points: Vec<[f64; 3]> = points.into_iter().map(|p| [p[0] * s[0], p[1] * s[1], p[2] * s[2]]).collect();
+            let prim = Primitive::ConvexHull { points };
+            if prim.to_shape().is_none() {
+                return Err(bad(format!("mesh {}: no convex hull (flat or empty)", file.display())));
+            }
+            prim
+        }
+    };
+    if origin.xyz.0.iter().chain(origin.rpy.0.iter()).any(|v| !v.is_finite()) {
+        return Err(bad("origin has a non-finite number".into()));
+    }
+    Ok((pose(origin.xyz.0, origin.rpy.0), prim))
+}
+
+/// Finds a mesh named in a URDF: a plain path relative to the URDF, `file://`, or
+/// `package://pkg/rest`, looked up in ROS_PACKAGE_PATH and in the URDF's parent folders.
+fn resolve_mesh(base_dir: &Path, filename: &str) -> Option<PathBuf> {
+    if let Some(rest) = filename.strip_prefix("file://") {
+        let p = PathBuf::from(rest);
+        return p.exists().then_some(p);
+    }
+    if let Some(rest) = filename.strip_prefix("package://") {
+        let (pkg, inner) = rest.split_once('/')?;
+        let mut roots: Vec<PathBuf> = std::env::var_os("ROS_PACKAGE_PATH")
+            .map(|v| std::env::split_paths(&v).collect())
+            .unwrap_or_default();
+        roots.extend(base_dir.ancestors().map(Path::to_path_buf));
+        for r in roots {
+            for cand in [r.join(pkg).join(inner), r.join(inner)] {
+                if cand.exists() {
+                    return Some(cand);
+                }
+            }
+        }
+        return None;
+    }
+    let p = base_dir.join(filename);
+    p.exists().then_some(p)
+}

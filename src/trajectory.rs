@@ -1,0 +1,125 @@
+//! Joint trajectories on disk (`{"joint_names": [...], "points": [[...]], "times": [...]}`)
+//! and the dense re-check every returned path must pass.
+
+use crate::collision::{Checker, StateStatus};
+use crate::error::{Error, Result};
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Trajectory {
+    pub joint_names: Vec<String>,
+    pub points: Vec<Vec<f64>>,
+    /// Seconds from the start, one per point, when time-parameterised.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub times: Option<Vec<f64>>,
+}
+
+impl Trajectory {
+    pub fn load(path: &Path) -> Result<Trajectory> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read trajectory", e))?;
+        serde_json::from_str(&text).map_err(|e| Error::Syntax { path: path.to_path_buf(), message: e.to_string() })
+    }
+
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Syntax { path: path.to_path_buf(), message: e.to_string() })?;
+        let tmp = path.with_extension("json.tmp");
+        std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, "cannot write trajectory", e))?;
+        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "cannot write trajectory", e))
+    }
+
+    /// Checks shape against the scene's robot: joint names, point sizes, finite numbers,
+    /// increasing times.
+    pub fn validate(&self, path: &Path, scene: &Scene) -> Result<()> {
+        let names = scene.robot.joint_names();
+        if self.joint_names != names {
+            return Err(Error::field(path, "joint_names", &self.joint_names, format!("the scene's robot has joints {names:?}")));
+        }
+        if self.points.is_empty() {
+            return Err(Error::field(path, "points", "[]", "a trajectory needs at least one point"));
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            if p.len() != names.len() {
+                return Err(Error::field(path, format!("points[{i}]"), p, format!("needs {} values", names.len())));
+            }
+            if let Some(k) = p.iter().position(|v| !v.is_finite()) {
+                return Err(Error::field(path, format!("points[{i}][{k}]"), p[k], "must be a finite number"));
+            }
+        }
+        if let Some(t) = &self.times {
+            if t.len() != self.points.len() {
+                return Err(Error::field(path, "times", t.len(), format!("needs one time per point ({})", self.points.len())));
+            }
+            if let Some(i) = (0..t.len()).find(|&i| !t[i].is_finite() || (i > 0 && t[i] < t[i - 1])) {
+                return Err(Error::field(path, format!("times[{i}]"), t[i], "times must be finite and non-decreasing"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sum of joint-space segment lengths (Euclidean).
+    pub fn joint_path_length(&self) -> f64 {
+        self.points.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt()).sum()
+    }
+}
+
+/// The first invalid state found by a dense re-check.
+#[derive(Clone, Debug, Serialize)]
+pub struct InvalidState {
+    /// Segment index (points[segment] -> points[segment + 1]); for the first point, 0.
+    pub segment: usize,
+    /// Position along the segment in [0, 1].
+    pub s: f64,
+    pub q: Vec<f64>,
+    pub status: StateStatus,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct CheckReport {
+    pub valid: bool,
+    pub states_checked: u64,
+    pub resolution: f64,
+    pub first_invalid: Option<InvalidState>,
+}
+
+/// Re-checks every state along the path, in order, at most `resolution` radians apart on any
+/// joint, and reports the first invalid one.
+pub fn dense_check(checker: &Checker, points: &[Vec<f64>], resolution: f64) -> CheckReport {
+    let mut states = 0u64;
+    let fail = |segment: usize, s: f64, q: &[f64], st: StateStatus| CheckReport {
+        valid: false,
+        states_checked: 0,
+        resolution,
+        first_invalid: Some(InvalidState { segment, s, q: q.to_vec(), status: st }),
+    };
+    if let Some(first) = points.first() {
+        states += 1;
+        let st = checker.check_state(first);
+        if !st.is_valid() {
+            let mut r = fail(0, 0.0, first, st);
+            r.states_checked = states;
+            return r;
+        }
+    }
+    let mut q = Vec::new();
+    for (i, w) in points.windows(2).enumerate() {
+        let (a, b) = (&w[0], &w[1]);
+        let span = a.iter().zip(b).map(|(x, y)| (y - x).abs()).fold(0.0, f64::max);
+        let n = ((span / resolution).ceil() as usize).max(1);
+        for k in 1..=n {
+            let s = k as f64 / n as f64;
+            q.clear();
+            q.extend(a.iter().zip(b).map(|(x, y)| x + (y - x) * s));
+            states += 1;
+            let st = checker.check_state(&q);
+            if !st.is_valid() {
+                let mut r = fail(i, s, &q, st);
+                r.states_checked = states;
+                return r;
+            }
+        }
+    }
+    CheckReport { valid: true, states_checked: states, resolution, first_invalid: None }
+}
