@@ -48,6 +48,9 @@ pub fn stage<T>(obs: &mut dyn Observer, name: &str, f: impl FnOnce(&mut dyn Obse
     obs.event(&Event::StageStarted { stage: name.into() });
     let t = std::time::Instant::now();
     let out = f(obs);
-    obs.event(&Event::StageFinished { stage: name.into(), seconds: t.elapsed().as_secs_f64() });
+    obs.event(&Event::StageFinished {
+        stage: name.into(),
+        seconds: t.elapsed().as_secs_f64(),
+    });
     out
 }

@@ -8,14 +8,26 @@ use parry3d::shape::SharedShape;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Primitive {
     /// Full edge lengths along local x, y, z.
-    Box { size: [f64; 3] },
+    Box {
+        size: [f64; 3],
+    },
     /// Axis = local z, centred at the origin.
-    Cylinder { radius: f64, length: f64 },
-    Sphere { radius: f64 },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
     /// Cylindrical part of `length` along local z plus two hemispherical caps.
-    Capsule { radius: f64, length: f64 },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
     /// Convex hull of a mesh's vertices (URDF meshes, STL/OBJ).
-    ConvexHull { points: Vec<[f64; 3]> },
+    ConvexHull {
+        points: Vec<[f64; 3]>,
+    },
 }
 
 impl Primitive {
@@ -62,8 +74,12 @@ impl Primitive {
     /// certified motion check to bound how far a point of the shape can travel.
     pub fn bounding_radius(&self) -> f64 {
         match self {
-            Primitive::Box { size } => 0.5 * (size[0] * size[0] + size[1] * size[1] + size[2] * size[2]).sqrt(),
-            Primitive::Cylinder { radius, length } => (radius * radius + 0.25 * length * length).sqrt(),
+            Primitive::Box { size } => {
+                0.5 * (size[0] * size[0] + size[1] * size[1] + size[2] * size[2]).sqrt()
+            }
+            Primitive::Cylinder { radius, length } => {
+                (radius * radius + 0.25 * length * length).sqrt()
+            }
             Primitive::Sphere { radius } => *radius,
             Primitive::Capsule { radius, length } => radius + 0.5 * length,
             Primitive::ConvexHull { points } => points

@@ -109,7 +109,11 @@ impl PlannerParams {
             }
         }
         if !(self.min_open_fraction.is_finite() && (0.0..=1.0).contains(&self.min_open_fraction)) {
-            return Err(("min_open_fraction", self.min_open_fraction, "must be in [0, 1]"));
+            return Err((
+                "min_open_fraction",
+                self.min_open_fraction,
+                "must be in [0, 1]",
+            ));
         }
         if !self.kappa.is_finite() || self.kappa < 1.0 {
             return Err(("kappa", self.kappa, "must be >= 1 (the paper's kappa >= 1)"));
@@ -125,7 +129,11 @@ impl PlannerParams {
             }
         }
         if self.max_loop_len < 3 {
-            return Err(("max_loop_len", self.max_loop_len as f64, "a loop needs at least 3 sub-obstacles"));
+            return Err((
+                "max_loop_len",
+                self.max_loop_len as f64,
+                "a loop needs at least 3 sub-obstacles",
+            ));
         }
         Ok(())
     }

@@ -19,12 +19,19 @@ pub struct Trajectory {
 
 impl Trajectory {
     pub fn load(path: &Path) -> Result<Trajectory> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read trajectory", e))?;
-        serde_json::from_str(&text).map_err(|e| Error::Syntax { path: path.to_path_buf(), message: e.to_string() })
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::io(path, "cannot read trajectory", e))?;
+        serde_json::from_str(&text).map_err(|e| Error::Syntax {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
     }
 
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Syntax { path: path.to_path_buf(), message: e.to_string() })?;
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Syntax {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
         let tmp = path.with_extension("json.tmp");
         std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, "cannot write trajectory", e))?;
         std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "cannot write trajectory", e))
@@ -35,25 +42,56 @@ impl Trajectory {
     pub fn validate(&self, path: &Path, scene: &Scene) -> Result<()> {
         let names = scene.robot.joint_names();
         if self.joint_names != names {
-            return Err(Error::field(path, "joint_names", &self.joint_names, format!("the scene's robot has joints {names:?}")));
+            return Err(Error::field(
+                path,
+                "joint_names",
+                &self.joint_names,
+                format!("the scene's robot has joints {names:?}"),
+            ));
         }
         if self.points.is_empty() {
-            return Err(Error::field(path, "points", "[]", "a trajectory needs at least one point"));
+            return Err(Error::field(
+                path,
+                "points",
+                "[]",
+                "a trajectory needs at least one point",
+            ));
         }
         for (i, p) in self.points.iter().enumerate() {
             if p.len() != names.len() {
-                return Err(Error::field(path, format!("points[{i}]"), p, format!("needs {} values", names.len())));
+                return Err(Error::field(
+                    path,
+                    format!("points[{i}]"),
+                    p,
+                    format!("needs {} values", names.len()),
+                ));
             }
             if let Some(k) = p.iter().position(|v| !v.is_finite()) {
-                return Err(Error::field(path, format!("points[{i}][{k}]"), p[k], "must be a finite number"));
+                return Err(Error::field(
+                    path,
+                    format!("points[{i}][{k}]"),
+                    p[k],
+                    "must be a finite number",
+                ));
             }
         }
         if let Some(t) = &self.times {
             if t.len() != self.points.len() {
-                return Err(Error::field(path, "times", t.len(), format!("needs one time per point ({})", self.points.len())));
+                return Err(Error::field(
+                    path,
+                    "times",
+                    t.len(),
+                    format!("needs one time per point ({})", self.points.len()),
+                ));
             }
-            if let Some(i) = (0..t.len()).find(|&i| !t[i].is_finite() || (i > 0 && t[i] < t[i - 1])) {
-                return Err(Error::field(path, format!("times[{i}]"), t[i], "times must be finite and non-decreasing"));
+            if let Some(i) = (0..t.len()).find(|&i| !t[i].is_finite() || (i > 0 && t[i] < t[i - 1]))
+            {
+                return Err(Error::field(
+                    path,
+                    format!("times[{i}]"),
+                    t[i],
+                    "times must be finite and non-decreasing",
+                ));
             }
         }
         Ok(())
@@ -61,7 +99,16 @@ impl Trajectory {
 
     /// Sum of joint-space segment lengths (Euclidean).
     pub fn joint_path_length(&self) -> f64 {
-        self.points.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt()).sum()
+        self.points
+            .windows(2)
+            .map(|w| {
+                w[0].iter()
+                    .zip(&w[1])
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .sum()
     }
 }
 
@@ -92,7 +139,12 @@ pub fn dense_check(checker: &Checker, points: &[Vec<f64>], resolution: f64) -> C
         valid: false,
         states_checked: 0,
         resolution,
-        first_invalid: Some(InvalidState { segment, s, q: q.to_vec(), status: st }),
+        first_invalid: Some(InvalidState {
+            segment,
+            s,
+            q: q.to_vec(),
+            status: st,
+        }),
     };
     if let Some(first) = points.first() {
         states += 1;
@@ -106,7 +158,11 @@ pub fn dense_check(checker: &Checker, points: &[Vec<f64>], resolution: f64) -> C
     let mut q = Vec::new();
     for (i, w) in points.windows(2).enumerate() {
         let (a, b) = (&w[0], &w[1]);
-        let span = a.iter().zip(b).map(|(x, y)| (y - x).abs()).fold(0.0, f64::max);
+        let span = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (y - x).abs())
+            .fold(0.0, f64::max);
         let n = ((span / resolution).ceil() as usize).max(1);
         for k in 1..=n {
             let s = k as f64 / n as f64;
@@ -121,5 +177,10 @@ pub fn dense_check(checker: &Checker, points: &[Vec<f64>], resolution: f64) -> C
             }
         }
     }
-    CheckReport { valid: true, states_checked: states, resolution, first_invalid: None }
+    CheckReport {
+        valid: true,
+        states_checked: states,
+        resolution,
+        first_invalid: None,
+    }
 }

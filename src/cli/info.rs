@@ -21,7 +21,10 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
         let st = checker.check_state(q);
         let (txyz, trpy) = xyz_rpy(&scene.tip_pose(q));
         let (oxyz, orpy) = xyz_rpy(&scene.object_pose(q));
-        (st, json!({"q": q, "valid": false, "tip": {"xyz": txyz, "rpy": trpy}, "object": {"xyz": oxyz, "rpy": orpy}}))
+        (
+            st,
+            json!({"q": q, "valid": false, "tip": {"xyz": txyz, "rpy": trpy}, "object": {"xyz": oxyz, "rpy": orpy}}),
+        )
     };
     let (st_start, mut j_start) = state(&scene.start);
     let (st_goal, mut j_goal) = state(&scene.goal);
@@ -65,27 +68,56 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
         println!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
     } else {
         println!("scene     {} ({})", scene.name, scene.path.display());
-        println!("robot     {} from {}, {} joints, tip `{}`, IK {}", robot.name, robot.urdf.display(), robot.dof(), robot.links[robot.tip].name, scene.ik.name());
+        println!(
+            "robot     {} from {}, {} joints, tip `{}`, IK {}",
+            robot.name,
+            robot.urdf.display(),
+            robot.dof(),
+            robot.links[robot.tip].name,
+            scene.ik.name()
+        );
         for &j in &robot.active {
             let jt = &robot.joints[j];
-            println!("  {:<22} {:<10} [{:>8.4}, {:>8.4}]  v_max {:.3}", jt.name, format!("{:?}", jt.kind).to_lowercase(), jt.limits.0, jt.limits.1, jt.velocity);
+            println!(
+                "  {:<22} {:<10} [{:>8.4}, {:>8.4}]  v_max {:.3}",
+                jt.name,
+                format!("{:?}", jt.kind).to_lowercase(),
+                jt.limits.0,
+                jt.limits.1,
+                jt.velocity
+            );
         }
         println!(
             "  {} collision bodies, {} self-collision pairs checked",
             checker.model.bodies.len(),
             checker.model.self_pairs.len()
         );
-        println!("object    {:?}, length {:.3} m", scene.object.primitive, scene.object.length);
-        println!("obstacles {} with {} parts", scene.obstacles.len(), scene.parts.len());
+        println!(
+            "object    {:?}, length {:.3} m",
+            scene.object.primitive, scene.object.length
+        );
+        println!(
+            "obstacles {} with {} parts",
+            scene.obstacles.len(),
+            scene.parts.len()
+        );
         for o in &scene.obstacles {
             println!("  {:<16} {} parts", o.name, o.parts.len());
         }
-        for (label, st, q) in [("start", &st_start, &scene.start), ("goal", &st_goal, &scene.goal)] {
+        for (label, st, q) in [
+            ("start", &st_start, &scene.start),
+            ("goal", &st_goal, &scene.goal),
+        ] {
             let (txyz, trpy) = xyz_rpy(&scene.tip_pose(q));
             let (oxyz, _) = xyz_rpy(&scene.object_pose(q));
             println!("{label:<9} {st}");
             println!("  q {:?}", q);
-            println!("  tip xyz {} rpy {}   object centre {}", fmt3(txyz), fmt3(trpy), fmt3(oxyz));
+            println!(
+                "  tip xyz {} rpy {}   object centre {}",
+                fmt3(txyz),
+                fmt3(trpy),
+                fmt3(oxyz)
+            );
         }
     }
     if let Err(e) = scene.validate_query(&checker) {

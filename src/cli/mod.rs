@@ -2,14 +2,18 @@
 //! 2 bad input (the message names the file, field and value).
 
 mod check;
-mod info;
 mod ik;
+mod info;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "tapom", version, about = "Topology-guided motion planning for arms carrying elongated objects")]
+#[command(
+    name = "tapom",
+    version,
+    about = "Topology-guided motion planning for arms carrying elongated objects"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -60,8 +64,28 @@ pub fn run() -> i32 {
     let cli = Cli::parse();
     let out = match cli.command {
         Command::Info { scene, json } => info::run(&scene, json),
-        Command::Check { scene, trajectory, resolution, any_endpoints, json } => check::run(&scene, &trajectory, resolution, any_endpoints, json),
-        Command::Ik { scene, xyz, rpy, object, seed, json } => ik::run(&scene, [xyz[0], xyz[1], xyz[2]], [rpy[0], rpy[1], rpy[2]], object, seed, json),
+        Command::Check {
+            scene,
+            trajectory,
+            resolution,
+            any_endpoints,
+            json,
+        } => check::run(&scene, &trajectory, resolution, any_endpoints, json),
+        Command::Ik {
+            scene,
+            xyz,
+            rpy,
+            object,
+            seed,
+            json,
+        } => ik::run(
+            &scene,
+            [xyz[0], xyz[1], xyz[2]],
+            [rpy[0], rpy[1], rpy[2]],
+            object,
+            seed,
+            json,
+        ),
     };
     match out {
         Ok(code) => code,

@@ -31,9 +31,19 @@ impl std::fmt::Display for Who {
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum StateStatus {
     Valid,
-    OutOfLimits { joint: String, value: f64, lower: f64, upper: f64 },
-    NotFinite { joint: String },
-    Collision { a: Who, b: Who },
+    OutOfLimits {
+        joint: String,
+        value: f64,
+        lower: f64,
+        upper: f64,
+    },
+    NotFinite {
+        joint: String,
+    },
+    Collision {
+        a: Who,
+        b: Who,
+    },
 }
 
 impl StateStatus {
@@ -46,8 +56,16 @@ impl std::fmt::Display for StateStatus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             StateStatus::Valid => write!(f, "valid"),
-            StateStatus::OutOfLimits { joint, value, lower, upper } => {
-                write!(f, "joint `{joint}` = {value} is outside its limits [{lower}, {upper}]")
+            StateStatus::OutOfLimits {
+                joint,
+                value,
+                lower,
+                upper,
+            } => {
+                write!(
+                    f,
+                    "joint `{joint}` = {value} is outside its limits [{lower}, {upper}]"
+                )
             }
             StateStatus::NotFinite { joint } => write!(f, "joint `{joint}` is not a finite number"),
             StateStatus::Collision { a, b } => write!(f, "{a} collides with {b}"),
@@ -62,11 +80,17 @@ pub enum MotionCheck {
     Discrete { resolution: f64 },
     /// Conservative advancement: step by what the current clearance proves safe. Rejects edges
     /// that pass within `min_clearance` metres of contact, or need more than `max_steps` steps.
-    Certified { min_clearance: f64, max_steps: usize },
+    Certified {
+        min_clearance: f64,
+        max_steps: usize,
+    },
 }
 
 impl MotionCheck {
-    pub const CERTIFIED: MotionCheck = MotionCheck::Certified { min_clearance: 1e-5, max_steps: 20_000 };
+    pub const CERTIFIED: MotionCheck = MotionCheck::Certified {
+        min_clearance: 1e-5,
+        max_steps: 20_000,
+    };
 }
 
 /// Counters of work done, readable while planners run on several threads.
@@ -98,7 +122,11 @@ struct Posed {
 
 impl Checker {
     pub fn new(robot: Robot, model: CollisionModel) -> Checker {
-        Checker { robot, model, counters: Counters::default() }
+        Checker {
+            robot,
+            model,
+            counters: Counters::default(),
+        }
     }
 
     pub fn counters(&self) -> CounterSnapshot {
@@ -152,11 +180,20 @@ impl Checker {
             let joint = &self.robot.joints[j];
             let v = q[i];
             if !v.is_finite() {
-                return StateStatus::NotFinite { joint: joint.name.clone() };
+                return StateStatus::NotFinite {
+                    joint: joint.name.clone(),
+                };
             }
             let (lo, hi) = joint.limits;
-            if joint.kind != crate::robot::JointKind::Continuous && (v < lo - 1e-12 || v > hi + 1e-12) {
-                return StateStatus::OutOfLimits { joint: joint.name.clone(), value: v, lower: lo, upper: hi };
+            if joint.kind != crate::robot::JointKind::Continuous
+                && (v < lo - 1e-12 || v > hi + 1e-12)
+            {
+                return StateStatus::OutOfLimits {
+                    joint: joint.name.clone(),
+                    value: v,
+                    lower: lo,
+                    upper: hi,
+                };
             }
         }
         StateStatus::Valid
@@ -168,7 +205,10 @@ impl Checker {
             let aabb = s.shape.compute_aabb(pose);
             for leaf in self.model.bvh.intersect_aabb(&aabb) {
                 let o = &self.model.obstacles[leaf as usize];
-                if query::intersection_test(pose, s.shape.as_ref(), &o.pose, o.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true) {
+                if query::intersection_test(pose, s.shape.as_ref(), &o.pose, o.shape.as_ref())
+                    .map(|r| r.intersecting)
+                    .unwrap_or(true)
+                {
                     return Some(leaf as usize);
                 }
             }
@@ -184,7 +224,10 @@ impl Checker {
                 if !aabb_a.intersects(&sb.shape.compute_aabb(pb)) {
                     continue;
                 }
-                if query::intersection_test(pa, sa.shape.as_ref(), pb, sb.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true) {
+                if query::intersection_test(pa, sa.shape.as_ref(), pb, sb.shape.as_ref())
+                    .map(|r| r.intersecting)
+                    .unwrap_or(true)
+                {
                     return true;
                 }
             }
@@ -196,7 +239,9 @@ impl Checker {
     pub fn check_state(&self, q: &[f64]) -> StateStatus {
         self.counters.states.fetch_add(1, Ordering::Relaxed);
         if q.len() != self.robot.dof() {
-            return StateStatus::NotFinite { joint: format!("(expected {} values, got {})", self.robot.dof(), q.len()) };
+            return StateStatus::NotFinite {
+                joint: format!("(expected {} values, got {})", self.robot.dof(), q.len()),
+            };
         }
         let lim = self.limits_status(q);
         if !lim.is_valid() {
@@ -205,12 +250,18 @@ impl Checker {
         let posed = self.pose_bodies(q);
         for body in 0..self.model.bodies.len() {
             if let Some(o) = self.body_vs_obstacles(&posed, body) {
-                return StateStatus::Collision { a: self.who(body), b: Who::Obstacle(self.model.obstacles[o].name.clone()) };
+                return StateStatus::Collision {
+                    a: self.who(body),
+                    b: Who::Obstacle(self.model.obstacles[o].name.clone()),
+                };
             }
         }
         for &(a, b) in &self.model.self_pairs {
             if self.pair_collides(&posed, a, b) {
-                return StateStatus::Collision { a: self.who(a), b: self.who(b) };
+                return StateStatus::Collision {
+                    a: self.who(a),
+                    b: self.who(b),
+                };
             }
         }
         StateStatus::Valid
@@ -232,12 +283,19 @@ impl Checker {
         self.counters.motions.fetch_add(1, Ordering::Relaxed);
         match mode {
             MotionCheck::Discrete { resolution } => self.discrete(a, b, resolution),
-            MotionCheck::Certified { min_clearance, max_steps } => self.certified(a, b, min_clearance, max_steps),
+            MotionCheck::Certified {
+                min_clearance,
+                max_steps,
+            } => self.certified(a, b, min_clearance, max_steps),
         }
     }
 
     fn discrete(&self, a: &[f64], b: &[f64], resolution: f64) -> Option<f64> {
-        let span = a.iter().zip(b).map(|(x, y)| (y - x).abs()).fold(0.0, f64::max);
+        let span = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (y - x).abs())
+            .fold(0.0, f64::max);
         let n = ((span / resolution.max(1e-12)).ceil() as usize).max(1);
         let mut q = vec![0.0; a.len()];
         let at = |s: f64, q: &mut Vec<f64>| {
@@ -255,7 +313,7 @@ impl Checker {
             let half = step / 2;
             let mut k = half;
             while k < n {
-                if k % step != 0 {
+                if !k.is_multiple_of(step) {
                     let s = k as f64 / n as f64;
                     at(s, &mut q);
                     if !self.is_valid(&q) {
@@ -278,8 +336,12 @@ impl Checker {
             let aabb = s.shape.compute_aabb(pose).loosened(horizon as f32);
             for leaf in self.model.bvh.intersect_aabb(&aabb) {
                 let o = &self.model.obstacles[leaf as usize];
-                self.counters.distance_queries.fetch_add(1, Ordering::Relaxed);
-                let d = query::distance(pose, s.shape.as_ref(), &o.pose, o.shape.as_ref()).map(|r| r.distance as f64).unwrap_or(0.0);
+                self.counters
+                    .distance_queries
+                    .fetch_add(1, Ordering::Relaxed);
+                let d = query::distance(pose, s.shape.as_ref(), &o.pose, o.shape.as_ref())
+                    .map(|r| r.distance as f64)
+                    .unwrap_or(0.0);
                 best = Some(best.map_or(d, |x: f64| x.min(d)));
             }
         }
@@ -295,8 +357,12 @@ impl Checker {
                 if !aabb_a.intersects(&sb.shape.compute_aabb(pb)) {
                     continue;
                 }
-                self.counters.distance_queries.fetch_add(1, Ordering::Relaxed);
-                let d = query::distance(pa, sa.shape.as_ref(), pb, sb.shape.as_ref()).map(|r| r.distance as f64).unwrap_or(0.0);
+                self.counters
+                    .distance_queries
+                    .fetch_add(1, Ordering::Relaxed);
+                let d = query::distance(pa, sa.shape.as_ref(), pb, sb.shape.as_ref())
+                    .map(|r| r.distance as f64)
+                    .unwrap_or(0.0);
                 best = Some(best.map_or(d, |x: f64| x.min(d)));
             }
         }
@@ -328,7 +394,13 @@ impl Checker {
             .model
             .bodies
             .iter()
-            .map(|body| body.motion_bound.iter().zip(&delta).map(|(c, d)| c * d.abs()).sum())
+            .map(|body| {
+                body.motion_bound
+                    .iter()
+                    .zip(&delta)
+                    .map(|(c, d)| c * d.abs())
+                    .sum()
+            })
             .collect();
         let mut s = 0.0f64;
         let mut q = a.to_vec();

@@ -69,7 +69,10 @@ fn shapes_of(geoms: &[(Pose, Primitive)]) -> Vec<BodyShape> {
         .iter()
         .filter_map(|(p, prim)| {
             let (inner, shape) = prim.to_shape()?;
-            Some(BodyShape { local: to_parry(p) * inner, shape })
+            Some(BodyShape {
+                local: to_parry(p) * inner,
+                shape,
+            })
         })
         .collect()
 }
@@ -89,7 +92,9 @@ fn motion_bound(robot: &Robot, link: usize, radius: f64) -> Vec<f64> {
     let chain = robot.chain_to(link);
     let mut bound = vec![0.0; robot.dof()];
     for (pos, &j) in chain.iter().enumerate() {
-        let Some(i) = robot.joint_dof[j] else { continue };
+        let Some(i) = robot.joint_dof[j] else {
+            continue;
+        };
         bound[i] = match robot.joints[j].kind {
             JointKind::Prismatic => 1.0,
             _ => {
@@ -149,7 +154,11 @@ impl CollisionModel {
                         || (group(j.parent) == group(b) && group(j.child) == group(a)))
             })
         };
-        let ignored = |a: usize, b: usize| spec.ignore_pairs.iter().any(|&(x, y)| (x == a && y == b) || (x == b && y == a));
+        let ignored = |a: usize, b: usize| {
+            spec.ignore_pairs
+                .iter()
+                .any(|&(x, y)| (x == a && y == b) || (x == b && y == a))
+        };
         let mut self_pairs = Vec::new();
         for i in 0..n_links {
             for k in i + 1..n_links {
@@ -172,11 +181,24 @@ impl CollisionModel {
         let mut obstacles = Vec::new();
         for (name, pose, prim) in spec.obstacles {
             if let Some((inner, shape)) = prim.to_shape() {
-                obstacles.push(ObstacleShape { name, pose: to_parry(&pose) * inner, shape });
+                obstacles.push(ObstacleShape {
+                    name,
+                    pose: to_parry(&pose) * inner,
+                    shape,
+                });
             }
         }
-        let aabbs: Vec<Aabb> = obstacles.iter().map(|o| o.shape.compute_aabb(&o.pose)).collect();
+        let aabbs: Vec<Aabb> = obstacles
+            .iter()
+            .map(|o| o.shape.compute_aabb(&o.pose))
+            .collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &aabbs);
-        CollisionModel { bodies, self_pairs, obstacles, bvh, base: spec.base }
+        CollisionModel {
+            bodies,
+            self_pairs,
+            obstacles,
+            bvh,
+            base: spec.base,
+        }
     }
 }

@@ -74,7 +74,10 @@ impl Robot {
     }
 
     pub fn joint_names(&self) -> Vec<String> {
-        self.active.iter().map(|&j| self.joints[j].name.clone()).collect()
+        self.active
+            .iter()
+            .map(|&j| self.joints[j].name.clone())
+            .collect()
     }
 
     pub fn limits(&self) -> Vec<(f64, f64)> {
@@ -83,42 +86,76 @@ impl Robot {
 
     /// Loads `urdf` and extracts the chain from its root to `tip`.
     pub fn from_urdf(urdf: &Path, tip: &str) -> Result<Robot> {
-        let text = std::fs::read_to_string(urdf).map_err(|e| Error::io(urdf, "cannot read URDF", e))?;
-        let parsed = urdf_rs::read_from_string(&text).map_err(|e| Error::urdf(urdf, format!("not a valid URDF: {e}")))?;
+        let text =
+            std::fs::read_to_string(urdf).map_err(|e| Error::io(urdf, "cannot read URDF", e))?;
+        let parsed = urdf_rs::read_from_string(&text)
+            .map_err(|e| Error::urdf(urdf, format!("not a valid URDF: {e}")))?;
         Self::from_parsed(urdf, &parsed, tip)
     }
 
     fn from_parsed(path: &Path, u: &urdf_rs::Robot, tip: &str) -> Result<Robot> {
-        let names: HashMap<&str, usize> = u.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
+        let names: HashMap<&str, usize> = u
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.name.as_str(), i))
+            .collect();
         if names.len() != u.links.len() {
             return Err(Error::urdf(path, "two links share a name"));
         }
         let Some(&tip_urdf) = names.get(tip) else {
             let mut known: Vec<&str> = u.links.iter().map(|l| l.name.as_str()).collect();
             known.sort_unstable();
-            return Err(Error::urdf(path, format!("unknown tip link {tip:?}; links are: {}", known.join(", "))));
+            return Err(Error::urdf(
+                path,
+                format!("unknown tip link {tip:?}; links are: {}", known.join(", ")),
+            ));
         };
         // parent joint of each URDF link
         let mut parent_of: Vec<Option<usize>> = vec![None; u.links.len()];
         for (ji, j) in u.joints.iter().enumerate() {
-            let (Some(&p), Some(&c)) = (names.get(j.parent.link.as_str()), names.get(j.child.link.as_str())) else {
+            let (Some(&p), Some(&c)) = (
+                names.get(j.parent.link.as_str()),
+                names.get(j.child.link.as_str()),
+            ) else {
                 return Err(Error::urdf(
                     path,
-                    format!("joint {:?} names a link that does not exist ({:?} -> {:?})", j.name, j.parent.link, j.child.link),
+                    format!(
+                        "joint {:?} names a link that does not exist ({:?} -> {:?})",
+                        j.name, j.parent.link, j.child.link
+                    ),
                 ));
             };
             if p == c {
-                return Err(Error::urdf(path, format!("joint {:?} connects link {:?} to itself", j.name, j.child.link)));
+                return Err(Error::urdf(
+                    path,
+                    format!(
+                        "joint {:?} connects link {:?} to itself",
+                        j.name, j.child.link
+                    ),
+                ));
             }
             if parent_of[c].is_some() {
-                return Err(Error::urdf(path, format!("link {:?} has two parent joints: not a tree", j.child.link)));
+                return Err(Error::urdf(
+                    path,
+                    format!("link {:?} has two parent joints: not a tree", j.child.link),
+                ));
             }
             parent_of[c] = Some(ji);
         }
-        let roots: Vec<usize> = (0..u.links.len()).filter(|&i| parent_of[i].is_none()).collect();
+        let roots: Vec<usize> = (0..u.links.len())
+            .filter(|&i| parent_of[i].is_none())
+            .collect();
         if roots.len() != 1 {
             let names: Vec<&str> = roots.iter().map(|&i| u.links[i].name.as_str()).collect();
-            return Err(Error::urdf(path, format!("expected one root link, found {}: {}", roots.len(), names.join(", "))));
+            return Err(Error::urdf(
+                path,
+                format!(
+                    "expected one root link, found {}: {}",
+                    roots.len(),
+                    names.join(", ")
+                ),
+            ));
         }
         // chain root -> tip (also detects cycles)
         let mut on_chain = vec![false; u.links.len()];
@@ -181,13 +218,24 @@ impl Robot {
                     ));
                 }
                 let axis_v = Vector3::from(uj.axis.xyz.0);
-                if kind != JointKind::Fixed && !(axis_v.norm() > 1e-9 && axis_v.iter().all(|v| v.is_finite())) {
-                    return Err(Error::urdf(path, format!("joint {:?}: axis {:?} is not a direction", uj.name, uj.axis.xyz.0)));
+                if kind != JointKind::Fixed
+                    && !(axis_v.norm() > 1e-9 && axis_v.iter().all(|v| v.is_finite()))
+                {
+                    return Err(Error::urdf(
+                        path,
+                        format!(
+                            "joint {:?}: axis {:?} is not a direction",
+                            uj.name, uj.axis.xyz.0
+                        ),
+                    ));
                 }
                 let axis = Unit::try_new(axis_v, 1e-12).unwrap_or(Vector3::x_axis());
                 let origin_vals = uj.origin.xyz.0.iter().chain(uj.origin.rpy.0.iter());
                 if origin_vals.clone().any(|v| !v.is_finite()) {
-                    return Err(Error::urdf(path, format!("joint {:?}: origin has a non-finite number", uj.name)));
+                    return Err(Error::urdf(
+                        path,
+                        format!("joint {:?}: origin has a non-finite number", uj.name),
+                    ));
                 }
                 let limits = match kind {
                     JointKind::Continuous => (-std::f64::consts::PI, std::f64::consts::PI),
@@ -195,7 +243,10 @@ impl Robot {
                     _ => {
                         let (lo, hi) = (uj.limit.lower, uj.limit.upper);
                         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                            return Err(Error::urdf(path, format!("joint {:?}: limits [{lo}, {hi}] are not a range", uj.name)));
+                            return Err(Error::urdf(
+                                path,
+                                format!("joint {:?}: limits [{lo}, {hi}] are not a range", uj.name),
+                            ));
                         }
                         (lo, hi)
                     }
@@ -226,20 +277,47 @@ impl Robot {
             let collision = ul
                 .collision
                 .iter()
-                .map(|c| geometry(path, base_dir, &ul.name, &c.origin, &c.geometry, "collision"))
+                .map(|c| {
+                    geometry(
+                        path,
+                        base_dir,
+                        &ul.name,
+                        &c.origin,
+                        &c.geometry,
+                        "collision",
+                    )
+                })
                 .collect::<Result<Vec<_>>>()?;
             let visual = ul
                 .visual
                 .iter()
                 .filter_map(|v| match v.geometry {
                     urdf_rs::Geometry::Mesh { .. } => None,
-                    _ => Some(geometry(path, base_dir, &ul.name, &v.origin, &v.geometry, "visual")),
+                    _ => Some(geometry(
+                        path,
+                        base_dir,
+                        &ul.name,
+                        &v.origin,
+                        &v.geometry,
+                        "visual",
+                    )),
                 })
                 .collect::<Result<Vec<_>>>()?;
-            links.push(Link { name: ul.name.clone(), parent_joint, collision, visual });
+            links.push(Link {
+                name: ul.name.clone(),
+                parent_joint,
+                collision,
+                visual,
+            });
         }
         if active.is_empty() {
-            return Err(Error::urdf(path, format!("the chain from {:?} to {tip:?} has no movable joint", u.links[roots[0]].name)));
+            return Err(Error::urdf(
+                path,
+                format!(
+                    "the chain from {:?} to {tip:?} has no movable joint",
+                    u.links[roots[0]].name
+                ),
+            ));
         }
         Ok(Robot {
             name: u.name.clone(),
@@ -277,27 +355,48 @@ fn geometry(
             }
             Primitive::Box { size: size.0 }
         }
-        urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder { radius: pos(*radius, "radius")?, length: pos(*length, "length")? },
+        urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder {
+            radius: pos(*radius, "radius")?,
+            length: pos(*length, "length")?,
+        },
         urdf_rs::Geometry::Capsule { radius, length } => {
             if !(length.is_finite() && *length >= 0.0) {
                 return Err(bad(format!("length = {length} must be >= 0")));
             }
-            Primitive::Capsule { radius: pos(*radius, "radius")?, length: *length }
+            Primitive::Capsule {
+                radius: pos(*radius, "radius")?,
+                length: *length,
+            }
         }
-        urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere { radius: pos(*radius, "radius")? },
+        urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere {
+            radius: pos(*radius, "radius")?,
+        },
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let file = resolve_mesh(base_dir, filename).ok_or_else(|| bad(format!("mesh {filename:?} not found (looked next to the URDF, its parent folders and ROS_PACKAGE_PATH)")))?;
             let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-            let points = crate::mesh::load_points(&file).map_err(|e| bad(format!("mesh {}: {e}", file.display())))?;
-            let points: Vec<[f64; 3]> = points.into_iter().map(|p| [p[0] * s[0], p[1] * s[1], p[2] * s[2]]).collect();
+            let points = crate::mesh::load_points(&file)
+                .map_err(|e| bad(format!("mesh {}: {e}", file.display())))?;
+            let points: Vec<[f64; 3]> = points
+                .into_iter()
+                .map(|p| [p[0] * s[0], p[1] * s[1], p[2] * s[2]])
+                .collect();
             let prim = Primitive::ConvexHull { points };
             if prim.to_shape().is_none() {
-                return Err(bad(format!("mesh {}: no convex hull (flat or empty)", file.display())));
+                return Err(bad(format!(
+                    "mesh {}: no convex hull (flat or empty)",
+                    file.display()
+                )));
             }
             prim
         }
     };
-    if origin.xyz.0.iter().chain(origin.rpy.0.iter()).any(|v| !v.is_finite()) {
+    if origin
+        .xyz
+        .0
+        .iter()
+        .chain(origin.rpy.0.iter())
+        .any(|v| !v.is_finite())
+    {
         return Err(bad("origin has a non-finite number".into()));
     }
     Ok((pose(origin.xyz.0, origin.rpy.0), prim))

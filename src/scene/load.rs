@@ -13,15 +13,24 @@ impl Scene {
     /// Reads and validates a scene file. Paths inside it are relative to its folder.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read scene", e))?;
-        let file: SceneFile = toml::from_str(&text).map_err(|e| Error::Syntax { path: path.to_path_buf(), message: e.to_string().trim_end().to_string() })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read scene", e))?;
+        let file: SceneFile = toml::from_str(&text).map_err(|e| Error::Syntax {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
         Scene::from_file(path, file)
     }
 
     /// Validates an already parsed scene file; `path` locates relative paths and names errors.
     pub fn from_file(path: &Path, file: SceneFile) -> Result<Scene> {
         if file.version != FORMAT_VERSION {
-            return Err(Error::field(path, "version", file.version, format!("this tapom reads scene format version {FORMAT_VERSION}")));
+            return Err(Error::field(
+                path,
+                "version",
+                file.version,
+                format!("this tapom reads scene format version {FORMAT_VERSION}"),
+            ));
         }
         if file.name.trim().is_empty() {
             return Err(Error::field(path, "name", &file.name, "must not be empty"));
@@ -30,25 +39,48 @@ impl Scene {
         let base = pose_of(path, "robot.base", &file.robot.base)?;
         let urdf = dir.join(&file.robot.urdf);
         if !urdf.exists() {
-            return Err(Error::field(path, "robot.urdf", &file.robot.urdf, format!("file {} does not exist", urdf.display())));
+            return Err(Error::field(
+                path,
+                "robot.urdf",
+                &file.robot.urdf,
+                format!("file {} does not exist", urdf.display()),
+            ));
         }
         let robot = Robot::from_urdf(&urdf, &file.robot.tip).map_err(|e| match e {
-            Error::Urdf { reason, .. } if reason.starts_with("unknown tip link") => Error::field(path, "robot.tip", &file.robot.tip, reason),
+            Error::Urdf { reason, .. } if reason.starts_with("unknown tip link") => {
+                Error::field(path, "robot.tip", &file.robot.tip, reason)
+            }
             other => other,
         })?;
-        let ik = IkSolver::new(&robot, &file.robot.ik).map_err(|r| Error::field(path, "robot.ik", &file.robot.ik, r))?;
+        let ik = IkSolver::new(&robot, &file.robot.ik)
+            .map_err(|r| Error::field(path, "robot.ik", &file.robot.ik, r))?;
         let link = |field: String, name: &str| -> Result<usize> {
-            robot.link_index(name).ok_or_else(|| Error::field(path, field, name, format!("no such link in {}", urdf.display())))
+            robot.link_index(name).ok_or_else(|| {
+                Error::field(
+                    path,
+                    field,
+                    name,
+                    format!("no such link in {}", urdf.display()),
+                )
+            })
         };
         let mut ignore_pairs = Vec::new();
         for (i, [a, b]) in file.robot.ignore_pairs.iter().enumerate() {
-            ignore_pairs.push((link(format!("robot.ignore_pairs[{i}]"), a)?, link(format!("robot.ignore_pairs[{i}]"), b)?));
+            ignore_pairs.push((
+                link(format!("robot.ignore_pairs[{i}]"), a)?,
+                link(format!("robot.ignore_pairs[{i}]"), b)?,
+            ));
         }
         let ignore_file = match &file.robot.ignore_file {
             Some(f) => {
                 let p = dir.join(f);
                 if !p.exists() {
-                    return Err(Error::field(path, "robot.ignore_file", f, format!("file {} does not exist", p.display())));
+                    return Err(Error::field(
+                        path,
+                        "robot.ignore_file",
+                        f,
+                        format!("file {} does not exist", p.display()),
+                    ));
                 }
                 Some(p)
             }
@@ -59,8 +91,12 @@ impl Scene {
         };
         if let Some(p) = ignore_file {
             for (a, b) in read_ignore_file(&p)? {
-                let ia = robot.link_index(&a).ok_or_else(|| Error::field(&p, "pairs", &a, "no such link in the URDF"))?;
-                let ib = robot.link_index(&b).ok_or_else(|| Error::field(&p, "pairs", &b, "no such link in the URDF"))?;
+                let ia = robot
+                    .link_index(&a)
+                    .ok_or_else(|| Error::field(&p, "pairs", &a, "no such link in the URDF"))?;
+                let ib = robot
+                    .link_index(&b)
+                    .ok_or_else(|| Error::field(&p, "pairs", &b, "no such link in the URDF"))?;
                 ignore_pairs.push((ia, ib));
             }
         }
@@ -74,16 +110,31 @@ impl Scene {
         let mut seen = std::collections::HashSet::new();
         for (oi, o) in file.obstacles.iter().enumerate() {
             if o.name.trim().is_empty() || o.name.contains('/') {
-                return Err(Error::field(path, format!("obstacles[{oi}].name"), &o.name, "must be non-empty and contain no '/'"));
+                return Err(Error::field(
+                    path,
+                    format!("obstacles[{oi}].name"),
+                    &o.name,
+                    "must be non-empty and contain no '/'",
+                ));
             }
             if !seen.insert(o.name.clone()) {
-                return Err(Error::field(path, format!("obstacles[{oi}].name"), &o.name, "two obstacles share this name"));
+                return Err(Error::field(
+                    path,
+                    format!("obstacles[{oi}].name"),
+                    &o.name,
+                    "two obstacles share this name",
+                ));
             }
             let mesh = match &o.mesh {
                 Some(m) => {
                     let p = dir.join(m);
                     if !p.exists() {
-                        return Err(Error::field(path, format!("obstacles[{oi}].mesh"), m, format!("file {} does not exist", p.display())));
+                        return Err(Error::field(
+                            path,
+                            format!("obstacles[{oi}].mesh"),
+                            m,
+                            format!("file {} does not exist", p.display()),
+                        ));
                     }
                     Some(p)
                 }
@@ -95,28 +146,72 @@ impl Scene {
                 let field = format!("obstacles[{oi}].parts[{pi}]");
                 let label = p.name.clone().unwrap_or_else(|| pi.to_string());
                 if label.trim().is_empty() || label.contains('/') {
-                    return Err(Error::field(path, format!("{field}.name"), &label, "must be non-empty and contain no '/'"));
+                    return Err(Error::field(
+                        path,
+                        format!("{field}.name"),
+                        &label,
+                        "must be non-empty and contain no '/'",
+                    ));
                 }
                 if !part_names.insert(label.clone()) {
-                    return Err(Error::field(path, format!("{field}.name"), &label, format!("two parts of obstacle {:?} share this name", o.name)));
+                    return Err(Error::field(
+                        path,
+                        format!("{field}.name"),
+                        &label,
+                        format!("two parts of obstacle {:?} share this name", o.name),
+                    ));
                 }
                 let primitive = part_primitive(path, &field, p)?;
-                let pose = pose_of(path, &field, &PoseSpec { xyz: p.xyz, rpy: p.rpy })?;
+                let pose = pose_of(
+                    path,
+                    &field,
+                    &PoseSpec {
+                        xyz: p.xyz,
+                        rpy: p.rpy,
+                    },
+                )?;
                 idx.push(parts.len());
-                parts.push(Part { name: format!("{}/{}", o.name, label), obstacle: oi, primitive, pose });
+                parts.push(Part {
+                    name: format!("{}/{}", o.name, label),
+                    obstacle: oi,
+                    primitive,
+                    pose,
+                });
             }
-            obstacles.push(Obstacle { name: o.name.clone(), mesh, parts: idx });
+            obstacles.push(Obstacle {
+                name: o.name.clone(),
+                mesh,
+                parts: idx,
+            });
         }
         let dof = robot.dof();
-        for (field, q) in [("query.start", &file.query.start), ("query.goal", &file.query.goal)] {
+        for (field, q) in [
+            ("query.start", &file.query.start),
+            ("query.goal", &file.query.goal),
+        ] {
             if q.len() != dof {
-                return Err(Error::field(path, field, q, format!("needs {dof} values, one per actuated joint ({})", robot.joint_names().join(", "))));
+                return Err(Error::field(
+                    path,
+                    field,
+                    q,
+                    format!(
+                        "needs {dof} values, one per actuated joint ({})",
+                        robot.joint_names().join(", ")
+                    ),
+                ));
             }
             if let Some(i) = q.iter().position(|v| !v.is_finite()) {
-                return Err(Error::field(path, format!("{field}[{i}]"), q[i], "must be a finite number"));
+                return Err(Error::field(
+                    path,
+                    format!("{field}[{i}]"),
+                    q[i],
+                    "must be a finite number",
+                ));
             }
         }
-        file.planner.validate().map_err(|(k, v, r)| Error::field(path, format!("planner.{k}"), v, r))?;
+        file.planner
+            .validate()
+            .map_err(|(k, v, r)| Error::field(path, format!("planner.{k}"), v, r))?;
         Ok(Scene {
             name: file.name.clone(),
             path: path.to_path_buf(),
@@ -150,7 +245,12 @@ impl Scene {
 
 fn finite3(path: &Path, field: &str, v: [f64; 3]) -> Result<()> {
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(Error::field(path, format!("{field}[{i}]"), v[i], "must be a finite number"));
+        return Err(Error::field(
+            path,
+            format!("{field}[{i}]"),
+            v[i],
+            "must be a finite number",
+        ));
     }
     Ok(())
 }
@@ -163,19 +263,36 @@ fn pose_of(path: &Path, field: &str, p: &PoseSpec) -> Result<Pose> {
 
 fn positive(path: &Path, field: String, v: Option<f64>, shape: &str) -> Result<f64> {
     match v {
-        None => Err(Error::field(path, field, "missing", format!("a {shape} needs this field"))),
-        Some(x) if !x.is_finite() || x <= 0.0 => Err(Error::field(path, field, x, "must be a finite number > 0")),
+        None => Err(Error::field(
+            path,
+            field,
+            "missing",
+            format!("a {shape} needs this field"),
+        )),
+        Some(x) if !x.is_finite() || x <= 0.0 => {
+            Err(Error::field(path, field, x, "must be a finite number > 0"))
+        }
         Some(x) => Ok(x),
     }
 }
 
 fn size3(path: &Path, field: &str, v: Option<[f64; 3]>, shape: &str) -> Result<[f64; 3]> {
     let Some(s) = v else {
-        return Err(Error::field(path, format!("{field}.size"), "missing", format!("a {shape} needs size = [x, y, z]")));
+        return Err(Error::field(
+            path,
+            format!("{field}.size"),
+            "missing",
+            format!("a {shape} needs size = [x, y, z]"),
+        ));
     };
     for (i, x) in s.iter().enumerate() {
         if !x.is_finite() || *x <= 0.0 {
-            return Err(Error::field(path, format!("{field}.size[{i}]"), *x, "must be a finite number > 0"));
+            return Err(Error::field(
+                path,
+                format!("{field}.size[{i}]"),
+                *x,
+                "must be a finite number > 0",
+            ));
         }
     }
     Ok(s)
@@ -184,7 +301,12 @@ fn size3(path: &Path, field: &str, v: Option<[f64; 3]>, shape: &str) -> Result<[
 fn unused(path: &Path, field: &str, shape: &str, present: &[(&str, bool)]) -> Result<()> {
     for (k, p) in present {
         if *p {
-            return Err(Error::field(path, format!("{field}.{k}"), "set", format!("not used by a {shape}; remove it")));
+            return Err(Error::field(
+                path,
+                format!("{field}.{k}"),
+                "set",
+                format!("not used by a {shape}; remove it"),
+            ));
         }
     }
     Ok(())
@@ -193,8 +315,18 @@ fn unused(path: &Path, field: &str, shape: &str, present: &[(&str, bool)]) -> Re
 fn part_primitive(path: &Path, field: &str, p: &PartSpec) -> Result<Primitive> {
     match p.shape.as_str() {
         "box" => {
-            unused(path, field, "box", &[("radius", p.radius.is_some()), ("length", p.length.is_some())])?;
-            Ok(Primitive::Box { size: size3(path, field, p.size, "box")? })
+            unused(
+                path,
+                field,
+                "box",
+                &[
+                    ("radius", p.radius.is_some()),
+                    ("length", p.length.is_some()),
+                ],
+            )?;
+            Ok(Primitive::Box {
+                size: size3(path, field, p.size, "box")?,
+            })
         }
         "cylinder" => {
             unused(path, field, "cylinder", &[("size", p.size.is_some())])?;
@@ -204,10 +336,22 @@ fn part_primitive(path: &Path, field: &str, p: &PartSpec) -> Result<Primitive> {
             })
         }
         "sphere" => {
-            unused(path, field, "sphere", &[("size", p.size.is_some()), ("length", p.length.is_some())])?;
-            Ok(Primitive::Sphere { radius: positive(path, format!("{field}.radius"), p.radius, "sphere")? })
+            unused(
+                path,
+                field,
+                "sphere",
+                &[("size", p.size.is_some()), ("length", p.length.is_some())],
+            )?;
+            Ok(Primitive::Sphere {
+                radius: positive(path, format!("{field}.radius"), p.radius, "sphere")?,
+            })
         }
-        other => Err(Error::field(path, format!("{field}.shape"), other, "must be \"box\", \"cylinder\" or \"sphere\"")),
+        other => Err(Error::field(
+            path,
+            format!("{field}.shape"),
+            other,
+            "must be \"box\", \"cylinder\" or \"sphere\"",
+        )),
     }
 }
 
@@ -215,9 +359,23 @@ fn object_of(path: &Path, o: &ObjectSpec) -> Result<Object> {
     let grasp = pose_of(path, "object.grasp", &o.grasp)?;
     match o.shape.as_str() {
         "box" => {
-            unused(path, "object", "box", &[("radius", o.radius.is_some()), ("length", o.length.is_some())])?;
+            unused(
+                path,
+                "object",
+                "box",
+                &[
+                    ("radius", o.radius.is_some()),
+                    ("length", o.length.is_some()),
+                ],
+            )?;
             let s = size3(path, "object", o.size, "box")?;
-            Ok(Object { primitive: Primitive::Box { size: s }, shape_offset: Pose::identity(), grasp, length: s[0], half_width: [s[1] * 0.5, s[2] * 0.5] })
+            Ok(Object {
+                primitive: Primitive::Box { size: s },
+                shape_offset: Pose::identity(),
+                grasp,
+                length: s[0],
+                half_width: [s[1] * 0.5, s[2] * 0.5],
+            })
         }
         "cylinder" => {
             unused(path, "object", "cylinder", &[("size", o.size.is_some())])?;
@@ -225,9 +383,23 @@ fn object_of(path: &Path, o: &ObjectSpec) -> Result<Object> {
             let l = positive(path, "object.length".into(), o.length, "cylinder")?;
             // the primitive's axis is z; the object's long axis is x
             let offset = pose([0.0; 3], [0.0, std::f64::consts::FRAC_PI_2, 0.0]);
-            Ok(Object { primitive: Primitive::Cylinder { radius: r, length: l }, shape_offset: offset, grasp, length: l, half_width: [r, r] })
+            Ok(Object {
+                primitive: Primitive::Cylinder {
+                    radius: r,
+                    length: l,
+                },
+                shape_offset: offset,
+                grasp,
+                length: l,
+                half_width: [r, r],
+            })
         }
-        other => Err(Error::field(path, "object.shape", other, "must be \"box\" or \"cylinder\"")),
+        other => Err(Error::field(
+            path,
+            "object.shape",
+            other,
+            "must be \"box\" or \"cylinder\"",
+        )),
     }
 }
 
@@ -238,7 +410,11 @@ struct IgnoreFile {
 }
 
 fn read_ignore_file(p: &PathBuf) -> Result<Vec<(String, String)>> {
-    let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read ignore file", e))?;
-    let f: IgnoreFile = toml::from_str(&text).map_err(|e| Error::Syntax { path: p.clone(), message: e.to_string().trim_end().to_string() })?;
+    let text =
+        std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read ignore file", e))?;
+    let f: IgnoreFile = toml::from_str(&text).map_err(|e| Error::Syntax {
+        path: p.clone(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
     Ok(f.pairs.into_iter().map(|[a, b]| (a, b)).collect())
 }

@@ -81,10 +81,17 @@ impl Scene {
         let spec = ModelSpec {
             robot: &self.robot,
             base: self.base,
-            object: Some((&self.object.primitive, self.object.grasp * self.object.shape_offset)),
+            object: Some((
+                &self.object.primitive,
+                self.object.grasp * self.object.shape_offset,
+            )),
             ignore_pairs: &self.ignore_pairs,
             object_ignore: &self.object_ignore,
-            obstacles: self.parts.iter().map(|p| (p.name.clone(), p.pose, p.primitive.clone())).collect(),
+            obstacles: self
+                .parts
+                .iter()
+                .map(|p| (p.name.clone(), p.pose, p.primitive.clone()))
+                .collect(),
         };
         Checker::new(self.robot.clone(), CollisionModel::new(spec))
     }

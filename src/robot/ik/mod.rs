@@ -49,12 +49,20 @@ impl Family {
 
 /// Every preset, by name.
 pub fn presets() -> Vec<(&'static str, Family)> {
-    let mut v: Vec<(&'static str, Family)> = ur::UrParams::presets().iter().map(|(n, p)| (*n, Family::Ur(*p))).collect();
-    v.extend(opw::OpwParams::presets().iter().map(|(n, p)| (*n, Family::Opw(*p))));
+    let mut v: Vec<(&'static str, Family)> = ur::UrParams::presets()
+        .iter()
+        .map(|(n, p)| (*n, Family::Ur(*p)))
+        .collect();
+    v.extend(
+        opw::OpwParams::presets()
+            .iter()
+            .map(|(n, p)| (*n, Family::Opw(*p))),
+    );
     v
 }
 
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one solver per scene: size does not matter
 pub enum SolverKind {
     Numeric,
     Analytic {
@@ -79,7 +87,11 @@ impl IkSolver {
     /// `spec`: "auto", "numeric" or a preset name. Errors are plain reasons; the caller adds
     /// the file and field.
     pub fn new(robot: &Robot, spec: &str) -> Result<IkSolver, String> {
-        let numeric = IkSolver { kind: SolverKind::Numeric, numeric: numeric::NumericParams::default(), restarts: 12 };
+        let numeric = IkSolver {
+            kind: SolverKind::Numeric,
+            numeric: numeric::NumericParams::default(),
+            restarts: 12,
+        };
         match spec {
             "numeric" => Ok(numeric),
             "auto" => {
@@ -94,7 +106,10 @@ impl IkSolver {
                 let all = presets();
                 let Some((n, fam)) = all.iter().find(|(n, _)| *n == name) else {
                     let names: Vec<&str> = all.iter().map(|(n, _)| *n).collect();
-                    return Err(format!("unknown IK solver; use \"auto\", \"numeric\" or one of: {}", names.join(", ")));
+                    return Err(format!(
+                        "unknown IK solver; use \"auto\", \"numeric\" or one of: {}",
+                        names.join(", ")
+                    ));
                 };
                 fit(robot, n, *fam)
                     .map(|kind| IkSolver { kind, ..numeric })
@@ -117,11 +132,19 @@ impl IkSolver {
     /// found within joint limits: all branches for closed-form solvers (each shifted by 2*pi
     /// towards `hint` where the limits allow), or the distinct results of seeded restarts for
     /// the numerical solver (the first restart starts at `hint`).
-    pub fn solve<R: Rng>(&self, robot: &Robot, target: &Pose, hint: Option<&[f64]>, rng: &mut R) -> Vec<Vec<f64>> {
+    pub fn solve<R: Rng>(
+        &self,
+        robot: &Robot,
+        target: &Pose,
+        hint: Option<&[f64]>,
+        rng: &mut R,
+    ) -> Vec<Vec<f64>> {
         let limits = robot.limits();
         let mut out: Vec<Vec<f64>> = Vec::new();
         match &self.kind {
-            SolverKind::Analytic { family, base, tool, .. } => {
+            SolverKind::Analytic {
+                family, base, tool, ..
+            } => {
                 let t = base.inverse() * target * tool.inverse();
                 for sol in family.ik(&t) {
                     if let Some(q) = fit_limits(&sol, &limits, hint) {
@@ -133,7 +156,10 @@ impl IkSolver {
                 for k in 0..self.restarts.max(1) {
                     let seed: Vec<f64> = match (k, hint) {
                         (0, Some(h)) => h.to_vec(),
-                        _ => limits.iter().map(|&(lo, hi)| rng.random_range(lo..=hi)).collect(),
+                        _ => limits
+                            .iter()
+                            .map(|&(lo, hi)| rng.random_range(lo..=hi))
+                            .collect(),
                     };
                     if let Some(q) = numeric::solve_from(robot, target, &seed, &self.numeric) {
                         push_distinct(&mut out, q);
@@ -163,7 +189,10 @@ fn fit_limits(sol: &[f64; 6], limits: &[(f64, f64)], hint: Option<&[f64]>) -> Op
         let mut best: Option<f64> = None;
         for k in -3..=3 {
             let v = sol[i] + k as f64 * tau;
-            if v >= lo - 1e-9 && v <= hi + 1e-9 && best.is_none_or(|b| (v - want).abs() < (b - want).abs()) {
+            if v >= lo - 1e-9
+                && v <= hi + 1e-9
+                && best.is_none_or(|b| (v - want).abs() < (b - want).abs())
+            {
                 best = Some(v.clamp(lo, hi));
             }
         }
@@ -178,7 +207,10 @@ fn fit(robot: &Robot, preset: &'static str, family: Family) -> Option<SolverKind
         return None;
     }
     let chain: Vec<usize> = robot.chain_to(robot.tip);
-    if chain.iter().any(|&j| robot.joints[j].kind == JointKind::Prismatic) {
+    if chain
+        .iter()
+        .any(|&j| robot.joints[j].kind == JointKind::Prismatic)
+    {
         return None;
     }
     let zero = [0.0; 6];
@@ -210,20 +242,36 @@ fn fit(robot: &Robot, preset: &'static str, family: Family) -> Option<SolverKind
     }
     let x = x.normalize();
     let align = UnitQuaternion::from_basis_unchecked(&[x, a1.cross(&x), a1]);
-    let mut rng = rand_pcg::Pcg64::new(0xcafe_f00d_d15e_a5e5, 0xa02b_dbf7_bb3c_0a7);
+    let mut rng = rand_pcg::Pcg64::new(0xcafe_f00d_d15e_a5e5, 0x0a02_bdbf_7bb3_c0a7);
     let limits = robot.limits();
-    let tests: Vec<Vec<f64>> = (0..24).map(|_| limits.iter().map(|&(lo, hi)| rng.random_range(lo.max(-3.1)..=hi.min(3.1))).collect()).collect();
+    let tests: Vec<Vec<f64>> = (0..24)
+        .map(|_| {
+            limits
+                .iter()
+                .map(|&(lo, hi)| rng.random_range(lo.max(-3.1)..=hi.min(3.1)))
+                .collect()
+        })
+        .collect();
     for k in 0..8 {
-        let spin = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(Vector3::z()), k as f64 * std::f64::consts::FRAC_PI_4);
+        let spin = UnitQuaternion::from_axis_angle(
+            &Unit::new_unchecked(Vector3::z()),
+            k as f64 * std::f64::consts::FRAC_PI_4,
+        );
         let base = Isometry3::from_parts(Translation3::from(origin), align * spin);
         let tool = (base * family.fk(&zero)).inverse() * frames[robot.tip];
         let ok = tests.iter().all(|q| {
             let qa = [q[0], q[1], q[2], q[3], q[4], q[5]];
-            let (dp, dr) = crate::math::pose_error(&(base * family.fk(&qa) * tool), &robot.fk_tip(q));
+            let (dp, dr) =
+                crate::math::pose_error(&(base * family.fk(&qa) * tool), &robot.fk_tip(q));
             dp < 1e-9 && dr < 1e-9
         });
         if ok {
-            return Some(SolverKind::Analytic { preset, family, base, tool });
+            return Some(SolverKind::Analytic {
+                preset,
+                family,
+                base,
+                tool,
+            });
         }
     }
     None

@@ -18,7 +18,11 @@ pub struct NumericParams {
 
 impl Default for NumericParams {
     fn default() -> Self {
-        NumericParams { max_iters: 150, tolerance: 1e-10, max_step: 0.4 }
+        NumericParams {
+            max_iters: 150,
+            tolerance: 1e-10,
+            max_step: 0.4,
+        }
     }
 }
 
@@ -35,7 +39,9 @@ fn jacobian(robot: &Robot, frames: &[Pose]) -> DMatrix<f64> {
     let tip = frames[robot.tip].translation.vector;
     let chain = robot.chain_to(robot.tip);
     for j in chain {
-        let Some(i) = robot.joint_dof[j] else { continue };
+        let Some(i) = robot.joint_dof[j] else {
+            continue;
+        };
         let joint = &robot.joints[j];
         let frame = frames[joint.parent] * joint.origin;
         let axis: Vector3<f64> = frame.rotation * joint.axis.into_inner();
@@ -65,7 +71,12 @@ fn clamp_to_limits(robot: &Robot, q: &mut [f64]) {
 }
 
 /// One damped-least-squares descent from `seed` towards the tip pose `target` (root frame).
-pub fn solve_from(robot: &Robot, target: &Pose, seed: &[f64], p: &NumericParams) -> Option<Vec<f64>> {
+pub fn solve_from(
+    robot: &Robot,
+    target: &Pose,
+    seed: &[f64],
+    p: &NumericParams,
+) -> Option<Vec<f64>> {
     let n = robot.dof();
     let mut q = seed.to_vec();
     clamp_to_limits(robot, &mut q);

@@ -174,7 +174,11 @@ fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Isometry3<f64> {
 /// Wraps an angle to `(-pi, pi]`.
 fn wrap(x: f64) -> f64 {
     let y = x.rem_euclid(TAU);
-    if y > PI { y - TAU } else { y }
+    if y > PI {
+        y - TAU
+    } else {
+        y
+    }
 }
 
 /// Forward kinematics: DH base frame -> DH frame 6 (flange, = URDF `tool0`).
@@ -210,8 +214,8 @@ pub fn ik(p: &UrParams, target: &Isometry3<f64>) -> Vec<[f64; 6]> {
     // Step 1: q1 from the origin of frame 5, whose offset along z1 is d4.
     let p05 = pos - z6 * p.d6;
     let n2 = p05.x * p05.x + p05.y * p05.y - p.d4 * p.d4;
-    // Written so that NaN fails the test as well.
-    if !(n2 > -REACH_TOL) {
+    // A NaN target (or parameter) ends here too.
+    if n2.is_nan() || n2 <= -REACH_TOL {
         return out;
     }
     let n = n2.max(0.0).sqrt();
@@ -248,7 +252,7 @@ pub fn ik(p: &UrParams, target: &Isometry3<f64>) -> Vec<[f64; 6]> {
             let x = t14.translation.vector.x;
             let y = t14.translation.vector.y;
             let c3 = (x * x + y * y - p.a2 * p.a2 - p.a3 * p.a3) / (2.0 * p.a2 * p.a3);
-            if !(c3.abs() <= 1.0 + REACH_TOL) {
+            if c3.is_nan() || c3.abs() > 1.0 + REACH_TOL {
                 continue;
             }
             let c3 = c3.clamp(-1.0, 1.0);
@@ -284,10 +288,7 @@ mod tests {
     }
 
     fn rot(axis: [f64; 3], angle: f64) -> UnitQuaternion<f64> {
-        UnitQuaternion::from_axis_angle(
-            &nalgebra::Unit::new_normalize(Vector3::from(axis)),
-            angle,
-        )
+        UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(Vector3::from(axis)), angle)
     }
 
     /// Generic serial chain FK with the URDF convention
@@ -393,7 +394,9 @@ mod tests {
             let q = random_q(&mut rng);
             let t = fk(p, &q);
             let p05 = t.translation.vector - t.rotation * Vector3::z() * p.d6;
-            let shoulder = (p05.x * p05.x + p05.y * p05.y - p.d4 * p.d4).max(0.0).sqrt();
+            let shoulder = (p05.x * p05.x + p05.y * p05.y - p.d4 * p.d4)
+                .max(0.0)
+                .sqrt();
             if q[4].sin().abs() < 1e-3 || q[2].sin().abs() < 1e-3 || shoulder < 1e-3 {
                 skipped += 1;
                 continue;
@@ -410,6 +413,7 @@ mod tests {
                 "q={q:?} not among {sols:?}"
             );
         }
+        eprintln!("round trip: {samples} samples, {skipped} skipped as near-singular");
         skipped
     }
 
@@ -423,8 +427,8 @@ mod tests {
     fn round_trip_all_presets() {
         assert_eq!(UrParams::presets().len(), 7);
         for (i, (name, p)) in UrParams::presets().iter().enumerate() {
-            let skipped = round_trip(p, 100 + i as u64, 2000);
-            assert!(skipped < 20, "{name}: skipped {skipped} of 2000");
+            let skipped = round_trip(p, 100 + i as u64, 5000);
+            assert!(skipped < 50, "{name}: skipped {skipped} of 5000");
         }
     }
 
@@ -446,6 +450,7 @@ mod tests {
         let eight = (0..1000)
             .filter(|_| ik(&UrParams::UR5E, &fk(&UrParams::UR5E, &random_q(&mut rng))).len() == 8)
             .count();
+        eprintln!("{eight} of 1000 random UR5e poses have 8 branches");
         assert!(eight > 500, "only {eight} of 1000 had 8 branches");
     }
 

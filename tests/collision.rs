@@ -1,0 +1,224 @@
+//! Collision checking with known answers: touching, overlapping and 1 mm apart, self-collision,
+//! and the certified edge check against a dense one.
+
+mod common;
+
+use rand::{Rng, SeedableRng};
+use tapom::collision::{MotionCheck, StateStatus, Who};
+use tapom::trajectory::dense_check;
+use tapom::Scene;
+
+fn slider(obstacle_x: f64) -> (tempfile::TempDir, Scene) {
+    let dir = common::temp_files(&[
+        ("slider.urdf", common::SLIDER_URDF),
+        ("s.toml", &common::slider_scene(obstacle_x, 0.0, 0.0)),
+    ]);
+    let scene = Scene::load(dir.path().join("s.toml")).expect("slider scene loads");
+    (dir, scene)
+}
+
+#[test]
+fn touching_overlapping_and_separated() {
+    // cart faces at q +- 0.25, block faces at 0.75 and 1.25
+    let (_d, scene) = slider(1.0);
+    let c = scene.checker();
+    let hit = |q: f64| c.check_state(&[q]);
+    assert_eq!(
+        hit(0.5),
+        StateStatus::Collision {
+            a: Who::Link("cart".into()),
+            b: Who::Obstacle("wall/block".into())
+        },
+        "touching counts as contact"
+    );
+    assert!(!hit(0.501).is_valid(), "1 mm overlap");
+    assert!(hit(0.499).is_valid(), "1 mm gap");
+    assert!(hit(-1.0).is_valid());
+    assert!(!hit(1.0).is_valid(), "fully inside");
+    assert!(
+        (c.clearance(&[0.499]) - 0.001).abs() < 1e-5,
+        "clearance {}",
+        c.clearance(&[0.499])
+    );
+    // out of limits is reported as such
+    assert!(matches!(hit(2.5), StateStatus::OutOfLimits { .. }));
+    assert!(matches!(hit(f64::NAN), StateStatus::NotFinite { .. }));
+}
+
+#[test]
+fn edges_through_an_obstacle_are_rejected_by_both_modes() {
+    let (_d, scene) = slider(1.0);
+    let c = scene.checker();
+    // from -1 to 1.9 the cart passes through the block; 0 -> 0.49 stays 1 cm short
+    for mode in [
+        MotionCheck::Discrete { resolution: 1e-3 },
+        MotionCheck::CERTIFIED,
+    ] {
+        assert!(!c.motion_valid(&[-1.0], &[1.9], mode), "{mode:?}");
+        assert!(c.motion_valid(&[0.0], &[0.49], mode), "{mode:?}");
+        assert!(
+            !c.motion_valid(&[0.0], &[0.5], mode),
+            "{mode:?}: ends touching"
+        );
+    }
+    // the block is thinner than a coarse step: a coarse discrete check misses it, certified does not
+    let (_d, thin) = {
+        let dir = common::temp_files(&[
+            ("slider.urdf", common::SLIDER_URDF),
+            (
+                "s.toml",
+                &common::slider_scene(1.0, 0.0, 0.0).replace(
+                    "size = [0.5, 0.5, 0.5]\nxyz",
+                    "size = [0.01, 0.5, 0.5]\nxyz",
+                ),
+            ),
+        ]);
+        let s = Scene::load(dir.path().join("s.toml")).unwrap();
+        (dir, s)
+    };
+    let c = thin.checker();
+    // cart (half 0.25) over a 1 cm plate at x = 1: collides for q in [0.745, 1.255]
+    // states at 0.7 and 1.4 both miss it
+    assert!(
+        c.motion_valid(&[0.0], &[1.4], MotionCheck::Discrete { resolution: 0.7 }),
+        "coarse steps jump over"
+    );
+    assert!(!c.motion_valid(&[0.0], &[1.4], MotionCheck::Discrete { resolution: 0.01 }));
+    assert!(!c.motion_valid(&[0.0], &[1.4], MotionCheck::CERTIFIED));
+}
+
+#[test]
+fn self_collision_of_a_folding_arm() {
+    let scene_toml = r#"name = "fold"
+[robot]
+urdf = "folder.urdf"
+tip = "l2"
+[object]
+shape = "cylinder"
+radius = 0.01
+length = 0.05
+grasp = { xyz = [0.45, 0, 0] }
+[query]
+start = [0, 0]
+goal = [0, 0]
+"#;
+    let dir = common::temp_files(&[("folder.urdf", common::FOLDER_URDF), ("f.toml", scene_toml)]);
+    let scene = Scene::load(dir.path().join("f.toml")).unwrap();
+    let c = scene.checker();
+    // l0 and l2 are not adjacent: only that pair (and the object vs l0, l1) is checked
+    assert!(c.check_state(&[0.0, 0.0]).is_valid());
+    // fold l1 back (pi - 0.3) and l2 forward again onto l0
+    let st = c.check_state(&[2.9, 2.9]);
+    assert!(
+        matches!(&st, StateStatus::Collision { a: Who::Link(a), b: Who::Link(b) } if a == "l0" && b == "l2"),
+        "{st:?}"
+    );
+    // adjacent links overlapping at their joint are never reported
+    assert!(c.check_state(&[0.0, 1.5]).is_valid());
+}
+
+#[test]
+fn ur5e_self_collision_and_ignore_list() {
+    let scene = Scene::load(common::scene_path("window.toml")).unwrap();
+    let c = scene.checker();
+    let names = |i: usize| c.model.bodies[i].name.clone();
+    let pairs: Vec<(String, String)> = c
+        .model
+        .self_pairs
+        .iter()
+        .map(|&(a, b)| (names(a), names(b)))
+        .collect();
+    let has = |a: &str, b: &str| {
+        pairs
+            .iter()
+            .any(|(x, y)| (x == a && y == b) || (x == b && y == a))
+    };
+    assert!(
+        has("upper_arm_link", "wrist_3_link"),
+        "wrist_3 vs upper arm stays checked"
+    );
+    assert!(!has("forearm_link", "upper_arm_link"), "adjacent");
+    assert!(
+        !has("shoulder_link", "wrist_2_link"),
+        "from ur5e.ignore.toml"
+    );
+    assert!(!has("wrist_3_link", "object"), "the object's own tip group");
+    assert!(has("forearm_link", "object"));
+    // the elbow folded so the wrist comes back onto the upper arm
+    let st = c.check_state(&[
+        -1.9357,
+        -2.7476,
+        1.9743,
+        2.3442,
+        std::f64::consts::FRAC_PI_2,
+        -1.9357,
+    ]);
+    assert!(
+        matches!(
+            st,
+            StateStatus::Collision {
+                a: Who::Link(_),
+                b: Who::Link(_)
+            }
+        ),
+        "{st:?}"
+    );
+}
+
+/// Certified edges must never contain a colliding state at 1e-4 rad; count how often the two
+/// modes disagree the other way (certified is conservative).
+#[test]
+fn certified_edges_have_no_colliding_state_at_1e4() {
+    let scene = Scene::load(common::scene_path("window.toml")).unwrap();
+    let c = scene.checker();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+    let (mut accepted, mut rejected, mut tried) = (0, 0, 0);
+    while accepted < 25 && tried < 2000 {
+        tried += 1;
+        let a: Vec<f64> = scene
+            .start
+            .iter()
+            .map(|v| v + rng.random_range(-0.6..0.6))
+            .collect();
+        if !c.is_valid(&a) {
+            continue;
+        }
+        let b: Vec<f64> = a
+            .iter()
+            .map(|v| v + rng.random_range(-0.25..0.25))
+            .collect();
+        if !c.is_valid(&b) {
+            continue;
+        }
+        if c.motion_valid(&a, &b, MotionCheck::CERTIFIED) {
+            accepted += 1;
+            let report = dense_check(&c, &[a.clone(), b.clone()], 1e-4);
+            assert!(
+                report.valid,
+                "certified edge {a:?} -> {b:?} has an invalid state: {:?}",
+                report.first_invalid
+            );
+        } else {
+            rejected += 1;
+        }
+    }
+    assert!(
+        accepted >= 25,
+        "only {accepted} certified edges in {tried} tries ({rejected} rejected)"
+    );
+}
+
+#[test]
+fn counters_count() {
+    let (_d, scene) = slider(1.0);
+    let c = scene.checker();
+    c.reset_counters();
+    for i in 0..10 {
+        c.is_valid(&[i as f64 * 0.01]);
+    }
+    assert_eq!(c.counters().states, 10);
+    c.motion_valid(&[0.0], &[0.1], MotionCheck::Discrete { resolution: 0.01 });
+    let s = c.counters();
+    assert_eq!(s.motions, 1);
+    assert_eq!(s.states, 20, "10 + 10 states on the edge (end included)");
+}
