@@ -3,6 +3,7 @@
 //! neither needs hooks inside the algorithms. Stages emit plain data only (no GUI or
 //! recording types).
 
+use crate::topology::{LoopStatus, NodeId};
 use serde::Serialize;
 
 /// Something a stage did that a user may want to see.
@@ -15,6 +16,56 @@ pub enum Event {
     StageFinished { stage: String, seconds: f64 },
     /// Free-form progress text.
     Message { text: String },
+
+    // --- high level (topology) ---
+    /// The sub-obstacles O_seg, as `obstacle/part` names (graph node order).
+    Segments { names: Vec<String> },
+    /// An edge of the contact graph with its contact point.
+    Contact {
+        a: String,
+        b: String,
+        point: [f64; 3],
+    },
+    /// A candidate loop and what became of it.
+    Loop {
+        index: usize,
+        segments: Vec<String>,
+        points: Vec<[f64; 3]>,
+        status: LoopStatus,
+        reason: String,
+        channel: Option<usize>,
+    },
+    /// An accepted channel.
+    Channel {
+        id: usize,
+        center: [f64; 3],
+        normal: [f64; 3],
+        polygon: Vec<[f64; 3]>,
+        area: f64,
+        inscribed_radius: f64,
+        thickness: f64,
+    },
+    /// A channel's node weight.
+    ChannelWeight {
+        id: usize,
+        w_reach: f64,
+        w_pass: f64,
+        weight: f64,
+    },
+    /// A kept edge of the channel graph.
+    GraphEdge {
+        from: NodeId,
+        to: NodeId,
+        xi: f64,
+        distance: f64,
+        weight: f64,
+    },
+    /// A high-level path with its score, `rank` 0 being P*.
+    Path {
+        rank: usize,
+        nodes: Vec<NodeId>,
+        score: f64,
+    },
 }
 
 /// Receives events. Implementations may block (a stepping viewer does), which pauses the

@@ -14,6 +14,7 @@ pub mod mesh;
 pub mod params;
 pub mod robot;
 pub mod scene;
+pub mod topology;
 pub mod trajectory;
 
 pub use error::{Error, Result};

@@ -33,6 +33,12 @@ pub struct PlannerParams {
     pub reach_samples: usize,
     /// Sampled point pairs per channel-graph edge for xi.
     pub edge_samples: usize,
+    /// Largest tilt (rad) of a sampled channel pose's long axis from its nominal direction.
+    pub pose_tilt: f64,
+    /// Depth-first steps per start node when enumerating loops (bounds large scenes).
+    pub loop_steps: usize,
+    /// Most high-level paths enumerated by the BFS.
+    pub max_paths: usize,
     // --- low level (paper Sec. IV) ---
     /// Keyframes per channel.
     pub n_key: usize,
@@ -68,6 +74,9 @@ impl Default for PlannerParams {
             min_open_fraction: 0.5,
             reach_samples: 32,
             edge_samples: 16,
+            pose_tilt: 0.15,
+            loop_steps: 200_000,
+            max_paths: 100_000,
             n_key: 20,
             n_select: 6,
             local_pad: 0.3,
@@ -97,6 +106,7 @@ impl PlannerParams {
             ("beta", self.beta),
             ("gamma", self.gamma),
             ("epsilon", self.epsilon),
+            ("pose_tilt", self.pose_tilt),
         ];
         for (k, v) in nonneg {
             if !v.is_finite() || v < 0.0 {
@@ -123,6 +133,10 @@ impl PlannerParams {
             ("max_loop_len", self.max_loop_len),
             ("n_key", self.n_key),
             ("n_select", self.n_select),
+            ("reach_samples", self.reach_samples),
+            ("edge_samples", self.edge_samples),
+            ("loop_steps", self.loop_steps),
+            ("max_paths", self.max_paths),
         ] {
             if v == 0 {
                 return Err((k, 0.0, "must be at least 1"));

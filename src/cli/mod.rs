@@ -4,6 +4,8 @@
 mod check;
 mod ik;
 mod info;
+mod params;
+mod topology;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -41,6 +43,18 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// High-level analysis: contact graph, loops, channels, channel graph, ranked paths.
+    Topology {
+        scene: PathBuf,
+        /// One JSON object instead of the readable summary.
+        #[arg(long)]
+        json: bool,
+        /// Seed of every random choice (pose and edge sampling).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[command(flatten)]
+        params: params::ParamOverrides,
+    },
     /// Inverse kinematics for a tip (or object) pose: every solution with its validity.
     Ik {
         scene: PathBuf,
@@ -71,6 +85,12 @@ pub fn run() -> i32 {
             any_endpoints,
             json,
         } => check::run(&scene, &trajectory, resolution, any_endpoints, json),
+        Command::Topology {
+            scene,
+            json,
+            seed,
+            params,
+        } => topology::run(&scene, seed, &params, json),
         Command::Ik {
             scene,
             xyz,

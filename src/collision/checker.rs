@@ -5,7 +5,7 @@ use super::model::CollisionModel;
 use crate::math::{to_parry, Pose};
 use crate::robot::Robot;
 use parry3d::bounding_volume::BoundingVolume;
-use parry3d::query;
+use parry3d::query::{self, PointQuery};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Who takes part in a collision, for messages.
@@ -112,6 +112,8 @@ pub struct Checker {
     pub robot: Robot,
     pub model: CollisionModel,
     pub counters: Counters,
+    /// Object frame in the tip frame (to place the object alone at a task-space pose).
+    pub object_grasp: Pose,
 }
 
 /// World poses of each body shape for one configuration.
@@ -121,11 +123,12 @@ struct Posed {
 }
 
 impl Checker {
-    pub fn new(robot: Robot, model: CollisionModel) -> Checker {
+    pub fn new(robot: Robot, model: CollisionModel, object_grasp: Pose) -> Checker {
         Checker {
             robot,
             model,
             counters: Counters::default(),
+            object_grasp,
         }
     }
 
@@ -441,5 +444,60 @@ impl Checker {
             }
         }
         Some(s.max(f64::MIN_POSITIVE))
+    }
+
+    // --- task-space queries for the topology stage (same obstacles, same counters) ---
+
+    fn shape_hits_obstacles(
+        &self,
+        pose: &parry3d::math::Pose,
+        shape: &dyn parry3d::shape::Shape,
+    ) -> bool {
+        let aabb = shape.compute_aabb(pose);
+        let hit = self.model.bvh.intersect_aabb(&aabb).any(|leaf| {
+            let o = &self.model.obstacles[leaf as usize];
+            query::intersection_test(pose, shape, &o.pose, o.shape.as_ref())
+                .map(|r| r.intersecting)
+                .unwrap_or(true)
+        });
+        hit
+    }
+
+    /// Is the grasped object alone free of obstacles with its frame at `object_world`? (The
+    /// paper's f(p) for a channel pose.)
+    pub fn object_free(&self, object_world: &Pose) -> bool {
+        self.counters.states.fetch_add(1, Ordering::Relaxed);
+        let Some(obj) = self.model.bodies.iter().find(|b| b.is_object) else {
+            return true;
+        };
+        // the object's shapes are stored in the tip frame: undo the grasp
+        let tip = to_parry(&(object_world * self.object_grasp.inverse()));
+        !obj.shapes
+            .iter()
+            .any(|s| self.shape_hits_obstacles(&(tip * s.local), s.shape.as_ref()))
+    }
+
+    /// Is the straight segment a -> b, swept by a sphere of `radius`, free of obstacles?
+    pub fn segment_free(
+        &self,
+        a: &nalgebra::Vector3<f64>,
+        b: &nalgebra::Vector3<f64>,
+        radius: f64,
+    ) -> bool {
+        self.counters.states.fetch_add(1, Ordering::Relaxed);
+        let f = |v: &nalgebra::Vector3<f64>| glam::Vec3::new(v.x as f32, v.y as f32, v.z as f32);
+        let capsule = parry3d::shape::Capsule::new(f(a), f(b), radius as f32);
+        !self.shape_hits_obstacles(&parry3d::math::Pose::IDENTITY, &capsule)
+    }
+
+    /// Is the world point outside every obstacle?
+    pub fn point_free(&self, p: &nalgebra::Vector3<f64>) -> bool {
+        let v = glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32);
+        let aabb = parry3d::bounding_volume::Aabb::new(v, v);
+        let inside = self.model.bvh.intersect_aabb(&aabb).any(|leaf| {
+            let o = &self.model.obstacles[leaf as usize];
+            o.shape.contains_point(&o.pose, v)
+        });
+        !inside
     }
 }

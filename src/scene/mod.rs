@@ -93,7 +93,11 @@ impl Scene {
                 .map(|p| (p.name.clone(), p.pose, p.primitive.clone()))
                 .collect(),
         };
-        Checker::new(self.robot.clone(), CollisionModel::new(spec))
+        Checker::new(
+            self.robot.clone(),
+            CollisionModel::new(spec),
+            self.object.grasp,
+        )
     }
 
     /// World pose of the tip link at `q`.

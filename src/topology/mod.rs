@@ -1,0 +1,286 @@
+//! High-level planning (paper Sec. III, Algorithm 1): the contact graph of the segmented
+//! obstacles, its loops, the channels they bound, node and edge weights, the channel graph
+//! and the scored BFS paths. Every stage reports through the observer.
+
+pub mod channel;
+pub mod contact;
+pub mod extract;
+pub mod graph;
+pub mod loops;
+pub mod sampling;
+pub mod weights;
+
+pub use channel::Channel;
+pub use contact::ContactGraph;
+pub use extract::{LoopRecord, LoopStatus};
+pub use graph::{ChannelGraph, GraphEdge, GraphNode, NodeId, ScoredPath};
+
+use crate::collision::Checker;
+use crate::events::{stage, Event, Observer};
+use crate::params::PlannerParams;
+use crate::scene::Scene;
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use serde_json::{json, Value};
+
+/// Everything the high level found.
+#[derive(Clone, Debug)]
+pub struct Topology {
+    pub segment_names: Vec<String>,
+    pub contacts: ContactGraph,
+    pub loops: Vec<LoopRecord>,
+    /// The loop enumeration hit `loop_steps` somewhere (some long loops may be missing).
+    pub loops_truncated: bool,
+    pub channels: Vec<Channel>,
+    pub w_reach: Vec<f64>,
+    pub w_pass: Vec<f64>,
+    /// w_v = alpha w_reach + beta w_pass.
+    pub weights: Vec<f64>,
+    pub graph: ChannelGraph,
+    /// Ranked best first; `paths[0]` is P*.
+    pub paths: Vec<ScoredPath>,
+    /// Seconds per stage.
+    pub timings: Vec<(String, f64)>,
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// The object's centre at configuration q (the start and goal node positions).
+pub fn object_center(scene: &Scene, q: &[f64]) -> Vector3<f64> {
+    scene.object_pose(q).translation.vector
+}
+
+/// Pose-sampling settings for a scene.
+pub fn pose_sampling(scene: &Scene, p: &PlannerParams) -> sampling::PoseSampling {
+    sampling::PoseSampling {
+        tilt: p.pose_tilt,
+        object_length: scene.object.length,
+        attempts_per_pose: 20,
+    }
+}
+
+/// Runs Algorithm 1 on `scene` with parameters `p`.
+pub fn analyze(
+    scene: &Scene,
+    checker: &Checker,
+    p: &PlannerParams,
+    seed: u64,
+    obs: &mut dyn Observer,
+) -> Topology {
+    let mut timings = Vec::new();
+    let mut timed = |name: &str, t: std::time::Instant| {
+        timings.push((name.to_string(), t.elapsed().as_secs_f64()))
+    };
+    let names: Vec<String> = scene.parts.iter().map(|p| p.name.clone()).collect();
+    obs.event(&Event::Segments {
+        names: names.clone(),
+    });
+
+    let t = std::time::Instant::now();
+    let contacts = stage(obs, "contact_graph", |obs| {
+        let g = ContactGraph::build(
+            &checker.model.obstacles,
+            &checker.model.bvh,
+            p.contact_tolerance,
+        );
+        for c in &g.contacts {
+            obs.event(&Event::Contact {
+                a: names[c.a].clone(),
+                b: names[c.b].clone(),
+                point: arr(&c.point),
+            });
+        }
+        g
+    });
+    timed("contact_graph", t);
+
+    let start_c = object_center(scene, &scene.start);
+    let goal_c = object_center(scene, &scene.goal);
+    let t = std::time::Instant::now();
+    let (loops, channels, truncated) = stage(obs, "loops", |obs| {
+        let (cycles, truncated) = loops::chordless_cycles(
+            &contacts,
+            loops::LoopSearch {
+                max_len: p.max_loop_len,
+                steps_per_node: p.loop_steps,
+            },
+        );
+        let parts: Vec<_> = scene
+            .parts
+            .iter()
+            .map(|p| (p.primitive.clone(), p.pose))
+            .collect();
+        let (loops, channels) = extract::extract(cycles, &contacts, &parts, checker, &start_c, p);
+        for (i, l) in loops.iter().enumerate() {
+            obs.event(&Event::Loop {
+                index: i,
+                segments: l.segments.iter().map(|&s| names[s].clone()).collect(),
+                points: l.points.iter().map(arr).collect(),
+                status: l.status,
+                reason: l.reason.clone(),
+                channel: l.channel,
+            });
+        }
+        for c in &channels {
+            obs.event(&Event::Channel {
+                id: c.id,
+                center: arr(&c.center),
+                normal: arr(&c.plane.normal),
+                polygon: c.polygon_world().iter().map(arr).collect(),
+                area: c.area,
+                inscribed_radius: c.inscribed_radius,
+                thickness: c.thickness,
+            });
+        }
+        (loops, channels, truncated)
+    });
+    timed("loops_and_channels", t);
+
+    let t = std::time::Instant::now();
+    let sampling = pose_sampling(scene, p);
+    let min_hw = scene.object.min_half_width();
+    let cross = weights::object_cross_section(scene);
+    let (w_reach, w_pass, node_w) = stage(obs, "node_weights", |obs| {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let (mut wr, mut wp, mut wv) = (Vec::new(), Vec::new(), Vec::new());
+        for c in &channels {
+            let r = weights::w_reach(scene, checker, c, &sampling, p.reach_samples, &mut rng);
+            let s = weights::w_pass(c, min_hw, cross);
+            let w = p.alpha * r + p.beta * s;
+            obs.event(&Event::ChannelWeight {
+                id: c.id,
+                w_reach: r,
+                w_pass: s,
+                weight: w,
+            });
+            wr.push(r);
+            wp.push(s);
+            wv.push(w);
+        }
+        (wr, wp, wv)
+    });
+    timed("node_weights", t);
+
+    let t = std::time::Instant::now();
+    let graph = stage(obs, "channel_graph", |obs| {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed.wrapping_add(0x9e37_79b9_7f4a_7c15));
+        let mut nodes = vec![graph::GraphNode {
+            id: NodeId::Start,
+            weight: 1.0,
+            center: start_c,
+        }];
+        nodes.extend(channels.iter().map(|c| graph::GraphNode {
+            id: NodeId::Channel(c.id),
+            weight: node_w[c.id],
+            center: c.center,
+        }));
+        nodes.push(graph::GraphNode {
+            id: NodeId::Goal,
+            weight: 1.0,
+            center: goal_c,
+        });
+        let endpoint = |id: NodeId| match id {
+            NodeId::Start => weights::Endpoint::Point(start_c),
+            NodeId::Goal => weights::Endpoint::Point(goal_c),
+            NodeId::Channel(i) => weights::Endpoint::Channel(&channels[i]),
+        };
+        let mut edges = Vec::new();
+        for i in 0..nodes.len() {
+            for j in i + 1..nodes.len() {
+                let (a, b) = (nodes[i].id, nodes[j].id);
+                let xi = weights::xi(
+                    checker,
+                    &endpoint(a),
+                    &endpoint(b),
+                    min_hw,
+                    p.edge_samples,
+                    &mut rng,
+                );
+                let d = (nodes[i].center - nodes[j].center).norm();
+                let w = xi / d.max(1e-9);
+                if w > p.epsilon {
+                    let e = GraphEdge {
+                        from: a,
+                        to: b,
+                        xi,
+                        distance: d,
+                        weight: w,
+                    };
+                    obs.event(&Event::GraphEdge {
+                        from: a,
+                        to: b,
+                        xi,
+                        distance: d,
+                        weight: w,
+                    });
+                    edges.push(e);
+                }
+            }
+        }
+        ChannelGraph { nodes, edges }
+    });
+    timed("channel_graph", t);
+
+    let t = std::time::Instant::now();
+    let paths = stage(obs, "paths", |obs| {
+        let paths = graph.ranked_paths(p.l_max, p.gamma, p.max_paths);
+        for (rank, sp) in paths.iter().enumerate() {
+            obs.event(&Event::Path {
+                rank,
+                nodes: sp.nodes.clone(),
+                score: sp.score,
+            });
+        }
+        paths
+    });
+    timed("paths", t);
+
+    Topology {
+        segment_names: names,
+        contacts,
+        loops,
+        loops_truncated: truncated,
+        channels,
+        w_reach,
+        w_pass,
+        weights: node_w,
+        graph,
+        paths,
+        timings,
+    }
+}
+
+impl Topology {
+    /// P*, the best-scoring path.
+    pub fn best_path(&self) -> Option<&ScoredPath> {
+        self.paths.first()
+    }
+
+    /// The machine-readable summary printed by `tapom topology --json`.
+    pub fn to_json(&self) -> Value {
+        let name = |i: usize| self.segment_names[i].clone();
+        json!({
+            "segments": self.segment_names.len(),
+            "contacts": self.contacts.contacts.iter().map(|c| json!({"a": name(c.a), "b": name(c.b), "point": arr(&c.point)})).collect::<Vec<_>>(),
+            "loops": self.loops.iter().map(|l| {
+                let mut v = json!({"segments": l.segments.iter().map(|&s| name(s)).collect::<Vec<_>>(), "status": l.status.as_str()});
+                if let Some(c) = l.channel { v["channel"] = json!(c); } else { v["reason"] = json!(l.reason); }
+                v
+            }).collect::<Vec<_>>(),
+            "loops_truncated": self.loops_truncated,
+            "channels": self.channels.iter().map(|c| json!({
+                "id": c.id, "center": arr(&c.center), "normal": arr(&c.plane.normal), "area": c.area,
+                "inscribed_radius": c.inscribed_radius, "thickness": c.thickness,
+                "w_reach": self.w_reach[c.id], "w_pass": self.w_pass[c.id], "weight": self.weights[c.id],
+                "segments": c.segments.iter().map(|&s| name(s)).collect::<Vec<_>>(),
+                "polygon": c.polygon_world().iter().map(arr).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+            "edges": self.graph.edges,
+            "paths": self.paths,
+            "best_path": self.best_path().map(|p| json!(p.nodes)).unwrap_or(Value::Null),
+            "timings": self.timings.iter().map(|(k, v)| json!({"stage": k, "seconds": v})).collect::<Vec<_>>(),
+        })
+    }
+}

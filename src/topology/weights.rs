@@ -1,0 +1,86 @@
+//! Node and edge weights of the channel graph.
+//! - w_pass: 0 when the inscribed radius is below the object's smallest half-width (it cannot
+//!   fit), else min(1, area / cross-section area).
+//! - w_reach: fraction of `reach_samples` channel poses (object free) for which some IK branch
+//!   puts robot and object collision-free.
+//! - edges: xi = fraction of `edge_samples` straight connections between uniform points of the
+//!   two nodes that a sphere of the object's smallest half-width sweeps freely; w_e = xi / d.
+
+use super::channel::Channel;
+use super::sampling::{sample_channel_poses, sample_polygon, PoseSampling};
+use crate::collision::Checker;
+use crate::scene::Scene;
+use nalgebra::Vector3;
+use rand::Rng;
+
+/// Cross-section area of the object (box: y-z face; cylinder: pi r^2).
+pub fn object_cross_section(scene: &Scene) -> f64 {
+    match &scene.object.primitive {
+        crate::geometry::Primitive::Cylinder { radius, .. } => {
+            std::f64::consts::PI * radius * radius
+        }
+        _ => 4.0 * scene.object.half_width[0] * scene.object.half_width[1],
+    }
+}
+
+pub fn w_pass(ch: &Channel, min_half_width: f64, cross_section: f64) -> f64 {
+    if ch.inscribed_radius < min_half_width {
+        0.0
+    } else {
+        (ch.area / cross_section.max(1e-12)).min(1.0)
+    }
+}
+
+/// Reachability of one channel, with the IK solutions found (useful to the keyframe stage).
+pub fn w_reach<R: Rng>(
+    scene: &Scene,
+    checker: &Checker,
+    ch: &Channel,
+    sampling: &PoseSampling,
+    samples: usize,
+    rng: &mut R,
+) -> f64 {
+    let poses = sample_channel_poses(ch, checker, sampling, samples, rng);
+    let mut ok = 0;
+    for p in &poses {
+        let target = scene.tip_target_for_object(p);
+        let sols = scene
+            .ik
+            .solve(&scene.robot, &target, Some(&scene.start), rng);
+        if sols.iter().any(|q| checker.is_valid(q)) {
+            ok += 1;
+        }
+    }
+    ok as f64 / samples.max(1) as f64
+}
+
+/// Where an edge endpoint is drawn from.
+pub enum Endpoint<'a> {
+    Point(Vector3<f64>),
+    Channel(&'a Channel),
+}
+
+impl Endpoint<'_> {
+    fn sample<R: Rng>(&self, rng: &mut R) -> Vector3<f64> {
+        match self {
+            Endpoint::Point(p) => *p,
+            Endpoint::Channel(c) => c.plane.lift(&sample_polygon(&c.polygon, rng)),
+        }
+    }
+}
+
+/// xi: fraction of free sampled straight connections.
+pub fn xi<R: Rng>(
+    checker: &Checker,
+    a: &Endpoint,
+    b: &Endpoint,
+    radius: f64,
+    samples: usize,
+    rng: &mut R,
+) -> f64 {
+    let n = samples.max(1);
+    let free = (0..n)
+        .filter(|_| checker.segment_free(&a.sample(rng), &b.sample(rng), radius))
+        .count();
+    free as f64 / n as f64
+}
