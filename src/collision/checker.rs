@@ -5,7 +5,7 @@ use super::model::CollisionModel;
 use crate::math::{to_parry, Pose};
 use crate::robot::Robot;
 use parry3d::bounding_volume::BoundingVolume;
-use parry3d::query::{self, PointQuery};
+use parry3d::query;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Who takes part in a collision, for messages.

@@ -1,6 +1,7 @@
 //! Scenes: the robot, the grasped elongated object, the segmented obstacles and the query.
 
 pub mod file;
+pub mod generate;
 pub mod load;
 
 pub use file::{SceneFile, FORMAT_VERSION};

@@ -91,7 +91,6 @@ impl ContactGraph {
 /// both shapes: exact for axis-aligned boxes (the overlap is that box), within the grid
 /// spacing otherwise. None when the overlap is thinner than the grid.
 fn overlap_centroid(a: &ObstacleShape, b: &ObstacleShape) -> Option<Vector3<f64>> {
-    use parry3d::query::PointQuery;
     let ba = a.shape.compute_aabb(&a.pose);
     let bb = b.shape.compute_aabb(&b.pose);
     let lo = ba.mins.max(bb.mins);

@@ -222,8 +222,12 @@ pub fn extract(
                     ),
                 )
             } else if let Some(d) = channels.iter().find(|k| {
+                // the same opening found through another loop: same plane, same centre and
+                // same size (the size test keeps a union of three windows, centred on the
+                // middle one, a composite rather than a duplicate)
                 k.plane.normal.dot(&c.plane.normal).abs() >= 5f64.to_radians().cos()
                     && (k.center - c.center).norm() < 0.01
+                    && (k.area - c.area).abs() <= 0.1 * k.area.max(c.area)
             }) {
                 (
                     LoopStatus::Duplicate,

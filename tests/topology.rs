@@ -1,0 +1,425 @@
+//! The high level on the bundled test scenes, with hand-computed answers: contact points,
+//! channel counts, areas, centres, normals, rejection reasons, and the CLI output.
+
+mod common;
+
+use nalgebra::Vector3;
+use tapom::events::{Collector, Event, NullObserver};
+use tapom::scene::generate;
+use tapom::topology::{self, LoopStatus, NodeId, Topology};
+use tapom::Scene;
+
+fn run(scene: &Scene, seed: u64) -> Topology {
+    topology::analyze(
+        scene,
+        &scene.checker(),
+        &scene.params,
+        seed,
+        &mut NullObserver,
+    )
+}
+
+fn load(name: &str) -> (Scene, Topology) {
+    let scene = Scene::load(common::scene_path(name)).unwrap();
+    let t = run(&scene, 1);
+    (scene, t)
+}
+
+fn close(a: Vector3<f64>, b: [f64; 3], tol: f64) -> bool {
+    (a - Vector3::from(b)).norm() < tol
+}
+
+fn statuses(t: &Topology) -> Vec<LoopStatus> {
+    t.loops.iter().map(|l| l.status).collect()
+}
+
+fn count(t: &Topology, s: LoopStatus) -> usize {
+    t.loops.iter().filter(|l| l.status == s).count()
+}
+
+#[test]
+fn window_has_one_channel_of_the_right_size_and_normal() {
+    let (_, t) = load("window.toml");
+    assert_eq!(t.segment_names.len(), 4);
+    assert_eq!(t.contacts.contacts.len(), 4);
+    // the top bar's underside meets the left post's top face in a 0.05 x 0.05 patch
+    let top = t
+        .segment_names
+        .iter()
+        .position(|n| n == "frame/top")
+        .unwrap();
+    let left = t
+        .segment_names
+        .iter()
+        .position(|n| n == "frame/left")
+        .unwrap();
+    let c = t
+        .contacts
+        .contact_between(top, left)
+        .expect("top touches left");
+    assert!(close(c.point, [0.55, 0.225, 0.65], 1e-6), "{:?}", c.point);
+    assert_eq!(statuses(&t), vec![LoopStatus::Channel]);
+    assert_eq!(t.channels.len(), 1);
+    let ch = &t.channels[0];
+    // contact points at y = +-0.225, z = 0.25 / 0.65: a 0.45 x 0.40 rectangle
+    assert!((ch.area - 0.18).abs() < 1e-6, "area {}", ch.area);
+    assert!(close(ch.center, [0.55, 0.0, 0.45], 1e-6), "{:?}", ch.center);
+    // the start (object at x = 0.2) is on the negative side
+    assert!(
+        close(ch.plane.normal, [1.0, 0.0, 0.0], 1e-6),
+        "{:?}",
+        ch.plane.normal
+    );
+    assert!((ch.inscribed_radius - 0.2).abs() < 1e-6);
+    assert!((ch.thickness - 0.05).abs() < 1e-6);
+    // a 0.04 x 0.04 rod: the channel is far larger than its cross-section
+    assert_eq!(t.w_pass[0], 1.0);
+    assert!(t.w_reach[0] > 0.0 && t.w_reach[0] <= 1.0);
+    assert!((t.weights[0] - (1.0 * t.w_reach[0] + 2.0 * t.w_pass[0])).abs() < 1e-12);
+    assert_eq!(
+        t.best_path().unwrap().nodes,
+        vec![NodeId::Start, NodeId::Channel(0), NodeId::Goal]
+    );
+}
+
+#[test]
+fn grid_of_windows_gives_four_channels_and_composites() {
+    let (_, t) = load("window_grid.toml");
+    assert_eq!(t.channels.len(), 4);
+    assert_eq!(
+        count(&t, LoopStatus::Composite),
+        2,
+        "each row's union of two windows"
+    );
+    assert_eq!(t.loops.len(), 6);
+    let mut want = vec![
+        [0.55, 0.0, 0.45],
+        [0.55, 0.0, 0.9],
+        [0.55, 0.45, 0.45],
+        [0.55, 0.45, 0.9],
+    ];
+    for c in &t.channels {
+        let i = want
+            .iter()
+            .position(|w| close(c.center, *w, 1e-6))
+            .unwrap_or_else(|| panic!("unexpected centre {:?}", c.center));
+        want.remove(i);
+    }
+    for c in &t.channels {
+        assert!((c.area - 0.18).abs() < 1e-6);
+        assert!(close(c.plane.normal, [1.0, 0.0, 0.0], 1e-6));
+    }
+    for l in t.loops.iter().filter(|l| l.status == LoopStatus::Composite) {
+        assert!(
+            l.reason.contains("contains the centre of channel"),
+            "{}",
+            l.reason
+        );
+    }
+}
+
+#[test]
+fn cube_frame_has_exactly_its_six_faces() {
+    let (_, t) = load("cube_frame.toml");
+    assert_eq!(t.segment_names.len(), 12);
+    assert_eq!(
+        t.contacts.contacts.len(),
+        24,
+        "each corner joins 3 bars pairwise"
+    );
+    assert_eq!(t.channels.len(), 6);
+    // 8 corner triangles: degenerate or blocked
+    let corner = t
+        .loops
+        .iter()
+        .filter(|l| l.segments.len() == 3)
+        .collect::<Vec<_>>();
+    assert_eq!(corner.len(), 8);
+    assert!(corner
+        .iter()
+        .all(|l| matches!(l.status, LoopStatus::Degenerate | LoopStatus::Blocked)));
+    // every other rejected loop goes around two or three faces: non-planar
+    for l in t.loops.iter().filter(|l| l.segments.len() > 4) {
+        assert_eq!(l.status, LoopStatus::NonPlanar, "{:?}", l.segments);
+    }
+    assert!(
+        t.loops
+            .iter()
+            .any(|l| l.segments.len() == 6 && l.status == LoopStatus::NonPlanar),
+        "skew hexagons are found and rejected"
+    );
+    // faces: contact points at the bar centre lines, 0.45 m apart
+    let (c, h) = ([0.7, 0.0, 0.45], 0.225);
+    let mut want = vec![
+        [c[0] - h, c[1], c[2]],
+        [c[0] + h, c[1], c[2]],
+        [c[0], c[1] - h, c[2]],
+        [c[0], c[1] + h, c[2]],
+        [c[0], c[1], c[2] - h],
+        [c[0], c[1], c[2] + h],
+    ];
+    for ch in &t.channels {
+        assert!((ch.area - 0.2025).abs() < 1e-6, "area {}", ch.area);
+        assert!((ch.inscribed_radius - 0.225).abs() < 1e-6);
+        let i = want
+            .iter()
+            .position(|w| close(ch.center, *w, 1e-6))
+            .unwrap_or_else(|| panic!("unexpected centre {:?}", ch.center));
+        want.remove(i);
+        // the normal is the axis from the cube centre to the face
+        let axis = (ch.center - Vector3::from(c)).normalize();
+        assert!((ch.plane.normal.dot(&axis).abs() - 1.0).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn table_has_no_loop() {
+    let (_, t) = load("table.toml");
+    assert_eq!(t.contacts.contacts.len(), 4, "each leg touches the top");
+    assert!(t.loops.is_empty());
+    assert!(t.channels.is_empty());
+    // the only path left is the direct one
+    assert_eq!(t.paths.len(), 1);
+    assert_eq!(
+        t.best_path().unwrap().nodes,
+        vec![NodeId::Start, NodeId::Goal]
+    );
+}
+
+#[test]
+fn shelf_has_two_openings() {
+    let (_, t) = load("shelf.toml");
+    assert_eq!(t.channels.len(), 2);
+    assert_eq!(count(&t, LoopStatus::Composite), 1);
+    let mut areas: Vec<f64> = t.channels.iter().map(|c| c.area).collect();
+    areas.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    // boards' end faces touch the side panels in patches centred at the board mid-depth:
+    // openings 0.50 wide, 0.35 (upper) and 0.43 (lower) between contact heights
+    assert!((areas[0] - 0.5 * 0.35).abs() < 1e-6, "{areas:?}");
+    assert!((areas[1] - 0.5 * 0.43).abs() < 1e-6, "{areas:?}");
+    for c in &t.channels {
+        assert!(
+            (c.thickness - 0.3).abs() < 1e-6,
+            "the boards are 0.3 m deep"
+        );
+        assert!((c.center.x - 0.65).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn slot_is_one_thin_wide_channel() {
+    let (_, t) = load("slot.toml");
+    assert_eq!(t.channels.len(), 1);
+    let c = &t.channels[0];
+    assert!(
+        (c.area - 0.08).abs() < 1e-6,
+        "0.8 x 0.1 between contact points: {}",
+        c.area
+    );
+    assert!((c.inscribed_radius - 0.05).abs() < 1e-6);
+    assert!((c.thickness - 0.1).abs() < 1e-6);
+    assert!(close(c.center, [0.55, 0.0, 0.45], 1e-6));
+    assert_eq!(t.w_pass[0], 1.0, "0.05 m >= the rod's 0.02 m half-width");
+}
+
+#[test]
+fn a_loop_around_a_filled_panel_is_blocked() {
+    let text = std::fs::read_to_string(common::scene_path("window.toml")).unwrap().replace(
+        "[query]",
+        "[[obstacles]]\nname = \"panel\"\n[[obstacles.parts]]\nname = \"glass\"\nshape = \"box\"\nsize = [0.02, 0.4, 0.4]\nxyz = [0.55, 0.0, 0.45]\n\n[query]",
+    );
+    let dir = common::temp_files(&[(
+        "w.toml",
+        &text.replace(
+            "../assets",
+            &common::root().join("assets").to_string_lossy(),
+        ),
+    )]);
+    let scene = Scene::load(dir.path().join("w.toml")).unwrap();
+    let t = run(&scene, 1);
+    assert!(t.channels.is_empty(), "{:?}", statuses(&t));
+    let frame = t
+        .loops
+        .iter()
+        .find(|l| l.segments.len() == 4)
+        .expect("the four bars still form a loop");
+    assert_eq!(frame.status, LoopStatus::Blocked);
+    assert!(frame.reason.contains("free"), "{}", frame.reason);
+    // the panel touches every bar: bar-panel-bar triangles, all blocked too
+    assert_eq!(t.loops.iter().filter(|l| l.segments.len() == 3).count(), 4);
+    assert!(t.loops.iter().all(|l| l.status == LoopStatus::Blocked));
+}
+
+#[test]
+fn too_narrow_for_the_object_means_no_passability() {
+    // a 0.03 m slot for a 0.04 m rod: the inscribed radius 0.015 < 0.02 half-width
+    let text = std::fs::read_to_string(common::scene_path("slot.toml"))
+        .unwrap()
+        .replace(
+            "size = [0.1, 1.0, 0.4]\nxyz = [0.55, 0.0, 0.7]",
+            "size = [0.1, 1.0, 0.4]\nxyz = [0.55, 0.0, 0.63]",
+        )
+        .replace(
+            "size = [0.1, 0.2, 0.1]\nxyz = [0.55, 0.4, 0.45]",
+            "size = [0.1, 0.2, 0.03]\nxyz = [0.55, 0.4, 0.415]",
+        )
+        .replace(
+            "size = [0.1, 0.2, 0.1]\nxyz = [0.55, -0.4, 0.45]",
+            "size = [0.1, 0.2, 0.03]\nxyz = [0.55, -0.4, 0.415]",
+        );
+    assert_eq!(text.matches("0.415]").count(), 2);
+    let dir = common::temp_files(&[(
+        "s.toml",
+        &text.replace(
+            "../assets",
+            &common::root().join("assets").to_string_lossy(),
+        ),
+    )]);
+    let scene = Scene::load(dir.path().join("s.toml")).unwrap();
+    let t = run(&scene, 1);
+    assert_eq!(t.channels.len(), 1);
+    assert!((t.channels[0].inscribed_radius - 0.015).abs() < 1e-6);
+    assert_eq!(t.w_pass[0], 0.0);
+}
+
+#[test]
+fn generated_grid_wall_has_one_channel_per_cell() {
+    let file = generate::grid_wall(
+        common::root().join("assets/robots/ur5e.urdf"),
+        6,
+        4,
+        0.3,
+        0.04,
+        1.6,
+    );
+    let scene = Scene::from_file(&common::root().join("generated.toml"), file).unwrap();
+    let t = run(&scene, 0);
+    assert_eq!(t.segment_names.len(), 5 + 4 * 7);
+    assert_eq!(t.channels.len(), 24);
+    // per row, every pair of posts closes a loop: C(7, 2) = 21, of which 6 are cells
+    assert_eq!(t.loops.len(), 4 * 21);
+    assert_eq!(count(&t, LoopStatus::Composite), 4 * 15);
+    for c in &t.channels {
+        // contact points: post centre lines 0.34 apart, rail faces 0.30 apart
+        assert!((c.area - 0.34 * 0.30).abs() < 1e-6, "{}", c.area);
+    }
+}
+
+#[test]
+fn generated_scaffold_finds_every_bay_face() {
+    let file = generate::scaffold(
+        common::root().join("assets/robots/ur5e.urdf"),
+        (2, 2, 1),
+        1.0,
+        0.05,
+    );
+    let scene = Scene::from_file(&common::root().join("generated.toml"), file).unwrap();
+    let t = run(&scene, 0);
+    // faces of a 2 x 2 x 1 lattice: 2*2*2 + 2*3*1 + 3*2*1 = 20
+    assert_eq!(t.channels.len(), 20);
+    assert!(!t.loops_truncated);
+}
+
+#[test]
+fn same_seed_same_result_and_events_match() {
+    let scene = Scene::load(common::scene_path("window_grid.toml")).unwrap();
+    let a = run(&scene, 7).to_json();
+    let b = run(&scene, 7).to_json();
+    let strip = |mut v: serde_json::Value| {
+        v["timings"] = serde_json::Value::Null;
+        v
+    };
+    assert_eq!(strip(a.clone()), strip(b));
+    let c = strip(run(&scene, 8).to_json());
+    assert_ne!(strip(a), c, "another seed samples other poses");
+
+    let mut obs = Collector::default();
+    let t = topology::analyze(&scene, &scene.checker(), &scene.params, 7, &mut obs);
+    let n = |f: fn(&Event) -> bool| obs.events.iter().filter(|e| f(e)).count();
+    assert_eq!(n(|e| matches!(e, Event::Segments { .. })), 1);
+    assert_eq!(
+        n(|e| matches!(e, Event::Contact { .. })),
+        t.contacts.contacts.len()
+    );
+    assert_eq!(n(|e| matches!(e, Event::Loop { .. })), t.loops.len());
+    assert_eq!(n(|e| matches!(e, Event::Channel { .. })), 4);
+    assert_eq!(n(|e| matches!(e, Event::ChannelWeight { .. })), 4);
+    assert_eq!(
+        n(|e| matches!(e, Event::GraphEdge { .. })),
+        t.graph.edges.len()
+    );
+    assert_eq!(n(|e| matches!(e, Event::Path { .. })), t.paths.len());
+    assert_eq!(n(|e| matches!(e, Event::StageFinished { .. })), 5);
+}
+
+#[test]
+fn cli_json_and_parameter_overrides() {
+    let out = common::tapom()
+        .args(["topology", "--json", "--seed", "3"])
+        .arg(common::scene_path("window.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["segments"], 4);
+    assert_eq!(v["channels"].as_array().unwrap().len(), 1);
+    assert_eq!(v["loops"][0]["status"], "channel");
+    assert_eq!(v["loops"][0]["channel"], 0);
+    assert_eq!(v["best_path"], serde_json::json!(["start", 0, "goal"]));
+    assert!(v["contacts"][0]["point"].as_array().unwrap().len() == 3);
+    // every path's score is the formula applied to the printed weights
+    let w = v["channels"][0]["weight"].as_f64().unwrap();
+    let e = |a: &str, b: serde_json::Value| {
+        v["edges"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["from"] == a && e["to"] == b)
+            .unwrap()["weight"]
+            .as_f64()
+            .unwrap()
+    };
+    let want = (1.0 * e("start", serde_json::json!(0))
+        + w * v["edges"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["from"] == 0 && x["to"] == "goal")
+            .unwrap()["weight"]
+            .as_f64()
+            .unwrap()
+        + 1.0)
+        / 27.0;
+    assert!((v["paths"][0]["score"].as_f64().unwrap() - want).abs() < 1e-12);
+
+    // a loop needs 4 bars here: with max_loop_len 3 nothing is found
+    let out = common::tapom()
+        .args(["topology", "--json", "--max-loop-len", "3"])
+        .arg(common::scene_path("window.toml"))
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["loops"].as_array().unwrap().len(), 0);
+    // a huge epsilon keeps no edge, so there is no path
+    let out = common::tapom()
+        .args(["topology", "--json", "--epsilon", "1000"])
+        .arg(common::scene_path("window.toml"))
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["paths"].as_array().unwrap().is_empty());
+    assert!(v["best_path"].is_null());
+    // a bad override is an input error that names the flag
+    let out = common::tapom()
+        .args(["topology", "--min-open-fraction", "2"])
+        .arg(common::scene_path("window.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--min-open-fraction"));
+}
