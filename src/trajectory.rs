@@ -38,7 +38,7 @@ impl Trajectory {
     }
 
     /// Checks shape against the scene's robot: joint names, point sizes, finite numbers,
-    /// increasing times.
+    /// non-decreasing times.
     pub fn validate(&self, path: &Path, scene: &Scene) -> Result<()> {
         let names = scene.robot.joint_names();
         if self.joint_names != names {

@@ -55,5 +55,10 @@ pub fn run(
             println!("  [{}]  {}", qs.join(", "), st);
         }
     }
-    Ok(if rows.is_empty() { 1 } else { 0 })
+    // success means a configuration the planner could use: valid, not only reachable
+    Ok(if rows.iter().any(|(_, st)| st.is_valid()) {
+        0
+    } else {
+        1
+    })
 }

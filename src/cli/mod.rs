@@ -1,5 +1,5 @@
-//! Command-line front end. Exit codes: 0 success, 1 a check failed (invalid trajectory),
-//! 2 bad input (the message names the file, field and value).
+//! Command-line front end. Exit codes: 0 success; 1 a check failed (an invalid trajectory,
+//! or no valid IK solution); 2 bad input (the message names the file, field and value).
 
 mod check;
 mod ik;
@@ -41,6 +41,7 @@ enum Command {
         /// Do not require the trajectory to start at query.start and end at query.goal.
         #[arg(long)]
         any_endpoints: bool,
+        /// One JSON object instead of the readable report.
         #[arg(long)]
         json: bool,
     },
@@ -68,8 +69,10 @@ enum Command {
         /// The pose is the object's frame, not the tip link's.
         #[arg(long)]
         object: bool,
+        /// Seed of the numerical solver's random restarts.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// One JSON object instead of the list.
         #[arg(long)]
         json: bool,
     },

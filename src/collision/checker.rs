@@ -40,6 +40,10 @@ pub enum StateStatus {
     NotFinite {
         joint: String,
     },
+    WrongLength {
+        expected: usize,
+        got: usize,
+    },
     Collision {
         a: Who,
         b: Who,
@@ -68,6 +72,9 @@ impl std::fmt::Display for StateStatus {
                 )
             }
             StateStatus::NotFinite { joint } => write!(f, "joint `{joint}` is not a finite number"),
+            StateStatus::WrongLength { expected, got } => {
+                write!(f, "{got} joint values for a robot with {expected} joints")
+            }
             StateStatus::Collision { a, b } => write!(f, "{a} collides with {b}"),
         }
     }
@@ -242,8 +249,9 @@ impl Checker {
     pub fn check_state(&self, q: &[f64]) -> StateStatus {
         self.counters.states.fetch_add(1, Ordering::Relaxed);
         if q.len() != self.robot.dof() {
-            return StateStatus::NotFinite {
-                joint: format!("(expected {} values, got {})", self.robot.dof(), q.len()),
+            return StateStatus::WrongLength {
+                expected: self.robot.dof(),
+                got: q.len(),
             };
         }
         let lim = self.limits_status(q);

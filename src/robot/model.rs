@@ -42,7 +42,7 @@ pub struct Link {
     pub parent_joint: Option<usize>,
     /// Collision geometry in the link frame.
     pub collision: Vec<(Pose, Primitive)>,
-    /// Visual geometry in the link frame (primitives only; meshes are drawn from their hulls).
+    /// Visual geometry in the link frame (primitives only; visual meshes are skipped).
     pub visual: Vec<(Pose, Primitive)>,
 }
 

@@ -100,9 +100,10 @@ pub fn grid_wall(urdf: PathBuf, cols: usize, rows: usize, cell: f64, t: f64, x: 
     )
 }
 
-/// A scaffold of `n.0 x n.1 x n.2` bays (`bay` metres, tubes of section `t`): a coupler cube at
-/// every lattice node and one tube per lattice edge between couplers, placed beyond the robot
-/// (x from 1.5 m) so start and goal stay valid.
+/// A scaffold of `n.0 x n.1 x n.2` bays (`bay` metres): a coupler cube of side `t` at every
+/// lattice node and one tube (section 0.8 t, so tubes meet only couplers, not each other) per
+/// lattice edge, placed beyond the robot (x from 1.5 m) so start and goal stay valid. Every
+/// bay face is an 8-loop of 4 couplers and 4 tubes.
 pub fn scaffold(urdf: PathBuf, n: (usize, usize, usize), bay: f64, t: f64) -> SceneFile {
     let origin = [1.5, -0.5 * n.1 as f64 * bay, 0.0];
     let at = |i: usize, j: usize, k: usize| {
@@ -114,6 +115,7 @@ pub fn scaffold(urdf: PathBuf, n: (usize, usize, usize), bay: f64, t: f64) -> Sc
     };
     let mut parts = Vec::new();
     let len = bay - t;
+    let w = 0.8 * t;
     for i in 0..=n.0 {
         for j in 0..=n.1 {
             for k in 0..=n.2 {
@@ -122,21 +124,21 @@ pub fn scaffold(urdf: PathBuf, n: (usize, usize, usize), bay: f64, t: f64) -> Sc
                 if i < n.0 {
                     parts.push(bx(
                         format!("ledger_{i}_{j}_{k}"),
-                        [len, t, t],
+                        [len, w, w],
                         [p[0] + 0.5 * bay, p[1], p[2]],
                     ));
                 }
                 if j < n.1 {
                     parts.push(bx(
                         format!("transom_{i}_{j}_{k}"),
-                        [t, len, t],
+                        [w, len, w],
                         [p[0], p[1] + 0.5 * bay, p[2]],
                     ));
                 }
                 if k < n.2 {
                     parts.push(bx(
                         format!("standard_{i}_{j}_{k}"),
-                        [t, t, len],
+                        [w, w, len],
                         [p[0], p[1], p[2] + 0.5 * bay],
                     ));
                 }

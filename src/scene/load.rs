@@ -90,13 +90,13 @@ impl Scene {
             }
         };
         if let Some(p) = ignore_file {
-            for (a, b) in read_ignore_file(&p)? {
-                let ia = robot
-                    .link_index(&a)
-                    .ok_or_else(|| Error::field(&p, "pairs", &a, "no such link in the URDF"))?;
-                let ib = robot
-                    .link_index(&b)
-                    .ok_or_else(|| Error::field(&p, "pairs", &b, "no such link in the URDF"))?;
+            for (i, (a, b)) in read_ignore_file(&p)?.into_iter().enumerate() {
+                let ia = robot.link_index(&a).ok_or_else(|| {
+                    Error::field(&p, format!("pairs[{i}]"), &a, "no such link in the URDF")
+                })?;
+                let ib = robot.link_index(&b).ok_or_else(|| {
+                    Error::field(&p, format!("pairs[{i}]"), &b, "no such link in the URDF")
+                })?;
                 ignore_pairs.push((ia, ib));
             }
         }
@@ -136,10 +136,21 @@ impl Scene {
                             format!("file {} does not exist", p.display()),
                         ));
                     }
+                    if let Err(e) = crate::mesh::load_points(&p) {
+                        return Err(Error::field(path, format!("obstacles[{oi}].mesh"), m, e));
+                    }
                     Some(p)
                 }
                 None => None,
             };
+            if o.parts.is_empty() && mesh.is_none() {
+                return Err(Error::field(
+                    path,
+                    format!("obstacles[{oi}].parts"),
+                    "[]",
+                    "an obstacle needs parts (or a mesh to segment in the viewer)",
+                ));
+            }
             let mut idx = Vec::new();
             let mut part_names = std::collections::HashSet::new();
             for (pi, p) in o.parts.iter().enumerate() {

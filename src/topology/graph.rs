@@ -4,7 +4,7 @@
 
 use nalgebra::Vector3;
 use serde::{Serialize, Serializer};
-use std::collections::VecDeque;
+use std::collections::{HashMap, VecDeque};
 
 /// A node of the channel graph.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -76,63 +76,46 @@ impl ChannelGraph {
             .map(|e| e.weight)
     }
 
-    fn neighbours(&self, a: NodeId) -> Vec<NodeId> {
-        let mut v: Vec<NodeId> = self
-            .edges
-            .iter()
-            .filter_map(|e| {
-                if e.from == a {
-                    Some(e.to)
-                } else if e.to == a {
-                    Some(e.from)
-                } else {
-                    None
-                }
-            })
-            .collect();
-        v.sort();
-        v
-    }
-
     /// The paper's score of a path given as node ids (start first, goal last).
     pub fn score(&self, path: &[NodeId], gamma: f64) -> f64 {
-        let w = |id: NodeId| self.node(id).map(|n| n.weight).unwrap_or(0.0);
-        let g = path.len();
-        let mut sum = 0.0;
-        for i in 0..g.saturating_sub(1) {
-            sum += w(path[i]) * self.edge_weight(path[i], path[i + 1]).unwrap_or(0.0);
-        }
-        if let Some(&last) = path.last() {
-            sum += w(last);
-        }
-        sum / (g as f64).powf(gamma)
+        Index::new(self).score(path, gamma)
     }
 
     /// Every simple start -> goal path with at most `l_max` edges (breadth first, at most
     /// `max_paths`), scored and sorted best first; ties go to the shorter path, then to the
     /// lexicographically smaller.
-    pub fn ranked_paths(&self, l_max: usize, gamma: f64, max_paths: usize) -> Vec<ScoredPath> {
+    /// `max_paths` also bounds the partial paths held, so a dense graph cannot blow up; the
+    /// second value says whether that bound cut the search short.
+    pub fn ranked_paths(
+        &self,
+        l_max: usize,
+        gamma: f64,
+        max_paths: usize,
+    ) -> (Vec<ScoredPath>, bool) {
+        let index = Index::new(self);
         let mut out = Vec::new();
+        let mut truncated = false;
         let mut queue: VecDeque<Vec<NodeId>> = VecDeque::from([vec![NodeId::Start]]);
-        while let Some(path) = queue.pop_front() {
-            if out.len() >= max_paths {
-                break;
-            }
+        'search: while let Some(path) = queue.pop_front() {
             let last = *path.last().unwrap_or(&NodeId::Start);
             if path.len() > l_max {
                 continue; // already l_max edges
             }
-            for n in self.neighbours(last) {
+            for &n in index.neighbours(last) {
                 if path.contains(&n) {
                     continue;
+                }
+                if out.len() + queue.len() >= max_paths {
+                    truncated = true;
+                    break 'search;
                 }
                 let mut p = path.clone();
                 p.push(n);
                 if n == NodeId::Goal {
-                    let score = self.score(&p, gamma);
+                    let score = index.score(&p, gamma);
                     out.push(ScoredPath { nodes: p, score });
-                } else {
-                    queue.push_back(p);
+                } else if p.len() <= l_max {
+                    queue.push_back(p); // room for at least one more edge
                 }
             }
         }
@@ -143,7 +126,52 @@ impl ChannelGraph {
                 .then(a.nodes.len().cmp(&b.nodes.len()))
                 .then(a.nodes.cmp(&b.nodes))
         });
-        out
+        (out, truncated)
+    }
+}
+
+/// Adjacency and weights by node, so the search does no linear scans.
+struct Index {
+    weight: HashMap<NodeId, f64>,
+    edge: HashMap<(NodeId, NodeId), f64>,
+    adjacency: HashMap<NodeId, Vec<NodeId>>,
+}
+
+impl Index {
+    fn new(g: &ChannelGraph) -> Index {
+        let weight = g.nodes.iter().map(|n| (n.id, n.weight)).collect();
+        let mut edge = HashMap::new();
+        let mut adjacency: HashMap<NodeId, Vec<NodeId>> = HashMap::new();
+        for e in &g.edges {
+            edge.insert((e.from, e.to), e.weight);
+            edge.insert((e.to, e.from), e.weight);
+            adjacency.entry(e.from).or_default().push(e.to);
+            adjacency.entry(e.to).or_default().push(e.from);
+        }
+        for v in adjacency.values_mut() {
+            v.sort();
+        }
+        Index {
+            weight,
+            edge,
+            adjacency,
+        }
+    }
+
+    fn neighbours(&self, a: NodeId) -> &[NodeId] {
+        self.adjacency.get(&a).map(|v| v.as_slice()).unwrap_or(&[])
+    }
+
+    fn score(&self, path: &[NodeId], gamma: f64) -> f64 {
+        let w = |id: &NodeId| self.weight.get(id).copied().unwrap_or(0.0);
+        let mut sum: f64 = path
+            .windows(2)
+            .map(|p| w(&p[0]) * self.edge.get(&(p[0], p[1])).copied().unwrap_or(0.0))
+            .sum();
+        if let Some(last) = path.last() {
+            sum += w(last);
+        }
+        sum / (path.len() as f64).powf(gamma)
     }
 }
 
@@ -206,7 +234,8 @@ mod tests {
     fn bfs_finds_every_simple_path_and_ranks_them() {
         use NodeId::*;
         let g = graph();
-        let paths = g.ranked_paths(4, 3.0, 1000);
+        let (paths, truncated) = g.ranked_paths(4, 3.0, 1000);
+        assert!(!truncated);
         let got: Vec<Vec<NodeId>> = paths.iter().map(|p| p.nodes.clone()).collect();
         assert_eq!(
             got,
@@ -219,10 +248,13 @@ mod tests {
             ]
         );
         // L_max = 2 edges drops the two three-edge paths
-        assert_eq!(g.ranked_paths(2, 3.0, 1000).len(), 3);
+        assert_eq!(g.ranked_paths(2, 3.0, 1000).0.len(), 3);
+        // a tight bound stops the search and says so
+        let (few, cut) = g.ranked_paths(4, 3.0, 3);
+        assert!(cut && few.len() < 5);
         // gamma = 0 favours the longest sum
         assert_eq!(
-            g.ranked_paths(4, 0.0, 1000)[0].nodes,
+            g.ranked_paths(4, 0.0, 1000).0[0].nodes,
             vec![Start, Channel(1), Channel(0), Goal]
         );
     }

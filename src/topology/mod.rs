@@ -39,6 +39,8 @@ pub struct Topology {
     pub graph: ChannelGraph,
     /// Ranked best first; `paths[0]` is P*.
     pub paths: Vec<ScoredPath>,
+    /// The BFS hit `max_paths` (longer paths may be missing).
+    pub paths_truncated: bool,
     /// Seconds per stage.
     pub timings: Vec<(String, f64)>,
 }
@@ -165,7 +167,6 @@ pub fn analyze(
 
     let t = std::time::Instant::now();
     let graph = stage(obs, "channel_graph", |obs| {
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed.wrapping_add(0x9e37_79b9_7f4a_7c15));
         let mut nodes = vec![graph::GraphNode {
             id: NodeId::Start,
             weight: 1.0,
@@ -190,24 +191,29 @@ pub fn analyze(
         for i in 0..nodes.len() {
             for j in i + 1..nodes.len() {
                 let (a, b) = (nodes[i].id, nodes[j].id);
-                let xi = weights::xi(
+                let d = (nodes[i].center - nodes[j].center).norm().max(1e-9);
+                // xi <= 1, so w_e <= 1 / d: far pairs cannot pass epsilon and are not sampled
+                if 1.0 / d <= p.epsilon {
+                    continue;
+                }
+                // one stream per pair: results do not depend on which pairs were skipped
+                let mut rng = rand_pcg::Pcg64::new(
+                    seed as u128 ^ 0x9e37_79b9_7f4a_7c15_f39c_c060_5ced_c834,
+                    ((i as u128) << 64) | j as u128 | 1,
+                );
+                let Some(xi) = weights::xi(
                     checker,
                     &endpoint(a),
                     &endpoint(b),
                     min_hw,
                     p.edge_samples,
+                    p.epsilon * d,
                     &mut rng,
-                );
-                let d = (nodes[i].center - nodes[j].center).norm();
-                let w = xi / d.max(1e-9);
+                ) else {
+                    continue;
+                };
+                let w = xi / d;
                 if w > p.epsilon {
-                    let e = GraphEdge {
-                        from: a,
-                        to: b,
-                        xi,
-                        distance: d,
-                        weight: w,
-                    };
                     obs.event(&Event::GraphEdge {
                         from: a,
                         to: b,
@@ -215,7 +221,13 @@ pub fn analyze(
                         distance: d,
                         weight: w,
                     });
-                    edges.push(e);
+                    edges.push(GraphEdge {
+                        from: a,
+                        to: b,
+                        xi,
+                        distance: d,
+                        weight: w,
+                    });
                 }
             }
         }
@@ -224,8 +236,8 @@ pub fn analyze(
     timed("channel_graph", t);
 
     let t = std::time::Instant::now();
-    let paths = stage(obs, "paths", |obs| {
-        let paths = graph.ranked_paths(p.l_max, p.gamma, p.max_paths);
+    let (paths, paths_truncated) = stage(obs, "paths", |obs| {
+        let (paths, truncated) = graph.ranked_paths(p.l_max, p.gamma, p.max_paths);
         for (rank, sp) in paths.iter().enumerate() {
             obs.event(&Event::Path {
                 rank,
@@ -233,7 +245,7 @@ pub fn analyze(
                 score: sp.score,
             });
         }
-        paths
+        (paths, truncated)
     });
     timed("paths", t);
 
@@ -248,6 +260,7 @@ pub fn analyze(
         weights: node_w,
         graph,
         paths,
+        paths_truncated,
         timings,
     }
 }
@@ -279,6 +292,8 @@ impl Topology {
             })).collect::<Vec<_>>(),
             "edges": self.graph.edges,
             "paths": self.paths,
+            "paths_truncated": self.paths_truncated,
+            "paths_truncated": self.paths_truncated,
             "best_path": self.best_path().map(|p| json!(p.nodes)).unwrap_or(Value::Null),
             "timings": self.timings.iter().map(|(k, v)| json!({"stage": k, "seconds": v})).collect::<Vec<_>>(),
         })

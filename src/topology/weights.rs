@@ -69,18 +69,28 @@ impl Endpoint<'_> {
     }
 }
 
-/// xi: fraction of free sampled straight connections.
+/// xi: fraction of free sampled straight connections. Sampling stops early, returning None,
+/// once even all remaining samples being free could not exceed `xi_needed` (the edge would
+/// be dropped anyway).
 pub fn xi<R: Rng>(
     checker: &Checker,
     a: &Endpoint,
     b: &Endpoint,
     radius: f64,
     samples: usize,
+    xi_needed: f64,
     rng: &mut R,
-) -> f64 {
+) -> Option<f64> {
     let n = samples.max(1);
-    let free = (0..n)
-        .filter(|_| checker.segment_free(&a.sample(rng), &b.sample(rng), radius))
-        .count();
-    free as f64 / n as f64
+    let mut free = 0usize;
+    for k in 0..n {
+        if checker.segment_free(&a.sample(rng), &b.sample(rng), radius) {
+            free += 1;
+        }
+        let best_possible = (free + n - k - 1) as f64 / n as f64;
+        if best_possible <= xi_needed {
+            return None;
+        }
+    }
+    Some(free as f64 / n as f64)
 }

@@ -3,9 +3,9 @@
 //! and a general numerical solver for any other chain.
 //!
 //! A closed-form model has its own base and flange frames. tapom does not trust a URDF to use
-//! them: it finds the model's base from the URDF's first two joint axes (up to a quarter-turn
-//! about joint 1), takes the flange-to-tip offset from q = 0, and accepts the model only when
-//! it reproduces the URDF's forward kinematics on random configurations to 1e-9. So "auto"
+//! them: it finds the model's base from the URDF's first two joint axes (the turn about joint 1
+//! is tried in eighths), takes the flange-to-tip offset from q = 0, and accepts the model only
+//! when it reproduces the URDF's forward kinematics on random configurations to 1e-9. So "auto"
 //! picks the closed form for a real UR or ABB description and falls back to numeric IK for
 //! anything else, and a named preset that does not fit is an error instead of wrong answers.
 
@@ -162,6 +162,8 @@ impl IkSolver {
                             .collect(),
                     };
                     if let Some(q) = numeric::solve_from(robot, target, &seed, &self.numeric) {
+                        // the same configuration up to full turns: report it once, nearest the hint
+                        let q = shift_turns(robot, &q, &limits, hint);
                         push_distinct(&mut out, q);
                     }
                 }
@@ -176,6 +178,32 @@ fn push_distinct(out: &mut Vec<Vec<f64>>, q: Vec<f64>) {
     if !out.iter().any(same) {
         out.push(q);
     }
+}
+
+/// Moves each revolute joint by whole turns, within its limits, as close as possible to the
+/// hint (or to 0).
+fn shift_turns(robot: &Robot, q: &[f64], limits: &[(f64, f64)], hint: Option<&[f64]>) -> Vec<f64> {
+    let tau = std::f64::consts::TAU;
+    q.iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            if robot.joints[robot.active[i]].kind == JointKind::Prismatic {
+                return v;
+            }
+            let want = hint.map(|h| h[i]).unwrap_or(0.0);
+            let (lo, hi) = limits[i];
+            (-3..=3)
+                .map(|k| v + k as f64 * tau)
+                .filter(|x| *x >= lo - 1e-12 && *x <= hi + 1e-12)
+                .min_by(|a, b| {
+                    (a - want)
+                        .abs()
+                        .partial_cmp(&(b - want).abs())
+                        .unwrap_or(std::cmp::Ordering::Equal)
+                })
+                .unwrap_or(v)
+        })
+        .collect()
 }
 
 /// Shifts each joint of a wrapped solution by multiples of 2*pi into the limits, nearest to
@@ -199,6 +227,19 @@ fn fit_limits(sol: &[f64; 6], limits: &[(f64, f64)], hint: Option<&[f64]>) -> Op
         q.push(best?);
     }
     Some(q)
+}
+
+/// Uniform in [lo, hi] narrowed to [-3.1, 3.1] when that leaves a range (wide joints are
+/// periodic anyway); the full range otherwise.
+fn sample_in<R: Rng>(rng: &mut R, lo: f64, hi: f64) -> f64 {
+    let (a, b) = (lo.max(-3.1), hi.min(3.1));
+    if a < b {
+        rng.random_range(a..=b)
+    } else if lo < hi {
+        rng.random_range(lo..=hi)
+    } else {
+        lo
+    }
 }
 
 /// Tries to express the robot's root->tip kinematics as `base * family(q) * tool`.
@@ -248,7 +289,7 @@ fn fit(robot: &Robot, preset: &'static str, family: Family) -> Option<SolverKind
         .map(|_| {
             limits
                 .iter()
-                .map(|&(lo, hi)| rng.random_range(lo.max(-3.1)..=hi.min(3.1)))
+                .map(|&(lo, hi)| sample_in(&mut rng, lo, hi))
                 .collect()
         })
         .collect();
