@@ -318,8 +318,15 @@ fn trajectory_errors() {
 
 #[test]
 fn obstacle_mesh_and_empty_obstacle() {
-    let with_mesh = ur5e_scene().replace("name = \"wall\"\n", "name = \"wall\"\nmesh = \"wall.stl\"\n");
-    assert_error_with(&with_mesh, &[("wall.stl", "not an stl")], &["obstacles[0].mesh", "wall.stl", "STL"]);
+    let with_mesh = ur5e_scene().replace(
+        "name = \"wall\"\n",
+        "name = \"wall\"\nmesh = \"wall.stl\"\n",
+    );
+    assert_error_with(
+        &with_mesh,
+        &[("wall.stl", "not an stl")],
+        &["obstacles[0].mesh", "wall.stl", "STL"],
+    );
     assert_error(&with_mesh, &["obstacles[0].mesh", "does not exist"]);
     let empty = ur5e_scene().replace("[[obstacles.parts]]\nname = \"plate\"\nshape = \"box\"\nsize = [0.05, 1.0, 1.0]\nxyz = [1.5, 0, 0.5]\n", "");
     assert_error(&empty, &["obstacles[0].parts", "needs parts"]);
