@@ -66,6 +66,43 @@ pub enum Event {
         nodes: Vec<NodeId>,
         score: f64,
     },
+
+    // --- low level ---
+    /// The low level starts on a high-level path (`rank` 0 is P*, higher ranks are fallbacks).
+    HighLevelPath { rank: usize, nodes: Vec<NodeId> },
+    /// A keyframe of a channel (IK solution of a sampled channel pose, collision-free).
+    Keyframe {
+        channel: usize,
+        index: usize,
+        q: Vec<f64>,
+    },
+    /// Select kept these keyframe indices of a channel.
+    Selected { channel: usize, indices: Vec<usize> },
+    /// A local RRT grown from a keyframe: its nodes and parent links.
+    LocalTree {
+        channel: usize,
+        keyframe: usize,
+        nodes: Vec<Vec<f64>>,
+        parents: Vec<Option<usize>>,
+    },
+    /// Two local trees of a channel connected and were merged.
+    Merge { channel: usize, a: usize, b: usize },
+    /// A keyframe's priority (node count of its merged tree).
+    Priority {
+        channel: usize,
+        keyframe: usize,
+        score: usize,
+    },
+    /// One BiRRT segment attempt between two keyframes (`start`, `goal` or `c<channel>k<index>`).
+    Segment {
+        from: String,
+        to: String,
+        budget: String,
+        success: bool,
+        iterations: u64,
+    },
+    /// The raw path found, before smoothing.
+    RawPath { points: Vec<Vec<f64>> },
 }
 
 /// Receives events. Implementations may block (a stepping viewer does), which pauses the

@@ -12,6 +12,7 @@ pub mod geometry;
 pub mod math;
 pub mod mesh;
 pub mod params;
+pub mod planning;
 pub mod robot;
 pub mod scene;
 pub mod topology;

@@ -54,6 +54,20 @@ pub struct PlannerParams {
     pub b_min: f64,
     /// Overall planning time limit, seconds.
     pub time_limit: f64,
+    /// When > 0, segment budgets count iterations (B_min = this many), which makes runs
+    /// reproducible; otherwise they are seconds (`b_min`).
+    pub b_min_iters: usize,
+    /// High-level paths tried, best first, before giving up (P* and its fallbacks).
+    pub max_hl_paths: usize,
+    // --- sampling-based planners (TAPOM's trees and the baselines) ---
+    /// Largest joint-space step (rad, Euclidean) of a tree extension.
+    pub range: f64,
+    /// Probability of sampling the goal (RRT, RRT*).
+    pub goal_bias: f64,
+    /// Neighbours per PRM vertex.
+    pub prm_k: usize,
+    /// Shortcutting attempts on a found path (0: none).
+    pub shortcut_iters: usize,
     // --- collision ---
     /// Joint-space resolution (rad, max-norm) of discrete motion checks.
     pub motion_resolution: f64,
@@ -84,6 +98,12 @@ impl Default for PlannerParams {
             kappa: 2.0,
             b_min: 20.0,
             time_limit: 600.0,
+            b_min_iters: 0,
+            max_hl_paths: 3,
+            range: 0.2,
+            goal_bias: 0.05,
+            prm_k: 10,
+            shortcut_iters: 200,
             motion_resolution: 5e-3,
         }
     }
@@ -100,6 +120,7 @@ impl PlannerParams {
             ("b_min", self.b_min),
             ("time_limit", self.time_limit),
             ("motion_resolution", self.motion_resolution),
+            ("range", self.range),
         ];
         let nonneg = [
             ("alpha", self.alpha),
@@ -117,6 +138,9 @@ impl PlannerParams {
             if !v.is_finite() || v <= 0.0 {
                 return Err((k, v, "must be a finite number > 0"));
             }
+        }
+        if !(self.goal_bias.is_finite() && (0.0..=1.0).contains(&self.goal_bias)) {
+            return Err(("goal_bias", self.goal_bias, "must be in [0, 1]"));
         }
         if !(self.min_open_fraction.is_finite() && (0.0..=1.0).contains(&self.min_open_fraction)) {
             return Err((
@@ -137,6 +161,8 @@ impl PlannerParams {
             ("edge_samples", self.edge_samples),
             ("loop_steps", self.loop_steps),
             ("max_paths", self.max_paths),
+            ("max_hl_paths", self.max_hl_paths),
+            ("prm_k", self.prm_k),
         ] {
             if v == 0 {
                 return Err((k, 0.0, "must be at least 1"));

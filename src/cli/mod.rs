@@ -5,6 +5,7 @@ mod check;
 mod ik;
 mod info;
 mod params;
+mod plan;
 mod topology;
 
 use clap::{Parser, Subcommand};
@@ -57,6 +58,30 @@ enum Command {
         #[command(flatten)]
         params: params::ParamOverrides,
     },
+    /// Plan the scene's query; exits 1 when no path is found.
+    Plan {
+        scene: PathBuf,
+        /// tapom, tapom-no-highlevel, tapom-no-prioritize, rrt-connect, rrt, prm, lazy-prm, est, rrt-star
+        #[arg(long, default_value = "tapom")]
+        planner: String,
+        /// Seed of every random choice.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Write the trajectory JSON here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// One JSON object instead of the readable report.
+        #[arg(long)]
+        json: bool,
+        /// Keep the raw path (no shortcutting).
+        #[arg(long)]
+        no_smooth: bool,
+        /// Edge check: "certified" (default) or "discrete" (at planner.motion_resolution).
+        #[arg(long, default_value = "certified")]
+        motion: String,
+        #[command(flatten)]
+        params: params::ParamOverrides,
+    },
     /// Inverse kinematics for a tip (or object) pose: every solution with its validity.
     Ik {
         scene: PathBuf,
@@ -95,6 +120,27 @@ pub fn run() -> i32 {
             seed,
             params,
         } => topology::run(&scene, seed, &params, json),
+        Command::Plan {
+            scene,
+            planner,
+            seed,
+            out,
+            json,
+            no_smooth,
+            motion,
+            params,
+        } => plan::run(
+            &scene,
+            &plan::Args {
+                planner: &planner,
+                seed,
+                out: out.as_deref(),
+                json,
+                no_smooth,
+                motion: &motion,
+                overrides: &params,
+            },
+        ),
         Command::Ik {
             scene,
             xyz,

@@ -1,0 +1,206 @@
+//! An incremental k-d tree over configurations of any dimension, for nearest-neighbour
+//! queries once trees pass a few thousand nodes (a linear scan is quadratic overall).
+//! Points are only inserted, never removed; random sampling keeps it reasonably balanced.
+
+#[derive(Clone, Debug, Default)]
+pub struct KdTree {
+    dim: usize,
+    points: Vec<Vec<f64>>,
+    /// Per point: (left child, right child); u32::MAX = none.
+    children: Vec<(u32, u32)>,
+}
+
+const NONE: u32 = u32::MAX;
+
+impl KdTree {
+    pub fn new(dim: usize) -> KdTree {
+        KdTree {
+            dim,
+            points: Vec::new(),
+            children: Vec::new(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Inserts `p`; its index is the insertion order.
+    pub fn insert(&mut self, p: Vec<f64>) -> usize {
+        let idx = self.points.len();
+        self.points.push(p);
+        self.children.push((NONE, NONE));
+        if idx == 0 {
+            return 0;
+        }
+        let mut node = 0usize;
+        let mut depth = 0usize;
+        loop {
+            let axis = depth % self.dim;
+            let go_left = self.points[idx][axis] < self.points[node][axis];
+            let next = if go_left {
+                self.children[node].0
+            } else {
+                self.children[node].1
+            };
+            if next == NONE {
+                if go_left {
+                    self.children[node].0 = idx as u32;
+                } else {
+                    self.children[node].1 = idx as u32;
+                }
+                return idx;
+            }
+            node = next as usize;
+            depth += 1;
+        }
+    }
+
+    fn d2(a: &[f64], b: &[f64]) -> f64 {
+        a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+    }
+
+    /// Index of the nearest point (None when empty).
+    pub fn nearest(&self, q: &[f64]) -> Option<usize> {
+        if self.points.is_empty() {
+            return None;
+        }
+        let mut best = (0usize, f64::INFINITY);
+        self.search(0, 0, q, &mut best);
+        Some(best.0)
+    }
+
+    fn search(&self, node: usize, depth: usize, q: &[f64], best: &mut (usize, f64)) {
+        let d = Self::d2(q, &self.points[node]);
+        if d < best.1 {
+            *best = (node, d);
+        }
+        let axis = depth % self.dim;
+        let diff = q[axis] - self.points[node][axis];
+        let (near, far) = if diff < 0.0 {
+            (self.children[node].0, self.children[node].1)
+        } else {
+            (self.children[node].1, self.children[node].0)
+        };
+        if near != NONE {
+            self.search(near as usize, depth + 1, q, best);
+        }
+        if far != NONE && diff * diff < best.1 {
+            self.search(far as usize, depth + 1, q, best);
+        }
+    }
+
+    /// Indices of the `k` nearest points, nearest first.
+    pub fn k_nearest(&self, q: &[f64], k: usize) -> Vec<usize> {
+        let mut all: Vec<(f64, usize)> = Vec::new();
+        if !self.points.is_empty() && k > 0 {
+            self.search_k(0, 0, q, k, &mut all);
+        }
+        all.into_iter().map(|(_, i)| i).collect()
+    }
+
+    fn search_k(
+        &self,
+        node: usize,
+        depth: usize,
+        q: &[f64],
+        k: usize,
+        best: &mut Vec<(f64, usize)>,
+    ) {
+        let d = Self::d2(q, &self.points[node]);
+        if best.len() < k || d < best[best.len() - 1].0 {
+            let pos = best.partition_point(|e| e.0 <= d);
+            best.insert(pos, (d, node));
+            best.truncate(k);
+        }
+        let axis = depth % self.dim;
+        let diff = q[axis] - self.points[node][axis];
+        let (near, far) = if diff < 0.0 {
+            (self.children[node].0, self.children[node].1)
+        } else {
+            (self.children[node].1, self.children[node].0)
+        };
+        if near != NONE {
+            self.search_k(near as usize, depth + 1, q, k, best);
+        }
+        if far != NONE && (best.len() < k || diff * diff < best[best.len() - 1].0) {
+            self.search_k(far as usize, depth + 1, q, k, best);
+        }
+    }
+
+    /// Indices of every point within `r`.
+    pub fn within(&self, q: &[f64], r: f64) -> Vec<usize> {
+        let mut out = Vec::new();
+        if !self.points.is_empty() {
+            self.search_r(0, 0, q, r * r, &mut out);
+        }
+        out
+    }
+
+    fn search_r(&self, node: usize, depth: usize, q: &[f64], r2: f64, out: &mut Vec<usize>) {
+        if Self::d2(q, &self.points[node]) <= r2 {
+            out.push(node);
+        }
+        let axis = depth % self.dim;
+        let diff = q[axis] - self.points[node][axis];
+        let (near, far) = if diff < 0.0 {
+            (self.children[node].0, self.children[node].1)
+        } else {
+            (self.children[node].1, self.children[node].0)
+        };
+        if near != NONE {
+            self.search_r(near as usize, depth + 1, q, r2, out);
+        }
+        if far != NONE && diff * diff <= r2 {
+            self.search_r(far as usize, depth + 1, q, r2, out);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn matches_a_linear_scan() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let mut t = KdTree::new(6);
+        let pts: Vec<Vec<f64>> = (0..3000)
+            .map(|_| (0..6).map(|_| rng.random_range(-3.0..3.0)).collect())
+            .collect();
+        for p in &pts {
+            t.insert(p.clone());
+        }
+        for _ in 0..200 {
+            let q: Vec<f64> = (0..6).map(|_| rng.random_range(-3.0..3.0)).collect();
+            let lin = (0..pts.len())
+                .min_by(|&a, &b| {
+                    KdTree::d2(&q, &pts[a])
+                        .partial_cmp(&KdTree::d2(&q, &pts[b]))
+                        .unwrap()
+                })
+                .unwrap();
+            assert_eq!(t.nearest(&q), Some(lin));
+            let mut order: Vec<usize> = (0..pts.len()).collect();
+            order.sort_by(|&a, &b| {
+                KdTree::d2(&q, &pts[a])
+                    .partial_cmp(&KdTree::d2(&q, &pts[b]))
+                    .unwrap()
+            });
+            assert_eq!(t.k_nearest(&q, 7), order[..7].to_vec());
+            let r = 1.5;
+            let mut w = t.within(&q, r);
+            w.sort();
+            let mut lw: Vec<usize> = (0..pts.len())
+                .filter(|&i| KdTree::d2(&q, &pts[i]) <= r * r)
+                .collect();
+            lw.sort();
+            assert_eq!(w, lw);
+        }
+    }
+}

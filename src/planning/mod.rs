@@ -1,0 +1,264 @@
+//! Planning in joint space: TAPOM's low level and the baselines the paper compares against,
+//! all on the same checker, bounds, motion check, step size and seeds, plus the dense
+//! re-check and post-processing every returned path goes through.
+
+pub mod budget;
+pub mod est;
+pub mod kdtree;
+pub mod prm;
+pub mod problem;
+pub mod rrt;
+pub mod rrt_connect;
+pub mod rrt_star;
+pub mod smooth;
+pub mod space;
+pub mod tapom;
+pub mod tree;
+
+pub use budget::Budget;
+pub use problem::{Problem, RawPlan};
+
+use crate::collision::{Checker, MotionCheck};
+use crate::events::{Event, Observer};
+use crate::params::PlannerParams;
+use crate::scene::Scene;
+use crate::topology::{self, Topology};
+use crate::trajectory::{dense_check, Trajectory};
+use rand::SeedableRng;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Every planner `tapom plan` runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum PlannerKind {
+    Tapom,
+    TapomNoHighlevel,
+    TapomNoPrioritize,
+    RrtConnect,
+    Rrt,
+    Prm,
+    LazyPrm,
+    Est,
+    RrtStar,
+}
+
+impl PlannerKind {
+    pub const ALL: [PlannerKind; 9] = [
+        PlannerKind::Tapom,
+        PlannerKind::TapomNoHighlevel,
+        PlannerKind::TapomNoPrioritize,
+        PlannerKind::RrtConnect,
+        PlannerKind::Rrt,
+        PlannerKind::Prm,
+        PlannerKind::LazyPrm,
+        PlannerKind::Est,
+        PlannerKind::RrtStar,
+    ];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            PlannerKind::Tapom => "tapom",
+            PlannerKind::TapomNoHighlevel => "tapom-no-highlevel",
+            PlannerKind::TapomNoPrioritize => "tapom-no-prioritize",
+            PlannerKind::RrtConnect => "rrt-connect",
+            PlannerKind::Rrt => "rrt",
+            PlannerKind::Prm => "prm",
+            PlannerKind::LazyPrm => "lazy-prm",
+            PlannerKind::Est => "est",
+            PlannerKind::RrtStar => "rrt-star",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<PlannerKind> {
+        PlannerKind::ALL.into_iter().find(|k| k.name() == s)
+    }
+
+    fn uses_high_level(&self) -> bool {
+        matches!(self, PlannerKind::Tapom | PlannerKind::TapomNoPrioritize)
+    }
+}
+
+/// How a run is set up besides the scene's parameters.
+#[derive(Clone, Debug)]
+pub struct PlanOptions {
+    pub planner: PlannerKind,
+    pub seed: u64,
+    pub motion: MotionCheck,
+    /// Shortcut and keep the result (the raw path is reported either way).
+    pub smooth: bool,
+    /// Joint step of the final dense re-check (rad).
+    pub recheck_resolution: f64,
+}
+
+/// Everything `tapom plan --json` reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct PlanReport {
+    pub scene: String,
+    pub planner: &'static str,
+    pub seed: u64,
+    pub success: bool,
+    pub time_s: f64,
+    /// State checks (collision queries) made, the dense re-check included.
+    pub collision_checks: u64,
+    pub iterations: u64,
+    pub waypoints: usize,
+    pub raw_waypoints: usize,
+    pub joint_path_length: f64,
+    /// The stage that failed, when `success` is false.
+    pub stage: Option<String>,
+    /// Raw or smoothed paths that failed the dense re-check (always 0 unless there is a bug).
+    pub recheck_failures: u32,
+    /// Seconds per stage.
+    pub stage_times: Vec<(String, f64)>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub high_level: Option<serde_json::Value>,
+    pub info: serde_json::Map<String, serde_json::Value>,
+    #[serde(skip)]
+    pub trajectory: Option<Trajectory>,
+}
+
+/// Counts stage times from the event stream while forwarding events to the caller's observer.
+struct Timing<'a> {
+    inner: &'a mut dyn Observer,
+    times: Vec<(String, f64)>,
+}
+
+impl Observer for Timing<'_> {
+    fn event(&mut self, e: &Event) {
+        if let Event::StageFinished { stage, seconds } = e {
+            match self.times.iter_mut().find(|(s, _)| s == stage) {
+                Some(t) => t.1 += seconds,
+                None => self.times.push((stage.clone(), *seconds)),
+            }
+        }
+        self.inner.event(e);
+    }
+}
+
+/// Plans the scene's query with one planner; never panics on a failed search.
+pub fn plan(
+    scene: &Scene,
+    checker: &Checker,
+    params: &PlannerParams,
+    opts: &PlanOptions,
+    obs: &mut dyn Observer,
+) -> PlanReport {
+    let t0 = Instant::now();
+    checker.reset_counters();
+    let overall = Budget::seconds(params.time_limit);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(opts.seed);
+    let problem = Problem {
+        checker,
+        start: scene.start.clone(),
+        goal: scene.goal.clone(),
+        bounds: scene.robot.limits(),
+        motion: opts.motion,
+        range: params.range,
+        goal_bias: params.goal_bias,
+        prm_k: params.prm_k,
+    };
+    let mut timing = Timing {
+        inner: obs,
+        times: Vec::new(),
+    };
+    let mut topo: Option<Topology> = None;
+    let raw = if opts.planner.uses_high_level() {
+        let t = topology::analyze(scene, checker, params, opts.seed, &mut timing);
+        let variant = tapom::Variant {
+            prioritize: opts.planner != PlannerKind::TapomNoPrioritize,
+        };
+        let r = crate::events::stage(&mut timing, "low_level", |o| {
+            tapom::plan(scene, &t, &problem, params, variant, &overall, &mut rng, o)
+        });
+        topo = Some(t);
+        r
+    } else {
+        crate::events::stage(&mut timing, "search", |_| match opts.planner {
+            PlannerKind::TapomNoHighlevel | PlannerKind::RrtConnect => {
+                rrt_connect::plan(&problem, &overall, &mut rng)
+            }
+            PlannerKind::Rrt => rrt::plan(&problem, &overall, &mut rng),
+            PlannerKind::Prm => prm::plan(&problem, &overall, &mut rng),
+            PlannerKind::LazyPrm => prm::plan_lazy(&problem, &overall, &mut rng),
+            PlannerKind::Est => est::plan(&problem, &overall, &mut rng),
+            PlannerKind::RrtStar => rrt_star::plan(&problem, &overall, &mut rng),
+            PlannerKind::Tapom | PlannerKind::TapomNoPrioritize => RawPlan::failed("search", 0),
+        })
+    };
+    let mut report = PlanReport {
+        scene: scene.name.clone(),
+        planner: opts.planner.name(),
+        seed: opts.seed,
+        success: false,
+        time_s: 0.0,
+        collision_checks: 0,
+        iterations: raw.iterations,
+        waypoints: 0,
+        raw_waypoints: 0,
+        joint_path_length: 0.0,
+        stage: raw.failed_stage.clone(),
+        recheck_failures: 0,
+        stage_times: Vec::new(),
+        high_level: topo.as_ref().map(|t| {
+            serde_json::json!({
+                "channels": t.channels.len(),
+                "paths": t.paths.len(),
+                "best_path": t.best_path().map(|p| serde_json::json!(p.nodes)),
+                "best_score": t.best_path().map(|p| p.score),
+            })
+        }),
+        info: raw.info.clone(),
+        trajectory: None,
+    };
+    if let Some(path) = raw.path {
+        timing.event(&Event::RawPath {
+            points: path.clone(),
+        });
+        report.raw_waypoints = path.len();
+        let endpoints_ok = path.first() == Some(&scene.start) && path.last() == Some(&scene.goal);
+        let raw_ok = endpoints_ok && dense_check(checker, &path, opts.recheck_resolution).valid;
+        if !raw_ok {
+            // a planner returned a path its own checks accepted but the re-check refuses: a bug
+            report.recheck_failures += 1;
+            report.stage = Some("recheck".into());
+        } else {
+            let mut final_path = path.clone();
+            if opts.smooth && params.shortcut_iters > 0 {
+                let smoothed = crate::events::stage(&mut timing, "smoothing", |_| {
+                    smooth::shortcut(&problem, &path, params.shortcut_iters, &mut rng)
+                });
+                if dense_check(checker, &smoothed, opts.recheck_resolution).valid {
+                    final_path = smoothed;
+                } else {
+                    report.recheck_failures += 1;
+                }
+            }
+            let vmax: Vec<f64> = scene
+                .robot
+                .active
+                .iter()
+                .map(|&j| scene.robot.joints[j].velocity)
+                .collect();
+            let amax: Vec<Option<f64>> = scene
+                .robot
+                .active
+                .iter()
+                .map(|&j| scene.robot.joints[j].acceleration)
+                .collect();
+            let times = smooth::time_parameterize(&final_path, &vmax, &amax);
+            report.success = true;
+            report.stage = None;
+            report.waypoints = final_path.len();
+            report.joint_path_length = smooth::length(&final_path);
+            report.trajectory = Some(Trajectory {
+                joint_names: scene.robot.joint_names(),
+                points: final_path,
+                times: Some(times),
+            });
+        }
+    }
+    report.time_s = t0.elapsed().as_secs_f64();
+    report.collision_checks = checker.counters().states;
+    report.stage_times = timing.times;
+    report
+}
