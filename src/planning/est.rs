@@ -8,6 +8,13 @@
 //! kept exact: each new node increments the count of every node in that ball. The weights
 //! `1 / density` sit in a Fenwick (binary indexed) tree, so drawing a node and updating a
 //! weight both take O(log n) rather than a scan over the whole tree per iteration.
+//!
+//! One addition to the paper: with probability `p.goal_bias` the chosen node is extended
+//! towards the goal (by at most `p.range`) instead of towards a random nearby state. Hsu et
+//! al. grow a second tree from the goal and join the two; with one tree and nothing pulling
+//! it, the tree spreads in every direction, and in six dimensions it rarely comes within
+//! `p.range` of the goal (on the window scene it did not, in 20 000 iterations, for a goal
+//! 0.78 rad away). The node is still chosen by density, so the expansion stays EST's.
 
 use super::budget::Budget;
 use super::problem::{Problem, RawPlan};
@@ -15,8 +22,9 @@ use super::space::{distance, Config};
 use super::tree::Tree;
 use rand::Rng;
 
-/// EST from `p.start`. One iteration per expansion attempt. An invalid start fails at once;
-/// an invalid goal is never connected (every edge to it checks its end state). info: `tree`.
+/// EST from `p.start`, goal-biased as described above. One iteration per expansion
+/// attempt. An invalid start fails at once; an invalid goal is never connected (every edge
+/// to it checks its end state). info: `tree`.
 pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
     if !p.valid(&p.start) {
         let mut out = RawPlan::failed("search", 0);
@@ -33,7 +41,11 @@ pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
     while path.is_none() && !budget.done(iters) {
         iters += 1;
         let n = weights.find(rng.random::<f64>() * weights.total());
-        let target = sample_near(&tree.nodes[n], p.range, &p.bounds, rng);
+        let target = if rng.random::<f64>() < p.goal_bias {
+            p.goal.clone()
+        } else {
+            sample_near(&tree.nodes[n], p.range, &p.bounds, rng)
+        };
         let Some(q) = p.extend(&tree.nodes[n], &target) else {
             continue;
         };
@@ -67,7 +79,8 @@ fn reach_goal(p: &Problem, tree: &Tree, i: usize) -> Option<Vec<Config>> {
     let q = &tree.nodes[i];
     let d = distance(q, &p.goal);
     let at_goal = d < 1e-12 && i != 0;
-    if !at_goal && !(d <= p.range && p.edge_valid(q, &p.goal)) {
+    let sees_goal = at_goal || (d <= p.range && p.edge_valid(q, &p.goal));
+    if !sees_goal {
         return None;
     }
     let mut path = tree.path_to(i);
@@ -180,13 +193,20 @@ impl Fenwick {
 
 #[cfg(test)]
 mod tests {
-    use super::super::rrt::tests::{blocked_goal_fails, finds_path_deterministically};
+    use super::super::rrt::tests::{
+        blocked_goal_fails, finds_a_detour, finds_path_deterministically,
+    };
     use super::Fenwick;
     use rand::{Rng, SeedableRng};
 
     #[test]
     fn est_finds_a_valid_deterministic_path() {
         finds_path_deterministically("est", super::plan);
+    }
+
+    #[test]
+    fn est_finds_a_detour() {
+        finds_a_detour("est", super::plan);
     }
 
     #[test]

@@ -59,7 +59,8 @@ fn reach_goal(p: &Problem, tree: &Tree, i: usize) -> Option<Vec<Config>> {
     let q = &tree.nodes[i];
     let d = distance(q, &p.goal);
     let at_goal = d < 1e-12 && i != 0;
-    if !at_goal && !(d <= p.range && p.edge_valid(q, &p.goal)) {
+    let sees_goal = at_goal || (d <= p.range && p.edge_valid(q, &p.goal));
+    if !sees_goal {
         return None;
     }
     let mut path = tree.path_to(i);
@@ -77,7 +78,7 @@ fn reach_goal(p: &Problem, tree: &Tree, i: usize) -> Option<Vec<Config>> {
 pub(crate) mod tests {
     use super::super::budget::Budget;
     use super::super::problem::{Problem, RawPlan};
-    use super::super::space::Config;
+    use super::super::space::{padded_box, Config};
     use crate::collision::{Checker, MotionCheck};
     use crate::scene::Scene;
     use rand::SeedableRng;
@@ -113,11 +114,11 @@ pub(crate) mod tests {
             g
         }
 
-        /// The start with the base turned by -0.5 rad: the rod, held sideways on the robot's
-        /// left, swings into the window's left bar.
+        /// The start with the shoulder lifted by 1.05 rad, which drives the wrist into the
+        /// window's bottom bar.
         pub fn blocked_goal(&self) -> Config {
             let mut g = self.start.clone();
-            g[0] -= 0.5;
+            g[1] += 1.05;
             assert!(
                 !self.checker.is_valid(&g),
                 "blocked goal must be in collision"
@@ -183,6 +184,48 @@ pub(crate) mod tests {
         assert_eq!(b.info, a.info);
     }
 
+    /// A goal the straight edge cannot reach: the shoulder lifted by 1.2 rad, past the
+    /// states (about +1.0 to +1.1) where the wrist is in the window's bottom bar. Sampling is
+    /// confined to the box around start and goal padded by 0.3 rad, so the roadmaps are
+    /// dense enough and the test stays short; the path must go around the bar.
+    pub(crate) fn finds_a_detour(name: &str, planner: Planner) {
+        let f = fixture();
+        let mut goal = f.start.clone();
+        goal[1] += 1.2;
+        let mut p = f.problem(goal);
+        assert!(p.valid(&p.goal), "detour goal must be valid");
+        assert!(
+            !p.edge_valid(&p.start, &p.goal),
+            "the direct edge must be blocked"
+        );
+        p.bounds = padded_box(&[p.start.clone(), p.goal.clone()], 0.3, &f.bounds);
+        let t0 = Instant::now();
+        let out = planner(
+            &p,
+            &Budget::iterations(20_000),
+            &mut Pcg64::seed_from_u64(7),
+        );
+        let path = out
+            .path
+            .unwrap_or_else(|| panic!("{name}: no detour ({:?})", out.info));
+        eprintln!(
+            "{name} (detour): {} states, {} iterations, {:.3} s, info {:?}",
+            path.len(),
+            out.iterations,
+            t0.elapsed().as_secs_f64(),
+            out.info
+        );
+        assert!(path.len() >= 3);
+        assert_eq!(path[0], p.start);
+        assert_eq!(path[path.len() - 1], p.goal);
+        for (k, w) in path.windows(2).enumerate() {
+            assert!(
+                p.edge_valid(&w[0], &w[1]),
+                "{name}: detour edge {k} invalid"
+            );
+        }
+    }
+
     /// A goal in collision: no path within 2000 iterations, and the failure is "search".
     pub(crate) fn blocked_goal_fails(name: &str, planner: Planner) {
         let f = fixture();
@@ -206,6 +249,11 @@ pub(crate) mod tests {
     #[test]
     fn rrt_finds_a_valid_deterministic_path() {
         finds_path_deterministically("rrt", super::plan);
+    }
+
+    #[test]
+    fn rrt_finds_a_detour() {
+        finds_a_detour("rrt", super::plan);
     }
 
     #[test]

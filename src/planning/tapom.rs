@@ -166,7 +166,235 @@ fn label(c: Option<(usize, usize)>, end: &str) -> String {
         .unwrap_or_else(|| end.to_string())
 }
 
-/// Runs the low level on the ranked high-level paths of `topo`.
+/// The keyframes of one high-level path, ready for connection.
+struct Prepared {
+    rank: usize,
+    channels: Vec<ChannelKeys>,
+    /// Keyframe index per channel, in the order sequences are tried.
+    sequences: Vec<Vec<usize>>,
+}
+
+/// Keyframes, Select, local trees, merging and Prioritize for one high-level path; Err names
+/// the channel without keyframes.
+#[allow(clippy::too_many_arguments)]
+fn prepare<R: Rng>(
+    scene: &Scene,
+    topo: &Topology,
+    p: &Problem,
+    params: &PlannerParams,
+    variant: Variant,
+    rank: usize,
+    overall: &Budget,
+    rng: &mut R,
+    obs: &mut dyn Observer,
+) -> Result<Prepared, String> {
+    let hl = &topo.paths[rank];
+    obs.event(&Event::HighLevelPath {
+        rank,
+        nodes: hl.nodes.clone(),
+    });
+    let channels: Vec<usize> = hl
+        .nodes
+        .iter()
+        .filter_map(|n| {
+            if let NodeId::Channel(c) = n {
+                Some(*c)
+            } else {
+                None
+            }
+        })
+        .collect();
+    let mut per_channel: Vec<ChannelKeys> = Vec::new();
+    stage(obs, "keyframes", |obs| {
+        for &c in &channels {
+            let all = keyframes(scene, p, topo, c, params, rng);
+            for (i, q) in all.iter().enumerate() {
+                obs.event(&Event::Keyframe {
+                    channel: c,
+                    index: i,
+                    q: q.clone(),
+                });
+            }
+            if all.is_empty() {
+                return Err(format!(
+                    "channel {c}: no collision-free keyframe in {} channel-pose samples",
+                    params.n_key * 40
+                ));
+            }
+            let kept = select(&all, params.n_select);
+            obs.event(&Event::Selected {
+                channel: c,
+                indices: kept.clone(),
+            });
+            per_channel.push(ChannelKeys {
+                channel: c,
+                keys: kept.iter().map(|&i| all[i].clone()).collect(),
+                score: vec![],
+            });
+        }
+        Ok(())
+    })?;
+    stage(obs, "local_trees", |obs| {
+        for ck in &mut per_channel {
+            let bounds = padded_box(&ck.keys, params.local_pad, &p.bounds);
+            let trees: Vec<Tree> = ck
+                .keys
+                .iter()
+                .map(|k| local_tree(p, k, &bounds, params.local_iters, overall, rng))
+                .collect();
+            for (k, t) in trees.iter().enumerate() {
+                obs.event(&Event::LocalTree {
+                    channel: ck.channel,
+                    keyframe: k,
+                    nodes: t.nodes.clone(),
+                    parents: t.parent.clone(),
+                });
+            }
+            let mut uf: Vec<usize> = (0..trees.len()).collect();
+            for a in 0..trees.len() {
+                for b in a + 1..trees.len() {
+                    if find(&mut uf, a) != find(&mut uf, b)
+                        && trees_connect(p, &trees[a], &trees[b])
+                    {
+                        let (ra, rb) = (find(&mut uf, a), find(&mut uf, b));
+                        uf[rb] = ra;
+                        obs.event(&Event::Merge {
+                            channel: ck.channel,
+                            a,
+                            b,
+                        });
+                    }
+                }
+            }
+            let mut size: HashMap<usize, usize> = HashMap::new();
+            for (k, t) in trees.iter().enumerate() {
+                *size.entry(find(&mut uf, k)).or_default() += t.len();
+            }
+            ck.score = (0..trees.len()).map(|k| size[&find(&mut uf, k)]).collect();
+            for (k, &s) in ck.score.iter().enumerate() {
+                obs.event(&Event::Priority {
+                    channel: ck.channel,
+                    keyframe: k,
+                    score: s,
+                });
+            }
+        }
+    });
+    // keyframe sequences: one keyframe per channel, best summed score first
+    let mut seqs: Vec<(usize, Vec<usize>)> = vec![(0, vec![])];
+    for ck in &per_channel {
+        let mut next = Vec::new();
+        for (s, seq) in &seqs {
+            for k in 0..ck.keys.len() {
+                let mut v = seq.clone();
+                v.push(k);
+                next.push((s + ck.score[k], v));
+            }
+        }
+        if next.len() > 20_000 {
+            next.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+            next.truncate(20_000);
+        }
+        seqs = next;
+    }
+    if variant.prioritize {
+        seqs.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    }
+    Ok(Prepared {
+        rank,
+        channels: per_channel,
+        sequences: seqs.into_iter().map(|(_, s)| s).collect(),
+    })
+}
+
+type SegmentCache = HashMap<(String, String), Result<Vec<Config>, u64>>;
+
+/// One pass of BiRRT connection over the sequences of a prepared path; budgets start at
+/// `base` units (iterations or milliseconds) and grow by kappa per connected segment.
+#[allow(clippy::too_many_arguments)]
+fn connect_pass<R: Rng>(
+    prep: &Prepared,
+    p: &Problem,
+    params: &PlannerParams,
+    base: f64,
+    overall: &Budget,
+    cache: &mut SegmentCache,
+    iterations: &mut u64,
+    rng: &mut R,
+    obs: &mut dyn Observer,
+) -> Option<Vec<Config>> {
+    for seq in &prep.sequences {
+        if overall.expired() {
+            return None;
+        }
+        let mut points: Vec<(Option<(usize, usize)>, Config)> = vec![(None, p.start.clone())];
+        for (ci, &k) in seq.iter().enumerate() {
+            points.push((
+                Some((prep.channels[ci].channel, k)),
+                prep.channels[ci].keys[k].clone(),
+            ));
+        }
+        points.push((None, p.goal.clone()));
+        let mut level = 0i32;
+        let mut path: Vec<Config> = vec![p.start.clone()];
+        let mut ok = true;
+        for w in points.windows(2) {
+            let (from, to) = (label(w[0].0, "start"), label(w[1].0, "goal"));
+            let units = (base * params.kappa.powi(level)).round() as u64;
+            let (budget, text) = if params.b_min_iters > 0 {
+                (
+                    Budget::iterations(units).within(overall),
+                    format!("{units} iterations"),
+                )
+            } else {
+                (
+                    Budget::seconds(units as f64 / 1e3).within(overall),
+                    format!("{:.3} s", units as f64 / 1e3),
+                )
+            };
+            let key = (from.clone(), to.clone());
+            let seg = match cache.get(&key) {
+                Some(Ok(s)) => Some(s.clone()),
+                Some(Err(spent)) if *spent >= units => None,
+                _ => {
+                    let (res, it, _) = bi_rrt(p, &w[0].1, &w[1].1, &p.bounds, &budget, rng);
+                    *iterations += it;
+                    obs.event(&Event::Segment {
+                        from: from.clone(),
+                        to: to.clone(),
+                        budget: text,
+                        success: res.is_some(),
+                        iterations: it,
+                    });
+                    // a failure cut short by the overall limit says nothing about the segment
+                    if res.is_some() || !overall.expired() {
+                        cache.insert(key, res.clone().ok_or(units));
+                    }
+                    res
+                }
+            };
+            match seg {
+                Some(s) => {
+                    path.extend(s.into_iter().skip(1));
+                    level += 1;
+                }
+                None => {
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        if ok {
+            return Some(path);
+        }
+    }
+    None
+}
+
+/// Runs the low level on the ranked high-level paths of `topo`: P* first, then its fallbacks.
+/// When a full pass over all of them connects nothing and time is left, another pass runs
+/// with every budget multiplied by kappa (segments that failed are retried only with a larger
+/// budget), until the overall limit.
 #[allow(clippy::too_many_arguments)]
 pub fn plan<R: Rng>(
     scene: &Scene,
@@ -180,250 +408,107 @@ pub fn plan<R: Rng>(
 ) -> RawPlan {
     let mut iterations = 0u64;
     let mut info = serde_json::Map::new();
-    let mut last_failure = (
-        "high_level".to_string(),
-        "no high-level path joins start and goal".to_string(),
-    );
-    let mut tried = Vec::new();
-    for (rank, hl) in topo
-        .paths
-        .iter()
-        .take(params.max_hl_paths.max(1))
-        .enumerate()
-    {
-        if overall.expired() {
-            last_failure = ("connection".into(), "time limit reached".into());
+    let n_hl = topo.paths.len().min(params.max_hl_paths.max(1));
+    if n_hl == 0 {
+        info.insert(
+            "failure".into(),
+            "no high-level path joins start and goal (no channel-graph route)".into(),
+        );
+        return RawPlan {
+            path: None,
+            iterations,
+            failed_stage: Some("high_level".into()),
+            info,
+        };
+    }
+    let mut prepared: Vec<Option<Result<Prepared, String>>> = (0..n_hl).map(|_| None).collect();
+    let mut cache = SegmentCache::new();
+    let base = if params.b_min_iters > 0 {
+        params.b_min_iters as f64
+    } else {
+        params.b_min * 1e3
+    };
+    let mut round = 0i32;
+    loop {
+        for (rank, slot) in prepared.iter_mut().enumerate() {
+            if overall.expired() {
+                break;
+            }
+            if slot.is_none() {
+                *slot = Some(prepare(
+                    scene, topo, p, params, variant, rank, overall, rng, obs,
+                ));
+            }
+            let Some(Ok(prep)) = slot else {
+                continue;
+            };
+            info.insert(
+                "keyframes".into(),
+                prep.channels
+                    .iter()
+                    .map(|c| c.keys.len())
+                    .collect::<Vec<_>>()
+                    .into(),
+            );
+            let found = stage(obs, "connection", |obs| {
+                connect_pass(
+                    prep,
+                    p,
+                    params,
+                    base * params.kappa.powi(round),
+                    overall,
+                    &mut cache,
+                    &mut iterations,
+                    rng,
+                    obs,
+                )
+            });
+            if let Some(path) = found {
+                info.insert("high_level_rank".into(), prep.rank.into());
+                info.insert(
+                    "high_level_path".into(),
+                    serde_json::json!(topo.paths[prep.rank].nodes),
+                );
+                info.insert("rounds".into(), (round + 1).into());
+                info.insert("sequences".into(), prep.sequences.len().into());
+                if prep.rank > 0 {
+                    info.insert(
+                        "fallback".into(),
+                        format!("P* did not connect; high-level path {} did", prep.rank).into(),
+                    );
+                }
+                return RawPlan {
+                    path: Some(path),
+                    iterations,
+                    failed_stage: None,
+                    info,
+                };
+            }
+        }
+        let any_ready = prepared.iter().any(|x| matches!(x, Some(Ok(_))));
+        if overall.expired() || !any_ready || round > 30 {
             break;
         }
-        obs.event(&Event::HighLevelPath {
-            rank,
-            nodes: hl.nodes.clone(),
-        });
-        tried.push(serde_json::json!(hl.nodes));
-        let channels: Vec<usize> = hl
-            .nodes
-            .iter()
-            .filter_map(|n| {
-                if let NodeId::Channel(c) = n {
-                    Some(*c)
-                } else {
-                    None
-                }
-            })
-            .collect();
-        // keyframes, Select, local trees, Prioritize, per channel of this path
-        let mut per_channel: Vec<ChannelKeys> = Vec::new();
-        let mut failed = None;
-        stage(obs, "keyframes", |obs| {
-            for &c in &channels {
-                let all = keyframes(scene, p, topo, c, params, rng);
-                for (i, q) in all.iter().enumerate() {
-                    obs.event(&Event::Keyframe {
-                        channel: c,
-                        index: i,
-                        q: q.clone(),
-                    });
-                }
-                if all.is_empty() {
-                    failed = Some(format!(
-                        "channel {c}: no collision-free keyframe in {} channel-pose samples",
-                        params.n_key * 40
-                    ));
-                    break;
-                }
-                let kept = select(&all, params.n_select);
-                obs.event(&Event::Selected {
-                    channel: c,
-                    indices: kept.clone(),
-                });
-                per_channel.push(ChannelKeys {
-                    channel: c,
-                    keys: kept.iter().map(|&i| all[i].clone()).collect(),
-                    score: vec![],
-                });
-            }
-        });
-        if let Some(msg) = failed {
-            last_failure = ("keyframes".into(), msg);
-            continue;
-        }
-        stage(obs, "local_trees", |obs| {
-            for ck in &mut per_channel {
-                let bounds = padded_box(&ck.keys, params.local_pad, &p.bounds);
-                let trees: Vec<Tree> = ck
-                    .keys
-                    .iter()
-                    .map(|k| local_tree(p, k, &bounds, params.local_iters, overall, rng))
-                    .collect();
-                for (k, t) in trees.iter().enumerate() {
-                    obs.event(&Event::LocalTree {
-                        channel: ck.channel,
-                        keyframe: k,
-                        nodes: t.nodes.clone(),
-                        parents: t.parent.clone(),
-                    });
-                }
-                let mut uf: Vec<usize> = (0..trees.len()).collect();
-                for a in 0..trees.len() {
-                    for b in a + 1..trees.len() {
-                        if find(&mut uf, a) != find(&mut uf, b)
-                            && trees_connect(p, &trees[a], &trees[b])
-                        {
-                            let (ra, rb) = (find(&mut uf, a), find(&mut uf, b));
-                            uf[rb] = ra;
-                            obs.event(&Event::Merge {
-                                channel: ck.channel,
-                                a,
-                                b,
-                            });
-                        }
-                    }
-                }
-                let mut size: HashMap<usize, usize> = HashMap::new();
-                for (k, t) in trees.iter().enumerate() {
-                    *size.entry(find(&mut uf, k)).or_default() += t.len();
-                }
-                ck.score = (0..trees.len()).map(|k| size[&find(&mut uf, k)]).collect();
-                for (k, &s) in ck.score.iter().enumerate() {
-                    obs.event(&Event::Priority {
-                        channel: ck.channel,
-                        keyframe: k,
-                        score: s,
-                    });
-                }
-            }
-        });
-        // keyframe sequences: one keyframe per channel, best summed score first
-        let mut seqs: Vec<(usize, Vec<usize>)> = vec![(0, vec![])];
-        for ck in &per_channel {
-            let mut next = Vec::new();
-            for (s, seq) in &seqs {
-                for k in 0..ck.keys.len() {
-                    let mut v = seq.clone();
-                    v.push(k);
-                    next.push((s + ck.score[k], v));
-                }
-            }
-            if next.len() > 20_000 {
-                next.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-                next.truncate(20_000);
-            }
-            seqs = next;
-        }
-        if variant.prioritize {
-            seqs.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-        }
-        info.insert(
-            "keyframes".into(),
-            per_channel
-                .iter()
-                .map(|c| c.keys.len())
-                .collect::<Vec<_>>()
-                .into(),
-        );
-        info.insert("sequences".into(), seqs.len().into());
-        // BiRRT connection with growing budgets; segment results are cached across sequences
-        let mut cache: HashMap<(String, String), Result<Vec<Config>, u64>> = HashMap::new();
-        let found = stage(obs, "connection", |obs| {
-            for (_, seq) in &seqs {
-                if overall.expired() {
-                    return None;
-                }
-                let mut points: Vec<(Option<(usize, usize)>, Config)> =
-                    vec![(None, p.start.clone())];
-                for (ci, &k) in seq.iter().enumerate() {
-                    points.push((
-                        Some((per_channel[ci].channel, k)),
-                        per_channel[ci].keys[k].clone(),
-                    ));
-                }
-                points.push((None, p.goal.clone()));
-                let mut level = 0i32;
-                let mut path: Vec<Config> = vec![p.start.clone()];
-                let mut ok = true;
-                for w in points.windows(2) {
-                    let (from, to) = (label(w[0].0, "start"), label(w[1].0, "goal"));
-                    let grow = params.kappa.powi(level);
-                    let (budget, units) = if params.b_min_iters > 0 {
-                        let n = (params.b_min_iters as f64 * grow).round() as u64;
-                        (Budget::iterations(n).within(overall), n)
-                    } else {
-                        (
-                            Budget::seconds(params.b_min * grow).within(overall),
-                            (params.b_min * grow * 1e3) as u64,
-                        )
-                    };
-                    let key = (from.clone(), to.clone());
-                    let seg = match cache.get(&key) {
-                        Some(Ok(s)) => Some(s.clone()),
-                        Some(Err(spent)) if *spent >= units => None,
-                        _ => {
-                            let (res, it, _) = bi_rrt(p, &w[0].1, &w[1].1, &p.bounds, &budget, rng);
-                            iterations += it;
-                            let budget_text = if params.b_min_iters > 0 {
-                                format!("{units} iterations")
-                            } else {
-                                format!("{:.3} s", units as f64 / 1e3)
-                            };
-                            obs.event(&Event::Segment {
-                                from: from.clone(),
-                                to: to.clone(),
-                                budget: budget_text,
-                                success: res.is_some(),
-                                iterations: it,
-                            });
-                            // a failure caused by the overall limit says nothing about this segment
-                            if res.is_some() || !overall.expired() {
-                                cache.insert(key, res.clone().ok_or(units));
-                            }
-                            res
-                        }
-                    };
-                    match seg {
-                        Some(s) => {
-                            path.extend(s.into_iter().skip(1));
-                            level += 1;
-                        }
-                        None => {
-                            ok = false;
-                            break;
-                        }
-                    }
-                }
-                if ok {
-                    return Some(path);
-                }
-            }
-            None
-        });
-        if let Some(path) = found {
-            info.insert("high_level_rank".into(), rank.into());
-            info.insert("high_level_path".into(), serde_json::json!(hl.nodes));
-            if rank > 0 {
-                info.insert(
-                    "fallback".into(),
-                    format!("P* failed; high-level path {rank} connected").into(),
-                );
-            }
-            info.insert("tried_high_level_paths".into(), tried.into());
-            return RawPlan {
-                path: Some(path),
-                iterations,
-                failed_stage: None,
-                info,
-            };
-        }
-        last_failure = (
-            "connection".into(),
-            format!("no keyframe sequence of high-level path {rank} connected end to end"),
-        );
+        round += 1;
     }
-    info.insert("tried_high_level_paths".into(), tried.into());
-    info.insert("failure".into(), last_failure.1.into());
+    info.insert("rounds".into(), (round + 1).into());
+    let keyframe_failures: Vec<String> = prepared
+        .iter()
+        .filter_map(|x| match x {
+            Some(Err(e)) => Some(e.clone()),
+            _ => None,
+        })
+        .collect();
+    let (stage_name, why) = if prepared.iter().all(|x| matches!(x, Some(Err(_)))) {
+        ("keyframes", keyframe_failures.join("; "))
+    } else {
+        ("connection", format!("no keyframe sequence connected end to end within the time limit ({} rounds of growing budgets)", round + 1))
+    };
+    info.insert("failure".into(), why.into());
     RawPlan {
         path: None,
         iterations,
-        failed_stage: Some(last_failure.0),
+        failed_stage: Some(stage_name.into()),
         info,
     }
 }

@@ -1,0 +1,344 @@
+//! The low level and the baselines on the bundled scenes: every returned path passes the
+//! dense re-check, runs are reproducible by seed, and TAPOM's stages do what the paper says
+//! (Select keeps the farthest keyframes, merged trees pool their nodes, budgets grow by kappa).
+
+mod common;
+
+use std::collections::HashMap;
+use tapom::collision::MotionCheck;
+use tapom::events::{Collector, Event, NullObserver};
+use tapom::params::PlannerParams;
+use tapom::planning::{self, tapom::select, PlanOptions, PlanReport, PlannerKind};
+use tapom::trajectory::dense_check;
+use tapom::Scene;
+
+fn opts(planner: PlannerKind, seed: u64) -> PlanOptions {
+    PlanOptions {
+        planner,
+        seed,
+        motion: MotionCheck::CERTIFIED,
+        smooth: true,
+        recheck_resolution: 1e-4,
+    }
+}
+
+/// Iteration budgets so runs are reproducible; an overall limit these easy scenes never hit
+/// (they solve in about a second).
+fn params(scene: &Scene) -> PlannerParams {
+    let mut p = scene.params.clone();
+    p.b_min_iters = 300;
+    p.time_limit = 30.0;
+    p
+}
+
+fn run(name: &str, planner: PlannerKind, seed: u64) -> (Scene, PlanReport, Collector) {
+    let scene = Scene::load(common::scene_path(name)).unwrap();
+    let checker = scene.checker();
+    let mut obs = Collector::default();
+    let r = planning::plan(
+        &scene,
+        &checker,
+        &params(&scene),
+        &opts(planner, seed),
+        &mut obs,
+    );
+    (scene, r, obs)
+}
+
+fn assert_solved(scene: &Scene, r: &PlanReport) {
+    assert!(
+        r.success,
+        "{} {}: stage {:?} {:?}",
+        r.scene,
+        r.planner,
+        r.stage,
+        r.info.get("failure")
+    );
+    assert_eq!(r.recheck_failures, 0);
+    let t = r.trajectory.as_ref().unwrap();
+    assert_eq!(t.points.first(), Some(&scene.start));
+    assert_eq!(t.points.last(), Some(&scene.goal));
+    let rep = dense_check(&scene.checker(), &t.points, 1e-4);
+    assert!(rep.valid, "{:?}", rep.first_invalid);
+    let times = t.times.as_ref().unwrap();
+    assert_eq!(times.len(), t.points.len());
+    // no joint faster than its URDF limit on any segment
+    for (k, w) in t.points.windows(2).enumerate() {
+        let dt = times[k + 1] - times[k];
+        for (j, &ji) in scene.robot.active.iter().enumerate() {
+            let v = (w[1][j] - w[0][j]).abs() / dt.max(1e-12);
+            assert!(
+                v <= scene.robot.joints[ji].velocity + 1e-9,
+                "joint {j} at {v} rad/s"
+            );
+        }
+    }
+}
+
+#[test]
+fn tapom_and_rrt_connect_solve_every_bundled_scene() {
+    for name in [
+        "window.toml",
+        "window_grid.toml",
+        "cube_frame.toml",
+        "table.toml",
+        "shelf.toml",
+        "slot.toml",
+    ] {
+        for planner in [PlannerKind::Tapom, PlannerKind::RrtConnect] {
+            let (scene, r, _) = run(name, planner, 1);
+            assert_solved(&scene, &r);
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_path_other_seed_other_path() {
+    for planner in [PlannerKind::Tapom, PlannerKind::RrtConnect] {
+        let (_, a, _) = run("window.toml", planner, 5);
+        let (_, b, _) = run("window.toml", planner, 5);
+        let (_, c, _) = run("window.toml", planner, 6);
+        let pa = a.trajectory.unwrap().points;
+        assert_eq!(pa, b.trajectory.unwrap().points, "{planner:?}");
+        assert_ne!(pa, c.trajectory.unwrap().points, "{planner:?}");
+    }
+}
+
+#[test]
+fn select_keeps_the_two_farthest() {
+    let qs: Vec<Vec<f64>> = vec![
+        vec![0.0, 0.0],
+        vec![0.1, 0.0],
+        vec![5.0, 5.0],
+        vec![0.0, 0.2],
+        vec![-3.0, -3.0],
+        vec![1.0, 1.0],
+    ];
+    let two = select(&qs, 2);
+    assert_eq!(two, vec![2, 4]);
+    // the third is the one farthest from both: (0, 0.2)? no: min distance to {2, 4} is largest for (1, 1)? check by hand
+    let three = select(&qs, 3);
+    let d = |a: &[f64], b: &[f64]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+    let third = three[2];
+    let score = |i: usize| d(&qs[i], &qs[2]).min(d(&qs[i], &qs[4]));
+    for i in [0, 1, 3, 5] {
+        assert!(score(third) >= score(i));
+    }
+    assert_eq!(select(&qs, 10).len(), 6);
+}
+
+#[test]
+fn merged_trees_pool_their_nodes_and_budgets_grow_by_kappa() {
+    let (_, r, obs) = run("window_grid.toml", PlannerKind::Tapom, 2);
+    assert!(r.success);
+    let mut sizes: HashMap<(usize, usize), usize> = HashMap::new();
+    let mut merges: Vec<(usize, usize, usize)> = Vec::new();
+    let mut prio: HashMap<(usize, usize), usize> = HashMap::new();
+    let mut budgets: Vec<(String, String, String, bool)> = Vec::new();
+    for e in &obs.events {
+        match e {
+            Event::LocalTree {
+                channel,
+                keyframe,
+                nodes,
+                parents,
+            } => {
+                assert_eq!(nodes.len(), parents.len());
+                sizes.insert((*channel, *keyframe), nodes.len());
+            }
+            Event::Merge { channel, a, b } => merges.push((*channel, *a, *b)),
+            Event::Priority {
+                channel,
+                keyframe,
+                score,
+            } => {
+                prio.insert((*channel, *keyframe), *score);
+            }
+            Event::Segment {
+                from,
+                to,
+                budget,
+                success,
+                ..
+            } => budgets.push((from.clone(), to.clone(), budget.clone(), *success)),
+            _ => {}
+        }
+    }
+    assert!(!sizes.is_empty());
+    // priority = node count of the keyframe's merged component
+    let channels: Vec<usize> = sizes.keys().map(|k| k.0).collect();
+    for &c in &channels {
+        let keys: Vec<usize> = sizes.keys().filter(|k| k.0 == c).map(|k| k.1).collect();
+        let mut comp: HashMap<usize, usize> = keys.iter().map(|&k| (k, k)).collect();
+        fn root(comp: &HashMap<usize, usize>, mut k: usize) -> usize {
+            while comp[&k] != k {
+                k = comp[&k];
+            }
+            k
+        }
+        for &(mc, a, b) in &merges {
+            if mc == c {
+                let (ra, rb) = (root(&comp, a), root(&comp, b));
+                comp.insert(rb, ra);
+            }
+        }
+        for &k in &keys {
+            let want: usize = keys
+                .iter()
+                .filter(|&&o| root(&comp, o) == root(&comp, k))
+                .map(|&o| sizes[&(c, o)])
+                .sum();
+            assert_eq!(prio[&(c, k)], want, "channel {c} keyframe {k}");
+        }
+    }
+    // the winning sequence's segments: 300, 600, 1200 iterations (kappa = 2)
+    let last_start = budgets.iter().rposition(|b| b.0 == "start").unwrap();
+    let winning: Vec<&String> = budgets[last_start..].iter().map(|b| &b.2).collect();
+    assert!(budgets[last_start..].iter().all(|b| b.3));
+    let want = [
+        "300 iterations",
+        "600 iterations",
+        "1200 iterations",
+        "2400 iterations",
+    ];
+    for (got, want) in winning.iter().zip(want) {
+        assert_eq!(got.as_str(), want);
+    }
+}
+
+#[test]
+fn ablations_and_baselines_return_checked_paths() {
+    for planner in [
+        PlannerKind::TapomNoHighlevel,
+        PlannerKind::TapomNoPrioritize,
+        PlannerKind::Rrt,
+        PlannerKind::Prm,
+        PlannerKind::LazyPrm,
+        PlannerKind::Est,
+        PlannerKind::RrtStar,
+    ] {
+        // the single-tree and roadmap baselines rarely solve this within seconds (as in the
+        // paper); 3 s is enough to check that whatever they return is sound
+        let scene = Scene::load(common::scene_path("window.toml")).unwrap();
+        let mut p = params(&scene);
+        p.time_limit = 3.0;
+        let r = planning::plan(
+            &scene,
+            &scene.checker(),
+            &p,
+            &opts(planner, 3),
+            &mut NullObserver,
+        );
+        if r.success {
+            assert_solved(&scene, &r);
+        } else {
+            // a failure must name its stage and never be a re-check failure
+            assert_eq!(r.recheck_failures, 0, "{planner:?}");
+            assert!(r.stage.is_some(), "{planner:?}");
+        }
+    }
+}
+
+#[test]
+fn an_unreachable_goal_fails_with_its_stage() {
+    // the slider's cart cannot pass the block between start (-1) and goal (1.9)
+    let dir = common::temp_files(&[
+        ("slider.urdf", common::SLIDER_URDF),
+        ("s.toml", &common::slider_scene(1.0, -1.0, 1.9)),
+    ]);
+    let scene = Scene::load(dir.path().join("s.toml")).unwrap();
+    let checker = scene.checker();
+    let mut p = params(&scene);
+    p.time_limit = 5.0;
+    for planner in [PlannerKind::Tapom, PlannerKind::RrtConnect] {
+        let r = planning::plan(&scene, &checker, &p, &opts(planner, 0), &mut NullObserver);
+        assert!(!r.success);
+        assert!(r.trajectory.is_none());
+        assert_eq!(
+            r.stage.as_deref(),
+            Some(if planner == PlannerKind::Tapom {
+                "connection"
+            } else {
+                "search"
+            }),
+            "{planner:?}"
+        );
+    }
+    // the CLI says so and exits 1
+    let out = common::tapom()
+        .args(["plan", "--planner", "rrt-connect", "--time-limit", "0.5"])
+        .arg(dir.path().join("s.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stage `search` failed"));
+}
+
+#[test]
+fn cli_plan_writes_a_trajectory_that_check_accepts() {
+    let dir = common::temp_files(&[]);
+    let traj = dir.path().join("t.json");
+    let out = common::tapom()
+        .args([
+            "plan",
+            "--json",
+            "--seed",
+            "4",
+            "--b-min-iters",
+            "300",
+            "--out",
+        ])
+        .arg(&traj)
+        .arg(common::scene_path("slot.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for k in [
+        "scene",
+        "planner",
+        "seed",
+        "success",
+        "time_s",
+        "collision_checks",
+        "waypoints",
+        "joint_path_length",
+        "stage",
+        "high_level",
+        "info",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(v["success"], true);
+    assert_eq!(v["high_level"]["channels"], 1);
+    let best = v["high_level"]["best_path"].as_array().unwrap();
+    assert_eq!(best.first(), Some(&serde_json::json!("start")));
+    assert_eq!(best.last(), Some(&serde_json::json!("goal")));
+    // the high-level path the low level connected is one of the ranked ones
+    assert!(v["info"]["high_level_path"].is_array());
+    let out = common::tapom()
+        .arg("check")
+        .arg(common::scene_path("slot.toml"))
+        .arg(&traj)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    // an unknown planner is an input error
+    let out = common::tapom()
+        .args(["plan", "--planner", "bogus"])
+        .arg(common::scene_path("slot.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("rrt-connect"));
+}
