@@ -10,7 +10,7 @@ use serde::Serialize;
 #[derive(Clone, Debug, Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum Event {
-    /// A stage began ("load", "topology", "keyframes", ...).
+    /// A stage began ("contact_graph", "loops", ..., "keyframes", "connection", "search", ...).
     StageStarted { stage: String },
     /// A stage ended after `seconds`.
     StageFinished { stage: String, seconds: f64 },

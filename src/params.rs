@@ -50,7 +50,10 @@ pub struct PlannerParams {
     pub local_iters: usize,
     /// Budget growth factor after each connected segment.
     pub kappa: f64,
-    /// First segment budget, seconds.
+    /// First segment budget, seconds. The paper uses 20 s with OMPL's 0.01 rad range and a
+    /// 600 s limit; tapom extends 0.2 rad per step and retries failed passes with budgets
+    /// times kappa, so a small start (0.5 s) spends little on infeasible keyframe pairs and
+    /// still grows to what a hard segment needs (measured in `cargo bench --bench planning`).
     pub b_min: f64,
     /// Overall planning time limit, seconds.
     pub time_limit: f64,
@@ -96,7 +99,7 @@ impl Default for PlannerParams {
             local_pad: 0.3,
             local_iters: 300,
             kappa: 2.0,
-            b_min: 20.0,
+            b_min: 0.5,
             time_limit: 600.0,
             b_min_iters: 0,
             max_hl_paths: 3,

@@ -182,12 +182,12 @@ fn numeric_round_trip(robot: Robot, n: usize, seed: u64) {
 
 #[test]
 fn ur5e_numeric_round_trip() {
-    numeric_round_trip(ur5e(), 1000, 4);
+    numeric_round_trip(ur5e(), 2000, 4);
 }
 
 #[test]
 fn irb4600_numeric_round_trip() {
-    numeric_round_trip(irb4600(), 1000, 5);
+    numeric_round_trip(irb4600(), 2000, 5);
 }
 
 #[test]

@@ -271,7 +271,8 @@ fn an_unreachable_goal_fails_with_its_stage() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("stage `search` failed"));
+    assert!(String::from_utf8_lossy(&out.stdout)
+        .contains("stage `search` failed (the search ran out of time)"));
 }
 
 #[test]

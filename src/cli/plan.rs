@@ -131,9 +131,9 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
                 .info
                 .get("failure")
                 .and_then(|v| v.as_str())
-                .unwrap_or("");
+                .unwrap_or("the search ran out of time");
             println!(
-                "no path after {:.3} s: stage `{}` failed {}",
+                "no path after {:.3} s: stage `{}` failed ({})",
                 report.time_s,
                 report.stage.as_deref().unwrap_or("?"),
                 why

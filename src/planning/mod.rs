@@ -106,7 +106,8 @@ pub struct PlanReport {
     pub joint_path_length: f64,
     /// The stage that failed, when `success` is false.
     pub stage: Option<String>,
-    /// Raw or smoothed paths that failed the dense re-check (always 0 unless there is a bug).
+    /// Raw or smoothed paths that failed the dense re-check (0 with the certified motion check
+    /// unless there is a bug; the discrete check can miss thin obstacles between its states).
     pub recheck_failures: u32,
     /// Seconds per stage.
     pub stage_times: Vec<(String, f64)>,
@@ -218,14 +219,20 @@ pub fn plan(
         let endpoints_ok = path.first() == Some(&scene.start) && path.last() == Some(&scene.goal);
         let raw_ok = endpoints_ok && dense_check(checker, &path, opts.recheck_resolution).valid;
         if !raw_ok {
-            // a planner returned a path its own checks accepted but the re-check refuses: a bug
+            // the planner's own edge checks accepted a path the dense re-check refuses: with the
+            // certified check this is a bug; with --motion discrete it is the known blind spot of
+            // a coarse resolution. Either way the path is never returned as a success.
             report.recheck_failures += 1;
+            report.info.insert(
+                "failure".into(),
+                format!("the raw path failed the dense re-check at {} rad (with --motion discrete, a finer planner.motion_resolution or --motion certified avoids this)", opts.recheck_resolution).into(),
+            );
             report.stage = Some("recheck".into());
         } else {
             let mut final_path = path.clone();
             if opts.smooth && params.shortcut_iters > 0 {
                 let smoothed = crate::events::stage(&mut timing, "smoothing", |_| {
-                    smooth::shortcut(&problem, &path, params.shortcut_iters, &mut rng)
+                    smooth::shortcut(&problem, &path, params.shortcut_iters, &overall, &mut rng)
                 });
                 if dense_check(checker, &smoothed, opts.recheck_resolution).valid {
                     final_path = smoothed;

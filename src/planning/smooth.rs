@@ -8,10 +8,16 @@ use rand::Rng;
 
 /// Random shortcuts: pick two waypoints, replace what lies between with a straight edge
 /// when that edge is valid. Then drop waypoints whose neighbours see each other.
-pub fn shortcut<R: Rng>(p: &Problem, path: &[Config], iters: usize, rng: &mut R) -> Vec<Config> {
+pub fn shortcut<R: Rng>(
+    p: &Problem,
+    path: &[Config],
+    iters: usize,
+    budget: &super::Budget,
+    rng: &mut R,
+) -> Vec<Config> {
     let mut path = path.to_vec();
     for _ in 0..iters {
-        if path.len() < 3 {
+        if path.len() < 3 || budget.expired() {
             break;
         }
         let i = rng.random_range(0..path.len() - 2);

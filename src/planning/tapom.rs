@@ -307,7 +307,9 @@ fn prepare<R: Rng>(
     })
 }
 
-type SegmentCache = HashMap<(String, String), Result<Vec<Config>, u64>>;
+/// Segment results by (high-level rank, from, to): keyframes are sampled per high-level path,
+/// so a label like `c0k1` only names the same configuration within one path.
+type SegmentCache = HashMap<(usize, String, String), Result<Vec<Config>, u64>>;
 
 /// One pass of BiRRT connection over the sequences of a prepared path; budgets start at
 /// `base` units (iterations or milliseconds) and grow by kappa per connected segment.
@@ -352,7 +354,7 @@ fn connect_pass<R: Rng>(
                     format!("{:.3} s", units as f64 / 1e3),
                 )
             };
-            let key = (from.clone(), to.clone());
+            let key = (prep.rank, from.clone(), to.clone());
             let seg = match cache.get(&key) {
                 Some(Ok(s)) => Some(s.clone()),
                 Some(Err(spent)) if *spent >= units => None,
@@ -502,7 +504,7 @@ pub fn plan<R: Rng>(
     let (stage_name, why) = if prepared.iter().all(|x| matches!(x, Some(Err(_)))) {
         ("keyframes", keyframe_failures.join("; "))
     } else {
-        ("connection", format!("no keyframe sequence connected end to end within the time limit ({} rounds of growing budgets)", round + 1))
+        ("connection", format!("no keyframe sequence connected end to end within the time limit ({} pass(es) with growing budgets)", round + 1))
     };
     info.insert("failure".into(), why.into());
     RawPlan {
