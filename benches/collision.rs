@@ -10,12 +10,7 @@ use tapom::Scene;
 
 fn scenes() -> Vec<Scene> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .expect("scenes/")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    paths.sort();
+    let paths = tapom::scene::scene_files(&dir);
     paths
         .into_iter()
         .filter_map(|p| Scene::load(&p).ok())

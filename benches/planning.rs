@@ -13,12 +13,7 @@ use tapom::Scene;
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut paths: Vec<_> = std::fs::read_dir(root.join("scenes"))
-        .expect("scenes/")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    paths.sort();
+    let paths = tapom::scene::scene_files(&root.join("scenes"));
     let seeds: Vec<u64> = (0..3).collect();
     println!(
         "{:<14} {:<12} {:>7} {:>9} {:>14}  stage split (mean s)",

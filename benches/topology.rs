@@ -10,12 +10,7 @@ use tapom::{topology, Scene};
 
 fn scenes() -> Vec<Scene> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut paths: Vec<_> = std::fs::read_dir(root.join("scenes"))
-        .expect("scenes/")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    paths.sort();
+    let paths = tapom::scene::scene_files(&root.join("scenes"));
     let mut out: Vec<Scene> = paths
         .into_iter()
         .filter_map(|p| Scene::load(&p).ok())

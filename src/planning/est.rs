@@ -18,7 +18,7 @@
 
 use super::budget::Budget;
 use super::problem::{Problem, RawPlan};
-use super::space::{distance, Config};
+use super::space::Config;
 use super::tree::Tree;
 use rand::Rng;
 
@@ -37,7 +37,7 @@ pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
     let mut weights = Fenwick::default();
     weights.push(1.0);
     let mut iters = 0u64;
-    let mut path = reach_goal(p, &tree, 0);
+    let mut path = p.reach_goal(&tree, 0);
     while path.is_none() && !budget.done(iters) {
         iters += 1;
         let n = weights.find(rng.random::<f64>() * weights.total());
@@ -58,37 +58,9 @@ pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
         }
         density.push(near.len() as u32 + 1);
         weights.push(1.0 / (near.len() as f64 + 1.0));
-        path = reach_goal(p, &tree, i);
+        path = p.reach_goal(&tree, i);
     }
-    let mut out = RawPlan {
-        path,
-        iterations: iters,
-        failed_stage: None,
-        info: Default::default(),
-    };
-    out.info.insert("tree".into(), tree.len().into());
-    if out.path.is_none() {
-        out.failed_stage = Some("search".into());
-    }
-    out
-}
-
-/// The path start -> goal through node `i`, if `i` is the goal or sees it within `p.range`
-/// with a valid edge. The last state is `p.goal` exactly.
-fn reach_goal(p: &Problem, tree: &Tree, i: usize) -> Option<Vec<Config>> {
-    let q = &tree.nodes[i];
-    let d = distance(q, &p.goal);
-    let at_goal = d < 1e-12 && i != 0;
-    let sees_goal = at_goal || (d <= p.range && p.edge_valid(q, &p.goal));
-    if !sees_goal {
-        return None;
-    }
-    let mut path = tree.path_to(i);
-    if at_goal {
-        path.pop();
-    }
-    path.push(p.goal.clone());
-    Some(path)
+    RawPlan::search(path, iters, &[("tree", tree.len().into())])
 }
 
 /// A uniform state in the ball of radius `r` around `c` (Gaussian direction, radius
@@ -247,7 +219,7 @@ mod tests {
         let c = vec![0.95, 0.0, -0.95, 0.5, 0.0, 0.0];
         for _ in 0..1000 {
             let q = super::sample_near(&c, 0.2, &bounds, &mut rng);
-            assert!(super::distance(&q, &c) <= 0.2 + 1e-12);
+            assert!(crate::planning::space::distance(&q, &c) <= 0.2 + 1e-12);
             assert!(q.iter().all(|x| (-1.0..=1.0).contains(x)));
         }
     }

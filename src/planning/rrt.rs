@@ -9,7 +9,6 @@
 
 use super::budget::Budget;
 use super::problem::{Problem, RawPlan};
-use super::space::{distance, sample, Config};
 use super::tree::Tree;
 use rand::Rng;
 
@@ -25,50 +24,18 @@ pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
     }
     let mut tree = Tree::new(p.start.clone());
     let mut iters = 0u64;
-    let mut path = reach_goal(p, &tree, 0);
+    let mut path = p.reach_goal(&tree, 0);
     while path.is_none() && !budget.done(iters) {
         iters += 1;
-        let target = if rng.random::<f64>() < p.goal_bias {
-            p.goal.clone()
-        } else {
-            sample(&p.bounds, rng)
-        };
+        let target = p.biased_sample(rng);
         let n = tree.nearest(&target);
         let Some(q) = p.extend(&tree.nodes[n], &target) else {
             continue;
         };
         let i = tree.add(q, n);
-        path = reach_goal(p, &tree, i);
+        path = p.reach_goal(&tree, i);
     }
-    let mut out = RawPlan {
-        path,
-        iterations: iters,
-        failed_stage: None,
-        info: Default::default(),
-    };
-    out.info.insert("tree".into(), tree.len().into());
-    if out.path.is_none() {
-        out.failed_stage = Some("search".into());
-    }
-    out
-}
-
-/// The path start -> goal through node `i`, if `i` is the goal itself or sees it within
-/// `p.range` with a valid edge. The last state is `p.goal` exactly.
-fn reach_goal(p: &Problem, tree: &Tree, i: usize) -> Option<Vec<Config>> {
-    let q = &tree.nodes[i];
-    let d = distance(q, &p.goal);
-    let at_goal = d < 1e-12 && i != 0;
-    let sees_goal = at_goal || (d <= p.range && p.edge_valid(q, &p.goal));
-    if !sees_goal {
-        return None;
-    }
-    let mut path = tree.path_to(i);
-    if at_goal {
-        path.pop();
-    }
-    path.push(p.goal.clone());
-    Some(path)
+    RawPlan::search(path, iters, &[("tree", tree.len().into())])
 }
 
 /// The fixture and checks shared by the baseline planners' tests (`rrt`, `prm`, `est`,

@@ -107,16 +107,9 @@ pub fn bi_rrt<R: Rng>(
 /// The baseline: RRT-Connect from start to goal over the whole joint space.
 pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
     let (path, iterations, (na, nb)) = bi_rrt(p, &p.start, &p.goal, &p.bounds, budget, rng);
-    let mut out = RawPlan {
+    RawPlan::search(
         path,
         iterations,
-        failed_stage: None,
-        info: Default::default(),
-    };
-    out.info.insert("start_tree".into(), na.into());
-    out.info.insert("goal_tree".into(), nb.into());
-    if out.path.is_none() {
-        out.failed_stage = Some("search".into());
-    }
-    out
+        &[("start_tree", na.into()), ("goal_tree", nb.into())],
+    )
 }

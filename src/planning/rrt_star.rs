@@ -22,7 +22,7 @@
 
 use super::budget::Budget;
 use super::problem::{Problem, RawPlan};
-use super::space::{distance, path_length, sample, Config};
+use super::space::{distance, path_length, Config};
 use super::tree::Tree;
 use rand::Rng;
 
@@ -72,11 +72,7 @@ fn grow<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> (Star, Option<Vec<
     let mut path = t.reach_goal(p, 0, radius(gamma, dim, 2, p.range));
     while path.is_none() && !budget.done(iters) {
         iters += 1;
-        let target = if rng.random::<f64>() < p.goal_bias {
-            p.goal.clone()
-        } else {
-            sample(&p.bounds, rng)
-        };
+        let target = p.biased_sample(rng);
         let n = t.tree.nearest(&target);
         let Some(q) = p.extend(&t.tree.nodes[n], &target) else {
             continue;

@@ -13,6 +13,19 @@ use crate::params::PlannerParams;
 use crate::robot::{IkSolver, Robot};
 use std::path::PathBuf;
 
+/// The scene files (`*.toml`) in a folder, sorted by name: the bundled set for benchmarks.
+pub fn scene_files(dir: &std::path::Path) -> Vec<PathBuf> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                .collect()
+        })
+        .unwrap_or_default();
+    paths.sort();
+    paths
+}
+
 /// A sub-obstacle o_ij: one primitive of a parent obstacle O_i.
 #[derive(Clone, Debug)]
 pub struct Part {

@@ -11,6 +11,8 @@
 
 pub mod numeric;
 pub mod opw;
+#[cfg(test)]
+mod test_chain;
 pub mod ur;
 
 use crate::math::Pose;
