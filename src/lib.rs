@@ -4,6 +4,18 @@
 //! The core (this library without features) holds the scene model, the robot's kinematics,
 //! collision checking and, in later modules, the topology analysis and the planners. It
 //! never depends on GUI or recording crates: those consume the core's events.
+//!
+//! ```
+//! use tapom::{Scene, topology};
+//! use tapom::events::NullObserver;
+//!
+//! let scene = Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/window.toml")).unwrap();
+//! let checker = scene.checker();
+//! assert!(checker.is_valid(&scene.start) && checker.is_valid(&scene.goal));
+//! let topo = topology::analyze(&scene, &checker, &scene.params, 0, &mut NullObserver);
+//! assert_eq!(topo.channels.len(), 1); // the window's opening
+//! assert!((topo.channels[0].area - 0.18).abs() < 1e-6);
+//! ```
 
 pub mod collision;
 pub mod error;
