@@ -131,6 +131,17 @@ impl Observer for Collector {
     }
 }
 
+/// Forwards every event to several observers (e.g. a progress bar and a recorder).
+pub struct Fanout<'a>(pub Vec<&'a mut dyn Observer>);
+
+impl Observer for Fanout<'_> {
+    fn event(&mut self, event: &Event) {
+        for o in self.0.iter_mut() {
+            o.event(event);
+        }
+    }
+}
+
 /// Times a stage and emits its start and end.
 pub fn stage<T>(obs: &mut dyn Observer, name: &str, f: impl FnOnce(&mut dyn Observer) -> T) -> T {
     obs.event(&Event::StageStarted { stage: name.into() });

@@ -25,6 +25,8 @@ pub mod math;
 pub mod mesh;
 pub mod params;
 pub mod planning;
+#[cfg(feature = "rerun")]
+pub mod record;
 pub mod robot;
 pub mod scene;
 pub mod topology;

@@ -55,6 +55,9 @@ enum Command {
         /// Seed of every random choice (pose and edge sampling).
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Write every stage to this rerun recording (.rrd; feature `rerun`).
+        #[arg(long)]
+        rrd: Option<PathBuf>,
         #[command(flatten)]
         params: params::ParamOverrides,
     },
@@ -79,6 +82,9 @@ enum Command {
         /// Edge check: "certified" (default) or "discrete" (at planner.motion_resolution).
         #[arg(long, default_value = "certified")]
         motion: String,
+        /// Write every stage and the trajectory to this rerun recording (.rrd; feature `rerun`).
+        #[arg(long)]
+        rrd: Option<PathBuf>,
         #[command(flatten)]
         params: params::ParamOverrides,
     },
@@ -118,8 +124,9 @@ pub fn run() -> i32 {
             scene,
             json,
             seed,
+            rrd,
             params,
-        } => topology::run(&scene, seed, &params, json),
+        } => topology::run(&scene, seed, &params, json, rrd.as_deref()),
         Command::Plan {
             scene,
             planner,
@@ -128,6 +135,7 @@ pub fn run() -> i32 {
             json,
             no_smooth,
             motion,
+            rrd,
             params,
         } => plan::run(
             &scene,
@@ -138,6 +146,7 @@ pub fn run() -> i32 {
                 json,
                 no_smooth,
                 motion: &motion,
+                rrd: rrd.as_deref(),
                 overrides: &params,
             },
         ),
@@ -167,6 +176,35 @@ pub fn run() -> i32 {
 }
 
 /// `[x, y, z]` and `[roll, pitch, yaw]` of a pose, for printing.
+/// Opens a recorder when `--rrd` was given; an input error when the build has no recorder.
+#[cfg(feature = "rerun")]
+pub fn recorder(
+    scene: &tapom::Scene,
+    rrd: Option<&std::path::Path>,
+) -> Result<Option<tapom::record::Recorder>, tapom::Error> {
+    rrd.map(|p| {
+        tapom::record::Recorder::to_file(scene, p)
+            .map_err(|e| tapom::Error::field(std::path::Path::new("<command line>"), "--rrd", p, e))
+    })
+    .transpose()
+}
+
+#[cfg(not(feature = "rerun"))]
+pub fn recorder(
+    _scene: &tapom::Scene,
+    rrd: Option<&std::path::Path>,
+) -> Result<Option<tapom::events::NullObserver>, tapom::Error> {
+    match rrd {
+        Some(p) => Err(tapom::Error::field(
+            std::path::Path::new("<command line>"),
+            "--rrd",
+            p,
+            "this tapom was built without the `rerun` feature (build with default features)",
+        )),
+        None => Ok(None),
+    }
+}
+
 pub fn xyz_rpy(p: &tapom::math::Pose) -> ([f64; 3], [f64; 3]) {
     let t = p.translation.vector;
     let (r, pi, y) = p.rotation.euler_angles();

@@ -43,6 +43,7 @@ pub struct Args<'a> {
     pub json: bool,
     pub no_smooth: bool,
     pub motion: &'a str,
+    pub rrd: Option<&'a Path>,
     pub overrides: &'a ParamOverrides,
 }
 
@@ -96,7 +97,25 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
         b
     });
     let mut progress = Progress { bar, segments: 0 };
-    let report = planning::plan(&scene, &checker, &params, &opts, &mut progress);
+    let mut recorder = super::recorder(&scene, a.rrd)?;
+    let report = match recorder.as_mut() {
+        Some(r) => planning::plan(
+            &scene,
+            &checker,
+            &params,
+            &opts,
+            &mut tapom::events::Fanout(vec![&mut progress, r]),
+        ),
+        None => planning::plan(&scene, &checker, &params, &opts, &mut progress),
+    };
+    #[cfg(feature = "rerun")]
+    if let (Some(r), Some(p)) = (recorder, a.rrd) {
+        if let Some(t) = &report.trajectory {
+            r.log_trajectory(t, &checker);
+        }
+        r.finish()
+            .map_err(|e| Error::field(Path::new("<command line>"), "--rrd", p, e))?;
+    }
     if let Some(b) = &progress.bar {
         b.finish_and_clear();
     }

@@ -1,0 +1,470 @@
+//! The rerun recorder (feature `rerun`): an [`Observer`] that turns the planner's events into a
+//! `.rrd` recording. No planner code knows about rerun; this module is the only place that
+//! does, and it only reads events, the scene and the final trajectory.
+//!
+//! Entity paths (stable, so scripts and CI can check them):
+//! - `scene/obstacles/<obstacle>/{boxes,cylinders,spheres}`, `scene/robot_start`, `scene/robot_goal`
+//! - `topology/contacts`, `topology/contact_graph`, `topology/loops/<i>`,
+//!   `topology/channels/<id>` (+ `/normal`), `topology/channel_graph`, `topology/paths`,
+//!   `topology/best_path`
+//! - on the `step` timeline: `low_level/keyframes/c<ch>/k<i>`, `low_level/trees/c<ch>/k<k>`,
+//!   `low_level/segments`
+//! - on the `trajectory_time` timeline: `trajectory/robot`, `trajectory/clearance`,
+//!   `trajectory/joints/<joint>`
+
+use crate::collision::Checker;
+use crate::events::{Event, Observer};
+use crate::geometry::Primitive;
+use crate::math::Pose;
+use crate::scene::Scene;
+use crate::topology::{LoopStatus, NodeId};
+use crate::trajectory::Trajectory;
+use std::collections::HashMap;
+use std::path::Path;
+
+fn v3(p: &nalgebra::Vector3<f64>) -> [f32; 3] {
+    [p.x as f32, p.y as f32, p.z as f32]
+}
+
+fn a3(p: [f64; 3]) -> [f32; 3] {
+    [p[0] as f32, p[1] as f32, p[2] as f32]
+}
+
+fn quat(p: &Pose) -> rerun::Quaternion {
+    let q = p.rotation.into_inner();
+    rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
+}
+
+/// A colour per index, spread around the hue circle.
+fn palette(i: usize) -> rerun::Color {
+    const C: [[u8; 3]; 8] = [
+        [78, 121, 167],
+        [242, 142, 43],
+        [225, 87, 89],
+        [118, 183, 178],
+        [89, 161, 79],
+        [237, 201, 72],
+        [176, 122, 161],
+        [156, 117, 95],
+    ];
+    let c = C[i % C.len()];
+    rerun::Color::from_rgb(c[0], c[1], c[2])
+}
+
+fn status_color(s: LoopStatus) -> rerun::Color {
+    match s {
+        LoopStatus::Channel => rerun::Color::from_rgb(40, 180, 80),
+        LoopStatus::Degenerate => rerun::Color::from_rgb(150, 150, 150),
+        LoopStatus::NonPlanar => rerun::Color::from_rgb(200, 120, 40),
+        LoopStatus::Blocked => rerun::Color::from_rgb(220, 60, 60),
+        LoopStatus::Composite => rerun::Color::from_rgb(120, 90, 200),
+        LoopStatus::Duplicate => rerun::Color::from_rgb(90, 160, 220),
+    }
+}
+
+pub struct Recorder {
+    rec: rerun::RecordingStream,
+    scene: Scene,
+    step: i64,
+    /// Node positions of the channel graph (start, goal and channel centres).
+    nodes: HashMap<NodeId, [f32; 3]>,
+    paths_table: Vec<String>,
+}
+
+impl Recorder {
+    /// A recorder writing to `path` (an `.rrd` file).
+    pub fn to_file(scene: &Scene, path: &Path) -> Result<Recorder, String> {
+        let rec = rerun::RecordingStreamBuilder::new("tapom")
+            .save(path)
+            .map_err(|e| format!("{}: cannot write recording: {e}", path.display()))?;
+        Ok(Recorder::with_stream(scene, rec))
+    }
+
+    /// A recorder streaming to a running viewer at `addr` (e.g. `rerun+http://127.0.0.1:9876/proxy`).
+    pub fn connect(scene: &Scene, addr: &str) -> Result<Recorder, String> {
+        let rec = rerun::RecordingStreamBuilder::new("tapom")
+            .connect_grpc_opts(addr.to_string())
+            .map_err(|e| format!("cannot connect to {addr}: {e}"))?;
+        Ok(Recorder::with_stream(scene, rec))
+    }
+
+    /// A recorder into memory, for tests.
+    pub fn to_memory(scene: &Scene) -> Result<(Recorder, rerun::sink::MemorySinkStorage), String> {
+        let (rec, storage) = rerun::RecordingStreamBuilder::new("tapom")
+            .memory()
+            .map_err(|e| e.to_string())?;
+        Ok((Recorder::with_stream(scene, rec), storage))
+    }
+
+    fn with_stream(scene: &Scene, rec: rerun::RecordingStream) -> Recorder {
+        let mut nodes = HashMap::new();
+        nodes.insert(
+            NodeId::Start,
+            v3(&scene.object_pose(&scene.start).translation.vector),
+        );
+        nodes.insert(
+            NodeId::Goal,
+            v3(&scene.object_pose(&scene.goal).translation.vector),
+        );
+        let r = Recorder {
+            rec,
+            scene: scene.clone(),
+            step: 0,
+            nodes,
+            paths_table: Vec::new(),
+        };
+        r.log_scene();
+        r
+    }
+
+    /// Logs primitives at world poses under `path`, one entity per primitive kind.
+    fn log_primitives(
+        &self,
+        path: &str,
+        items: &[(Pose, &Primitive)],
+        color: rerun::Color,
+        is_static: bool,
+    ) {
+        let (mut bc, mut bh, mut bq) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut cc, mut cl, mut cr, mut cq) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut sc, mut sr) = (Vec::new(), Vec::new());
+        let (mut kt, mut kl, mut kr, mut kq) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (pose, prim) in items {
+            let c = v3(&pose.translation.vector);
+            match prim {
+                Primitive::Box { size } => {
+                    bc.push(c);
+                    bh.push([
+                        size[0] as f32 * 0.5,
+                        size[1] as f32 * 0.5,
+                        size[2] as f32 * 0.5,
+                    ]);
+                    bq.push(quat(pose));
+                }
+                Primitive::Cylinder { radius, length } => {
+                    cc.push(c);
+                    cl.push(*length as f32);
+                    cr.push(*radius as f32);
+                    cq.push(quat(pose));
+                }
+                Primitive::Sphere { radius } => {
+                    sc.push(c);
+                    sr.push(*radius as f32);
+                }
+                Primitive::Capsule { radius, length } => {
+                    // rerun's capsule starts at its translation and runs along +z
+                    let base = pose * nalgebra::Point3::new(0.0, 0.0, -length * 0.5);
+                    kt.push([base.x as f32, base.y as f32, base.z as f32]);
+                    kl.push(*length as f32);
+                    kr.push(*radius as f32);
+                    kq.push(quat(pose));
+                }
+                Primitive::ConvexHull { points } => {
+                    let pts: Vec<[f32; 3]> = points
+                        .iter()
+                        .map(|p| {
+                            v3(
+                                &(pose * nalgebra::Point3::from(nalgebra::Vector3::from(*p)))
+                                    .coords,
+                            )
+                        })
+                        .collect();
+                    sc.extend(pts.iter().copied());
+                    sr.extend(std::iter::repeat_n(0.005, pts.len()));
+                }
+            }
+        }
+        let log = |sub: &str, a: &dyn rerun::AsComponents| {
+            let p = format!("{path}/{sub}");
+            let _ = if is_static {
+                self.rec.log_static(p, a)
+            } else {
+                self.rec.log(p, a)
+            };
+        };
+        if !bc.is_empty() {
+            log(
+                "boxes",
+                &rerun::Boxes3D::from_centers_and_half_sizes(bc, bh)
+                    .with_quaternions(bq)
+                    .with_colors([color])
+                    .with_fill_mode(rerun::FillMode::Solid),
+            );
+        }
+        if !cc.is_empty() {
+            log(
+                "cylinders",
+                &rerun::Cylinders3D::from_lengths_and_radii(cl, cr)
+                    .with_centers(cc)
+                    .with_quaternions(cq)
+                    .with_colors([color])
+                    .with_fill_mode(rerun::FillMode::Solid),
+            );
+        }
+        if !sc.is_empty() {
+            log(
+                "spheres",
+                &rerun::Ellipsoids3D::from_centers_and_radii(sc, sr)
+                    .with_colors([color])
+                    .with_fill_mode(rerun::FillMode::Solid),
+            );
+        }
+        if !kt.is_empty() {
+            log(
+                "capsules",
+                &rerun::Capsules3D::from_lengths_and_radii(kl, kr)
+                    .with_translations(kt)
+                    .with_quaternions(kq)
+                    .with_colors([color]),
+            );
+        }
+    }
+
+    /// Robot links and the object at configuration `q`.
+    fn log_robot(&self, path: &str, q: &[f64], color: rerun::Color, is_static: bool) {
+        let frames = self.scene.robot.fk_all(q);
+        let mut items: Vec<(Pose, &Primitive)> = Vec::new();
+        for (l, link) in self.scene.robot.links.iter().enumerate() {
+            for (local, prim) in &link.collision {
+                items.push((self.scene.base * frames[l] * local, prim));
+            }
+        }
+        let obj = self.scene.object_pose(q) * self.scene.object.shape_offset;
+        items.push((obj, &self.scene.object.primitive));
+        self.log_primitives(path, &items, color, is_static);
+    }
+
+    fn log_scene(&self) {
+        for (oi, o) in self.scene.obstacles.iter().enumerate() {
+            let items: Vec<(Pose, &Primitive)> = o
+                .parts
+                .iter()
+                .map(|&i| (self.scene.parts[i].pose, &self.scene.parts[i].primitive))
+                .collect();
+            self.log_primitives(
+                &format!("scene/obstacles/{}", o.name),
+                &items,
+                palette(oi),
+                true,
+            );
+        }
+        self.log_robot(
+            "scene/robot_start",
+            &self.scene.start,
+            rerun::Color::from_rgb(90, 200, 120),
+            true,
+        );
+        self.log_robot(
+            "scene/robot_goal",
+            &self.scene.goal,
+            rerun::Color::from_rgb(220, 120, 200),
+            true,
+        );
+    }
+
+    /// The final trajectory on the `trajectory_time` timeline, with clearance and joint values.
+    pub fn log_trajectory(&self, traj: &Trajectory, checker: &Checker) {
+        let times = traj
+            .times
+            .clone()
+            .unwrap_or_else(|| (0..traj.points.len()).map(|i| i as f64).collect());
+        let names = self.scene.robot.joint_names();
+        for (q, t) in traj.points.iter().zip(times) {
+            self.rec.set_duration_secs("trajectory_time", t);
+            self.log_robot(
+                "trajectory/robot",
+                q,
+                rerun::Color::from_rgb(240, 200, 60),
+                false,
+            );
+            let _ = self.rec.log(
+                "trajectory/clearance",
+                &rerun::Scalars::single(checker.clearance(q)),
+            );
+            for (name, v) in names.iter().zip(q) {
+                let _ = self.rec.log(
+                    format!("trajectory/joints/{name}"),
+                    &rerun::Scalars::single(*v),
+                );
+            }
+        }
+        self.rec.reset_time();
+    }
+
+    /// Flushes everything to the sink.
+    pub fn finish(self) -> Result<(), String> {
+        self.rec.flush_blocking().map_err(|e| e.to_string())
+    }
+
+    fn node_pos(&self, n: &NodeId) -> [f32; 3] {
+        self.nodes.get(n).copied().unwrap_or([0.0; 3])
+    }
+}
+
+impl Observer for Recorder {
+    fn event(&mut self, e: &Event) {
+        self.step += 1;
+        self.rec.set_time_sequence("step", self.step);
+        let rec = &self.rec;
+        match e {
+            Event::Contact { point, .. } => {
+                let _ = rec.log(
+                    format!("topology/contacts/{}", self.step),
+                    &rerun::Points3D::new([a3(*point)])
+                        .with_radii([0.012])
+                        .with_colors([rerun::Color::from_rgb(230, 40, 40)]),
+                );
+            }
+            Event::Loop {
+                index,
+                points,
+                status,
+                reason,
+                ..
+            } => {
+                let mut strip: Vec<[f32; 3]> = points.iter().map(|p| a3(*p)).collect();
+                if let Some(f) = strip.first().copied() {
+                    strip.push(f);
+                }
+                let label = if reason.is_empty() {
+                    status.as_str().to_string()
+                } else {
+                    format!("{}: {reason}", status.as_str())
+                };
+                let _ = rec.log(
+                    format!("topology/loops/{index}"),
+                    &rerun::LineStrips3D::new([strip])
+                        .with_colors([status_color(*status)])
+                        .with_labels([label]),
+                );
+            }
+            Event::Channel {
+                id,
+                center,
+                normal,
+                polygon,
+                area,
+                inscribed_radius,
+                thickness,
+            } => {
+                self.nodes.insert(NodeId::Channel(*id), a3(*center));
+                let mut strip: Vec<[f32; 3]> = polygon.iter().map(|p| a3(*p)).collect();
+                if let Some(f) = strip.first().copied() {
+                    strip.push(f);
+                }
+                let label = format!("channel {id}: area {area:.4} m2, r_in {inscribed_radius:.3} m, thickness {thickness:.3} m");
+                let _ = rec.log(
+                    format!("topology/channels/{id}"),
+                    &rerun::LineStrips3D::new([strip])
+                        .with_colors([rerun::Color::from_rgb(40, 180, 80)])
+                        .with_labels([label]),
+                );
+                let n = [
+                    normal[0] as f32 * 0.1,
+                    normal[1] as f32 * 0.1,
+                    normal[2] as f32 * 0.1,
+                ];
+                let _ = rec.log(
+                    format!("topology/channels/{id}/normal"),
+                    &rerun::Arrows3D::from_vectors([n]).with_origins([a3(*center)]),
+                );
+            }
+            Event::ChannelWeight {
+                id,
+                w_reach,
+                w_pass,
+                weight,
+            } => {
+                let _ = rec.log(
+                    format!("topology/channels/{id}/weight"),
+                    &rerun::TextDocument::new(format!(
+                        "w_reach {w_reach:.3}, w_pass {w_pass:.3}, w_v {weight:.3}"
+                    )),
+                );
+            }
+            Event::GraphEdge {
+                from,
+                to,
+                xi,
+                distance,
+                weight,
+            } => {
+                let (a, b) = (self.node_pos(from), self.node_pos(to));
+                let _ = rec.log(
+                    format!("topology/channel_graph/{from}-{to}"),
+                    &rerun::LineStrips3D::new([[a, b]])
+                        .with_labels([format!("xi {xi:.2} d {distance:.2} w_e {weight:.2}")]),
+                );
+            }
+            Event::Path { rank, nodes, score } => {
+                let names: Vec<String> = nodes.iter().map(|n| n.to_string()).collect();
+                self.paths_table
+                    .push(format!("| {rank} | {score:.4} | {} |", names.join(" -> ")));
+                let table = format!(
+                    "| rank | score | nodes |\n|---|---|---|\n{}",
+                    self.paths_table.join("\n")
+                );
+                let _ = rec.log("topology/paths", &rerun::TextDocument::from_markdown(table));
+                if *rank == 0 {
+                    let strip: Vec<[f32; 3]> = nodes.iter().map(|n| self.node_pos(n)).collect();
+                    let _ = rec.log(
+                        "topology/best_path",
+                        &rerun::LineStrips3D::new([strip])
+                            .with_radii([0.01])
+                            .with_colors([rerun::Color::from_rgb(255, 40, 40)])
+                            .with_labels([format!("P* score {score:.4}")]),
+                    );
+                }
+            }
+            Event::Keyframe { channel, index, q } => {
+                self.log_robot(
+                    &format!("low_level/keyframes/c{channel}/k{index}"),
+                    q,
+                    rerun::Color::from_unmultiplied_rgba(120, 160, 255, 90),
+                    false,
+                );
+            }
+            Event::LocalTree {
+                channel,
+                keyframe,
+                nodes,
+                parents,
+            } => {
+                let centre = |q: &Vec<f64>| v3(&self.scene.object_pose(q).translation.vector);
+                let strips: Vec<Vec<[f32; 3]>> = nodes
+                    .iter()
+                    .zip(parents)
+                    .filter_map(|(q, p)| p.map(|p| vec![centre(&nodes[p]), centre(q)]))
+                    .collect();
+                let _ = rec.log(
+                    format!("low_level/trees/c{channel}/k{keyframe}"),
+                    &rerun::LineStrips3D::new(strips)
+                        .with_radii([0.002])
+                        .with_colors([palette(*keyframe)]),
+                );
+            }
+            Event::Segment {
+                from,
+                to,
+                budget,
+                success,
+                iterations,
+            } => {
+                let _ = rec.log(
+                    "low_level/segments",
+                    &rerun::TextLog::new(format!(
+                        "{from} -> {to}: budget {budget}, {iterations} iterations, {}",
+                        if *success { "connected" } else { "failed" }
+                    )),
+                );
+            }
+            Event::StageFinished { stage, seconds } => {
+                let _ = rec.log(
+                    "stages",
+                    &rerun::TextLog::new(format!("{stage} finished in {seconds:.3} s")),
+                );
+            }
+            _ => {}
+        }
+    }
+}
