@@ -2,24 +2,18 @@
 
 mod common;
 
-use common::{scene_path, tapom, temp_files};
+use common::{scene_path, tapom, tapom_json, temp_files};
+use std::ffi::OsString;
 use tapom::trajectory::Trajectory;
 use tapom::Scene;
 
 #[test]
 fn info_json_reports_robot_object_and_query() {
-    let out = tapom()
-        .args(["info", "--json"])
-        .arg(scene_path("window.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = tapom_json([
+        OsString::from("info"),
+        "--json".into(),
+        scene_path("window.toml").into(),
+    ]);
     assert_eq!(v["robot"]["dof"], 6);
     assert_eq!(v["robot"]["tip"], "tool0");
     assert_eq!(v["robot"]["ik"], "closed-form UR (ur5e)");
@@ -103,16 +97,14 @@ fn check_accepts_a_free_path_and_reports_the_first_collision() {
 
 #[test]
 fn ik_lists_every_branch_with_validity() {
-    let out = tapom()
-        .arg("ik")
-        .arg(scene_path("window.toml"))
-        .args([
+    let mut args: Vec<OsString> = vec!["ik".into(), scene_path("window.toml").into()];
+    args.extend(
+        [
             "--object", "--xyz", "0.64", "0", "0.45", "--rpy", "3.14159", "0", "0", "--json",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        ]
+        .map(OsString::from),
+    );
+    let v = tapom_json(args);
     let sols = v["solutions"].as_array().unwrap();
     assert_eq!(sols.len(), 8);
     assert_eq!(sols.iter().filter(|s| s["valid"] == true).count(), 2, "{v}");

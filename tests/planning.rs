@@ -279,27 +279,20 @@ fn an_unreachable_goal_fails_with_its_stage() {
 fn cli_plan_writes_a_trajectory_that_check_accepts() {
     let dir = common::temp_files(&[]);
     let traj = dir.path().join("t.json");
-    let out = common::tapom()
-        .args([
-            "plan",
-            "--json",
-            "--seed",
-            "4",
-            "--b-min-iters",
-            "300",
-            "--out",
-        ])
-        .arg(&traj)
-        .arg(common::scene_path("slot.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut args: Vec<std::ffi::OsString> = [
+        "plan",
+        "--json",
+        "--seed",
+        "4",
+        "--b-min-iters",
+        "300",
+        "--out",
+    ]
+    .map(Into::into)
+    .to_vec();
+    args.push(traj.clone().into());
+    args.push(common::scene_path("slot.toml").into());
+    let v = common::tapom_json(args);
     for k in [
         "scene",
         "planner",

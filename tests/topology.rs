@@ -354,18 +354,14 @@ fn same_seed_same_result_and_events_match() {
 
 #[test]
 fn cli_json_and_parameter_overrides() {
-    let out = common::tapom()
-        .args(["topology", "--json", "--seed", "3"])
-        .arg(common::scene_path("window.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let window = common::scene_path("window.toml");
+    let topo = |extra: &[&str]| {
+        let mut args: Vec<std::ffi::OsString> = vec!["topology".into(), "--json".into()];
+        args.extend(extra.iter().map(|a| a.into()));
+        args.push(window.clone().into());
+        common::tapom_json(args)
+    };
+    let v = topo(&["--seed", "3"]);
     assert_eq!(v["segments"], 4);
     assert_eq!(v["channels"].as_array().unwrap().len(), 1);
     assert_eq!(v["loops"][0]["status"], "channel");
@@ -398,20 +394,10 @@ fn cli_json_and_parameter_overrides() {
     assert!((v["paths"][0]["score"].as_f64().unwrap() - want).abs() < 1e-12);
 
     // a loop needs 4 bars here: with max_loop_len 3 nothing is found
-    let out = common::tapom()
-        .args(["topology", "--json", "--max-loop-len", "3"])
-        .arg(common::scene_path("window.toml"))
-        .output()
-        .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = topo(&["--max-loop-len", "3"]);
     assert_eq!(v["loops"].as_array().unwrap().len(), 0);
     // a huge epsilon keeps no edge, so there is no path
-    let out = common::tapom()
-        .args(["topology", "--json", "--epsilon", "1000"])
-        .arg(common::scene_path("window.toml"))
-        .output()
-        .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = topo(&["--epsilon", "1000"]);
     assert!(v["paths"].as_array().unwrap().is_empty());
     assert!(v["best_path"].is_null());
     // a bad override is an input error that names the flag

@@ -60,6 +60,19 @@ impl KdTree {
         }
     }
 
+    /// The child on `q`'s side of `node`'s splitting plane, the other child, and the signed
+    /// distance from the plane (every search descends the near side first).
+    fn sides(&self, node: usize, depth: usize, q: &[f64]) -> (u32, u32, f64) {
+        let axis = depth % self.dim;
+        let diff = q[axis] - self.points[node][axis];
+        let (l, r) = self.children[node];
+        if diff < 0.0 {
+            (l, r, diff)
+        } else {
+            (r, l, diff)
+        }
+    }
+
     fn d2(a: &[f64], b: &[f64]) -> f64 {
         a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
     }
@@ -79,13 +92,7 @@ impl KdTree {
         if d < best.1 {
             *best = (node, d);
         }
-        let axis = depth % self.dim;
-        let diff = q[axis] - self.points[node][axis];
-        let (near, far) = if diff < 0.0 {
-            (self.children[node].0, self.children[node].1)
-        } else {
-            (self.children[node].1, self.children[node].0)
-        };
+        let (near, far, diff) = self.sides(node, depth, q);
         if near != NONE {
             self.search(near as usize, depth + 1, q, best);
         }
@@ -117,13 +124,7 @@ impl KdTree {
             best.insert(pos, (d, node));
             best.truncate(k);
         }
-        let axis = depth % self.dim;
-        let diff = q[axis] - self.points[node][axis];
-        let (near, far) = if diff < 0.0 {
-            (self.children[node].0, self.children[node].1)
-        } else {
-            (self.children[node].1, self.children[node].0)
-        };
+        let (near, far, diff) = self.sides(node, depth, q);
         if near != NONE {
             self.search_k(near as usize, depth + 1, q, k, best);
         }
@@ -145,13 +146,7 @@ impl KdTree {
         if Self::d2(q, &self.points[node]) <= r2 {
             out.push(node);
         }
-        let axis = depth % self.dim;
-        let diff = q[axis] - self.points[node][axis];
-        let (near, far) = if diff < 0.0 {
-            (self.children[node].0, self.children[node].1)
-        } else {
-            (self.children[node].1, self.children[node].0)
-        };
+        let (near, far, diff) = self.sides(node, depth, q);
         if near != NONE {
             self.search_r(near as usize, depth + 1, q, r2, out);
         }

@@ -79,6 +79,23 @@ pub fn tapom() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_tapom"))
 }
 
+/// Runs `tapom` with `args`, requires exit code 0 (showing stderr otherwise) and parses its
+/// standard output as one JSON object.
+pub fn tapom_json<I, S>(args: I) -> serde_json::Value
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    let out = tapom().args(args).output().expect("tapom runs");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
 pub fn path_str(p: &Path) -> String {
     p.to_string_lossy().into_owned()
 }
