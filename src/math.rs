@@ -40,14 +40,12 @@ pub fn vec3(v: [f64; 3]) -> Vector3<f64> {
 
 /// Wrap an angle to (-pi, pi].
 pub fn wrap_pi(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    let mut x = a % two_pi;
-    if x <= -std::f64::consts::PI {
-        x += two_pi;
-    } else if x > std::f64::consts::PI {
-        x -= two_pi;
+    let y = a.rem_euclid(std::f64::consts::TAU);
+    if y > std::f64::consts::PI {
+        y - std::f64::consts::TAU
+    } else {
+        y
     }
-    x
 }
 
 #[cfg(test)]

@@ -61,8 +61,9 @@
 //! At most 2 × 2 × 2 = 8 branches; arm branches out of reach are dropped,
 //! and an unreachable target yields an empty `Vec` (never NaN, no panic).
 
+use crate::math::wrap_pi;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::FRAC_PI_2;
 
 /// OPW parameters (metres) plus the joint convention
 /// `θ_i = signs[i]·q_i − offsets[i]` (see the module docs).
@@ -109,16 +110,6 @@ const REACH_TOL: f64 = 1e-10;
 /// Below this `|sin θ5|` the wrist is treated as singular and q6 is fixed
 /// to 0. The orientation error this introduces is of the same order (rad).
 const WRIST_SING_TOL: f64 = 1e-10;
-
-/// Wraps an angle to `(-pi, pi]`.
-fn wrap(x: f64) -> f64 {
-    let y = x.rem_euclid(TAU);
-    if y > PI {
-        y - TAU
-    } else {
-        y
-    }
-}
 
 fn rz(a: f64) -> Rotation3<f64> {
     Rotation3::from_axis_angle(&Vector3::z_axis(), a)
@@ -190,7 +181,7 @@ pub fn ik(p: &OpwParams, target: &Isometry3<f64>) -> Vec<[f64; 6]> {
             for (t4, t5, t6) in wrist(p, &m) {
                 let theta = [t1, t2, t3, t4, t5, t6];
                 let sol: [f64; 6] =
-                    std::array::from_fn(|i| wrap(p.signs[i] * (theta[i] + p.offsets[i])));
+                    std::array::from_fn(|i| wrap_pi(p.signs[i] * (theta[i] + p.offsets[i])));
                 if sol.iter().all(|x| x.is_finite()) {
                     out.push(sol);
                 }
@@ -232,8 +223,9 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_pcg::Pcg64;
+    use std::f64::consts::{PI, TAU};
 
-    use super::super::test_chain::{chain_fk, Joint};
+    use super::super::test_chain::{chain_fk, check_branches, pose_err, same_mod_2pi, Joint};
 
     const X: Option<[f64; 3]> = Some([1.0, 0.0, 0.0]);
     const Y: Option<[f64; 3]> = Some([0.0, 1.0, 0.0]);
@@ -275,12 +267,6 @@ mod tests {
         signs: [-1.0, 1.0, 1.0, -1.0, 1.0, -1.0],
     };
 
-    fn pose_err(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
-        let dq = a.rotation.inverse() * b.rotation;
-        let ang = 2.0 * dq.imag().norm().atan2(dq.w.abs());
-        ((a.translation.vector - b.translation.vector).norm(), ang)
-    }
-
     fn random_q(rng: &mut Pcg64) -> [f64; 6] {
         std::array::from_fn(|i| {
             let lim = if i < 3 { PI } else { TAU };
@@ -288,13 +274,9 @@ mod tests {
         })
     }
 
-    fn same_mod_2pi(a: &[f64; 6], b: &[f64; 6], tol: f64) -> bool {
-        a.iter().zip(b).all(|(x, y)| wrap(x - y).abs() < tol)
-    }
-
     /// Same arm joints (1-3) modulo 2π.
     fn same_mod_2pi_3(a: &[f64; 6], b: &[f64; 6]) -> bool {
-        (0..3).all(|i| wrap(a[i] - b[i]).abs() < 1e-9)
+        (0..3).all(|i| wrap_pi(a[i] - b[i]).abs() < 1e-9)
     }
 
     #[test]
@@ -337,17 +319,7 @@ mod tests {
                 skipped += 1;
                 continue;
             }
-            let sols = ik(p, &t);
-            assert!(!sols.is_empty() && sols.len() <= 8, "q={q:?}");
-            for s in &sols {
-                assert!(s.iter().all(|v| v.is_finite() && *v > -PI && *v <= PI));
-                let (dp, dr) = pose_err(&fk(p, s), &t);
-                assert!(dp < 1e-6 && dr < 1e-6, "q={q:?} sol={s:?} dp={dp} dr={dr}");
-            }
-            assert!(
-                sols.iter().any(|s| same_mod_2pi(s, &q, 1e-6)),
-                "q={q:?} not among {sols:?}"
-            );
+            check_branches(&ik(p, &t), |s| fk(p, s), &t, &q);
         }
         eprintln!("round trip: {samples} samples, {skipped} skipped as near-singular");
         skipped

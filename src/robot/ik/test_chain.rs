@@ -1,5 +1,6 @@
-//! Test support: a serial chain written out joint by joint, the independent reference the
-//! closed-form solvers' forward kinematics are checked against.
+//! Test support for the closed-form solvers: a serial chain written out joint by joint (the
+//! independent reference their forward kinematics are checked against) and the checks every
+//! round trip applies to the branches it gets back.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -33,4 +34,38 @@ pub fn chain_fk(chain: &[Joint], q: &[f64]) -> Isometry3<f64> {
         }
     }
     t
+}
+
+/// (translation error in m, rotation angle of the difference in rad).
+pub fn pose_err(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
+    let dq = a.rotation.inverse() * b.rotation;
+    let ang = 2.0 * dq.imag().norm().atan2(dq.w.abs());
+    ((a.translation.vector - b.translation.vector).norm(), ang)
+}
+
+pub fn same_mod_2pi(a: &[f64; 6], b: &[f64; 6], tol: f64) -> bool {
+    a.iter()
+        .zip(b)
+        .all(|(x, y)| crate::math::wrap_pi(x - y).abs() < tol)
+}
+
+/// Every branch is finite, wrapped to (-pi, pi] and reaches `target` to 1e-6; one of them is
+/// `q` itself (modulo full turns).
+pub fn check_branches(
+    sols: &[[f64; 6]],
+    fk: impl Fn(&[f64; 6]) -> Isometry3<f64>,
+    target: &Isometry3<f64>,
+    q: &[f64; 6],
+) {
+    use std::f64::consts::PI;
+    assert!(!sols.is_empty() && sols.len() <= 8, "q={q:?}");
+    for s in sols {
+        assert!(s.iter().all(|v| v.is_finite() && *v > -PI && *v <= PI));
+        let (dp, dr) = pose_err(&fk(s), target);
+        assert!(dp < 1e-6 && dr < 1e-6, "q={q:?} sol={s:?} dp={dp} dr={dr}");
+    }
+    assert!(
+        sols.iter().any(|s| same_mod_2pi(s, q, 1e-6)),
+        "q={q:?} not among {sols:?}"
+    );
 }

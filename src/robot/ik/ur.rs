@@ -60,8 +60,9 @@
 //! out of reach are dropped silently; a target that is out of reach yields an
 //! empty `Vec` (never NaN, never a panic).
 
+use crate::math::wrap_pi;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::FRAC_PI_2;
 
 /// DH lengths of a UR arm, in metres, as on the UR parameter sheet
 /// (`a2`, `a3` are negative on all UR models).
@@ -171,16 +172,6 @@ fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Isometry3<f64> {
     )
 }
 
-/// Wraps an angle to `(-pi, pi]`.
-fn wrap(x: f64) -> f64 {
-    let y = x.rem_euclid(TAU);
-    if y > PI {
-        y - TAU
-    } else {
-        y
-    }
-}
-
 /// Forward kinematics: DH base frame -> DH frame 6 (flange, = URDF `tool0`).
 ///
 /// Standard DH with alpha = [pi/2, 0, 0, pi/2, -pi/2, 0],
@@ -263,7 +254,7 @@ pub fn ik(p: &UrParams, target: &Isometry3<f64>) -> Vec<[f64; 6]> {
                 let q3 = (elbow * s3).atan2(c3);
                 let q2 = y.atan2(x) - (p.a3 * elbow * s3).atan2(p.a2 + p.a3 * c3);
                 let q4 = q234 - q2 - q3;
-                let sol = [q1, q2, q3, q4, q5, q6].map(wrap);
+                let sol = [q1, q2, q3, q4, q5, q6].map(wrap_pi);
                 if sol.iter().all(|v| v.is_finite()) {
                     out.push(sol);
                 }
@@ -278,8 +269,9 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_pcg::Pcg64;
+    use std::f64::consts::{PI, TAU};
 
-    use super::super::test_chain::{chain_fk, rot, Joint};
+    use super::super::test_chain::{chain_fk, check_branches, pose_err, rot, same_mod_2pi, Joint};
 
     fn fixed(xyz: [f64; 3], rpy: [f64; 3]) -> Joint {
         Joint {
@@ -316,22 +308,11 @@ mod tests {
         Isometry3::from_parts(Translation3::identity(), rot([0.0, 0.0, 1.0], PI))
     }
 
-    /// (translation error in m, rotation angle of the difference in rad).
-    fn pose_err(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
-        let dq = a.rotation.inverse() * b.rotation;
-        let ang = 2.0 * dq.imag().norm().atan2(dq.w.abs());
-        ((a.translation.vector - b.translation.vector).norm(), ang)
-    }
-
     fn random_q(rng: &mut Pcg64) -> [f64; 6] {
         std::array::from_fn(|i| {
             let lim = if i == 2 { PI } else { TAU };
             rng.random_range(-lim..lim)
         })
-    }
-
-    fn same_mod_2pi(a: &[f64; 6], b: &[f64; 6], tol: f64) -> bool {
-        a.iter().zip(b).all(|(x, y)| wrap(x - y).abs() < tol)
     }
 
     #[test]
@@ -371,17 +352,7 @@ mod tests {
                 skipped += 1;
                 continue;
             }
-            let sols = ik(p, &t);
-            assert!(!sols.is_empty() && sols.len() <= 8, "q={q:?}");
-            for s in &sols {
-                assert!(s.iter().all(|v| v.is_finite() && *v > -PI && *v <= PI));
-                let (dp, dr) = pose_err(&fk(p, s), &t);
-                assert!(dp < 1e-6 && dr < 1e-6, "q={q:?} sol={s:?} dp={dp} dr={dr}");
-            }
-            assert!(
-                sols.iter().any(|s| same_mod_2pi(s, &q, 1e-6)),
-                "q={q:?} not among {sols:?}"
-            );
+            check_branches(&ik(p, &t), |s| fk(p, s), &t, &q);
         }
         eprintln!("round trip: {samples} samples, {skipped} skipped as near-singular");
         skipped
@@ -459,7 +430,7 @@ mod tests {
             // there and q4 + q6 absorbs the original q4 + q6.
             let singular: Vec<_> = sols
                 .iter()
-                .filter(|s| wrap(s[0] - q[0]).abs() < 1e-9 && s[4].sin().abs() < 1e-9)
+                .filter(|s| wrap_pi(s[0] - q[0]).abs() < 1e-9 && s[4].sin().abs() < 1e-9)
                 .collect();
             assert!(!singular.is_empty());
             assert!(singular.iter().all(|s| s[5] == 0.0));
@@ -469,10 +440,10 @@ mod tests {
     #[test]
     fn wrap_range() {
         for x in [-3.0 * PI, -PI, -1e-300, 0.0, PI, 3.0 * PI, 7.0, -7.0] {
-            let y = wrap(x);
+            let y = wrap_pi(x);
             assert!(y > -PI && y <= PI, "{x} -> {y}");
             assert!((y - x).rem_euclid(TAU).min(TAU - (y - x).rem_euclid(TAU)) < 1e-12);
         }
-        assert_eq!(wrap(-PI), PI);
+        assert_eq!(wrap_pi(-PI), PI);
     }
 }
