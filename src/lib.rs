@@ -17,6 +17,7 @@
 //! assert!((topo.channels[0].area - 0.18).abs() < 1e-6);
 //! ```
 
+pub mod bench;
 pub mod collision;
 pub mod error;
 pub mod events;

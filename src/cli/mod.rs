@@ -1,6 +1,7 @@
 //! Command-line front end. Exit codes: 0 success; 1 a check failed (an invalid trajectory,
 //! or no valid IK solution); 2 bad input (the message names the file, field and value).
 
+mod bench;
 mod check;
 mod ik;
 mod info;
@@ -88,6 +89,10 @@ enum Command {
         #[command(flatten)]
         params: params::ParamOverrides,
     },
+    /// Rerun the paper's comparison: every (scene, planner, trial) with seed S0 + trial, written
+    /// as runs.csv, summary.json/.md, OMPL benchmark logs and plots. `bench merge DIR...`
+    /// joins shards.
+    Bench(bench::BenchArgs),
     /// Inverse kinematics for a tip (or object) pose: every solution with its validity.
     Ik {
         scene: PathBuf,
@@ -150,6 +155,7 @@ pub fn run() -> i32 {
                 overrides: &params,
             },
         ),
+        Command::Bench(args) => bench::run(&args),
         Command::Ik {
             scene,
             xyz,
@@ -175,7 +181,6 @@ pub fn run() -> i32 {
     }
 }
 
-/// `[x, y, z]` and `[roll, pitch, yaw]` of a pose, for printing.
 /// Opens a recorder when `--rrd` was given; an input error when the build has no recorder.
 #[cfg(feature = "rerun")]
 pub fn recorder(
@@ -205,6 +210,7 @@ pub fn recorder(
     }
 }
 
+/// `[x, y, z]` and `[roll, pitch, yaw]` of a pose, for printing.
 pub fn xyz_rpy(p: &tapom::math::Pose) -> ([f64; 3], [f64; 3]) {
     let t = p.translation.vector;
     let (r, pi, y) = p.rotation.euler_angles();
