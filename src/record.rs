@@ -5,12 +5,15 @@
 //! Entity paths (stable, so scripts and CI can check them):
 //! - `scene/obstacles/<obstacle>/{boxes,cylinders,spheres}`, `scene/robot_start`, `scene/robot_goal`
 //! - `topology/contacts`, `topology/contact_graph`, `topology/loops/<i>`,
-//!   `topology/channels/<id>` (+ `/normal`), `topology/channel_graph`, `topology/paths`,
-//!   `topology/best_path`
+//!   `topology/channels/<id>` (+ `/normal`, `/weight`), `topology/channel_graph/<a>-<b>` (3-D),
+//!   `topology/graph` (graph nodes and edges, P* in red), `topology/paths`, `topology/best_path`
 //! - on the `step` timeline: `low_level/keyframes/c<ch>/k<i>`, `low_level/trees/c<ch>/k<k>`,
 //!   `low_level/segments`
 //! - on the `trajectory_time` timeline: `trajectory/robot`, `trajectory/clearance`,
 //!   `trajectory/joints/<joint>`
+//!
+//! Every recording carries a blueprint (see [`blueprint`]) so it opens on the 3-D scene beside
+//! the channel graph, the ranked paths, the trajectory's scalars and the low-level log.
 
 use crate::collision::Checker;
 use crate::events::{Event, Observer};
@@ -19,7 +22,7 @@ use crate::math::Pose;
 use crate::scene::Scene;
 use crate::topology::{LoopStatus, NodeId};
 use crate::trajectory::Trajectory;
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 fn v3(p: &nalgebra::Vector3<f64>) -> [f32; 3] {
@@ -69,12 +72,106 @@ pub struct Recorder {
     /// Node positions of the channel graph (start, goal and channel centres).
     nodes: HashMap<NodeId, [f32; 3]>,
     paths_table: Vec<String>,
+    /// The channel graph as logged so far (node ids, labels; edges), for `topology/graph`.
+    graph_nodes: Vec<(String, String)>,
+    graph_edges: Vec<(String, String)>,
+    best_nodes: Vec<String>,
+}
+
+/// The layout a recording opens on: the 3-D scene (obstacles, topology, keyframes, trees and
+/// the animated robot) on the left; the channel graph, the ranked paths, the trajectory's
+/// clearance and joints, and the stage/segment log on the right.
+pub fn blueprint() -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{
+        Blueprint, GraphView, Horizontal, Spatial3DView, TextDocumentView, TextLogView,
+        TimeSeriesView, Vertical,
+    };
+    Blueprint::new(
+        Horizontal::new([
+            Spatial3DView::new("scene")
+                .with_origin("/")
+                .with_contents([
+                    "/scene/**",
+                    "/topology/**",
+                    "/low_level/**",
+                    "/trajectory/robot/**",
+                ])
+                .into(),
+            Vertical::new([
+                GraphView::new("channel graph")
+                    .with_origin("/topology/graph")
+                    .into(),
+                TextDocumentView::new("ranked paths")
+                    .with_origin("/topology/paths")
+                    .into(),
+                TimeSeriesView::new("clearance and joints")
+                    .with_origin("/trajectory")
+                    .into(),
+                TextLogView::new("stages and segments")
+                    .with_contents(["/stages", "/low_level/segments"])
+                    .into(),
+            ])
+            .with_row_shares([0.3, 0.2, 0.3, 0.2])
+            .into(),
+        ])
+        .with_column_shares([0.62, 0.38]),
+    )
+}
+
+/// What a recording holds: rows per entity path of the recording store, and the entity paths
+/// of its blueprint store (empty without a blueprint).
+#[derive(Debug, Default, Clone, serde::Serialize)]
+pub struct Contents {
+    pub rows: BTreeMap<String, usize>,
+    pub blueprint: Vec<String>,
+}
+
+impl Contents {
+    /// Sorts decoded messages by store.
+    pub fn from_messages(
+        msgs: impl IntoIterator<Item = rerun::log::LogMsg>,
+    ) -> Result<Contents, String> {
+        let mut c = Contents::default();
+        for msg in msgs {
+            if let rerun::log::LogMsg::ArrowMsg(store, arrow) = msg {
+                let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).map_err(|e| e.to_string())?;
+                let path = chunk.entity_path().to_string();
+                match store.kind() {
+                    rerun::StoreKind::Recording => {
+                        *c.rows.entry(path).or_default() += chunk.num_rows();
+                    }
+                    rerun::StoreKind::Blueprint => {
+                        if !c.blueprint.contains(&path) {
+                            c.blueprint.push(path);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(c)
+    }
+
+    /// Decodes an `.rrd` file with rerun's own reader (same version as the writer).
+    pub fn read(path: &Path) -> Result<Contents, String> {
+        let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let msgs =
+            rerun::external::re_log_encoding::DecoderApp::decode_lazy(std::io::BufReader::new(f))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| format!("{}: not a readable recording: {e}", path.display()))?;
+        Contents::from_messages(msgs)
+    }
+
+    /// Number of entity paths that satisfy `f`.
+    pub fn count(&self, f: impl Fn(&str) -> bool) -> usize {
+        self.rows.keys().filter(|k| f(k)).count()
+    }
 }
 
 impl Recorder {
     /// A recorder writing to `path` (an `.rrd` file).
     pub fn to_file(scene: &Scene, path: &Path) -> Result<Recorder, String> {
         let rec = rerun::RecordingStreamBuilder::new("tapom")
+            .with_blueprint(blueprint())
             .save(path)
             .map_err(|e| format!("{}: cannot write recording: {e}", path.display()))?;
         Ok(Recorder::with_stream(scene, rec))
@@ -83,6 +180,7 @@ impl Recorder {
     /// A recorder streaming to a running viewer at `addr` (e.g. `rerun+http://127.0.0.1:9876/proxy`).
     pub fn connect(scene: &Scene, addr: &str) -> Result<Recorder, String> {
         let rec = rerun::RecordingStreamBuilder::new("tapom")
+            .with_blueprint(blueprint())
             .connect_grpc_opts(addr.to_string())
             .map_err(|e| format!("cannot connect to {addr}: {e}"))?;
         Ok(Recorder::with_stream(scene, rec))
@@ -91,6 +189,7 @@ impl Recorder {
     /// A recorder into memory, for tests.
     pub fn to_memory(scene: &Scene) -> Result<(Recorder, rerun::sink::MemorySinkStorage), String> {
         let (rec, storage) = rerun::RecordingStreamBuilder::new("tapom")
+            .with_blueprint(blueprint())
             .memory()
             .map_err(|e| e.to_string())?;
         Ok((Recorder::with_stream(scene, rec), storage))
@@ -112,6 +211,12 @@ impl Recorder {
             step: 0,
             nodes,
             paths_table: Vec::new(),
+            graph_nodes: vec![
+                ("start".into(), "start".into()),
+                ("goal".into(), "goal".into()),
+            ],
+            graph_edges: Vec::new(),
+            best_nodes: Vec::new(),
         };
         r.log_scene();
         r
@@ -299,6 +404,38 @@ impl Recorder {
     fn node_pos(&self, n: &NodeId) -> [f32; 3] {
         self.nodes.get(n).copied().unwrap_or([0.0; 3])
     }
+
+    /// Re-logs the whole channel graph for rerun's graph view (it replaces the previous state
+    /// on the `step` timeline, so stepping shows the graph grow), P*'s nodes in red.
+    fn log_graph(&self) {
+        let ids: Vec<&str> = self.graph_nodes.iter().map(|(n, _)| n.as_str()).collect();
+        let labels: Vec<&str> = self.graph_nodes.iter().map(|(_, l)| l.as_str()).collect();
+        let colors: Vec<rerun::Color> = ids
+            .iter()
+            .map(|n| {
+                if self.best_nodes.iter().any(|b| b == n) {
+                    rerun::Color::from_rgb(230, 40, 40)
+                } else {
+                    rerun::Color::from_rgb(78, 121, 167)
+                }
+            })
+            .collect();
+        let _ = self.rec.log(
+            "topology/graph",
+            &rerun::GraphNodes::new(ids)
+                .with_labels(labels)
+                .with_colors(colors),
+        );
+        let edges: Vec<(&str, &str)> = self
+            .graph_edges
+            .iter()
+            .map(|(a, b)| (a.as_str(), b.as_str()))
+            .collect();
+        let _ = self.rec.log(
+            "topology/graph",
+            &rerun::GraphEdges::new(edges).with_undirected_edges(),
+        );
+    }
 }
 
 impl Observer for Recorder {
@@ -375,6 +512,12 @@ impl Observer for Recorder {
                 w_pass,
                 weight,
             } => {
+                let node = NodeId::Channel(*id).to_string();
+                let label = format!("channel {node} (w_v {weight:.2})");
+                match self.graph_nodes.iter_mut().find(|(n, _)| *n == node) {
+                    Some(entry) => entry.1 = label,
+                    None => self.graph_nodes.push((node, label)),
+                }
                 let _ = rec.log(
                     format!("topology/channels/{id}/weight"),
                     &rerun::TextDocument::new(format!(
@@ -389,6 +532,18 @@ impl Observer for Recorder {
                 distance,
                 weight,
             } => {
+                for n in [from, to] {
+                    let id = n.to_string();
+                    if !self.graph_nodes.iter().any(|(k, _)| *k == id) {
+                        let label = match n {
+                            NodeId::Channel(i) => format!("channel {i}"),
+                            other => other.to_string(),
+                        };
+                        self.graph_nodes.push((id, label));
+                    }
+                }
+                self.graph_edges.push((from.to_string(), to.to_string()));
+                self.log_graph();
                 let (a, b) = (self.node_pos(from), self.node_pos(to));
                 let _ = rec.log(
                     format!("topology/channel_graph/{from}-{to}"),
@@ -406,6 +561,8 @@ impl Observer for Recorder {
                 );
                 let _ = rec.log("topology/paths", &rerun::TextDocument::from_markdown(table));
                 if *rank == 0 {
+                    self.best_nodes = names.clone();
+                    self.log_graph();
                     let strip: Vec<[f32; 3]> = nodes.iter().map(|n| self.node_pos(n)).collect();
                     let _ = rec.log(
                         "topology/best_path",

@@ -116,7 +116,10 @@ fn bench_writes_every_output_and_the_numbers_agree() {
     }
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert_eq!(md.matches("| planner | success |").count(), 2);
-    assert!(md.contains("| tapom | ") && md.contains("| rrt-connect | "), "{md}");
+    assert!(
+        md.contains("| tapom | ") && md.contains("| rrt-connect | "),
+        "{md}"
+    );
 
     // OMPL logs parse back and hold the CSV's numbers
     for scene in ["window", "table"] {

@@ -4,10 +4,9 @@
 
 mod common;
 
-use std::collections::HashMap;
 use tapom::collision::MotionCheck;
 use tapom::planning::{self, PlanOptions, PlannerKind};
-use tapom::record::Recorder;
+use tapom::record::{Contents, Recorder};
 use tapom::Scene;
 
 #[test]
@@ -33,13 +32,23 @@ fn a_planning_run_is_recorded_under_stable_paths() {
     rec.finish().unwrap();
 
     // rows per entity path
-    let mut rows: HashMap<String, usize> = HashMap::new();
-    for msg in storage.take() {
-        if let rerun::log::LogMsg::ArrowMsg(_, arrow) = msg {
-            let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).unwrap();
-            *rows.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();
-        }
-    }
+    let contents = Contents::from_messages(storage.take()).unwrap();
+    let rows = &contents.rows;
+    // the blueprint travels with the recording: a viewport, its containers and views
+    assert!(
+        contents.blueprint.iter().any(|p| p == "/viewport"),
+        "{:?}",
+        contents.blueprint
+    );
+    assert!(
+        contents
+            .blueprint
+            .iter()
+            .filter(|p| p.starts_with("/view/"))
+            .count()
+            >= 5
+    );
+    assert!(rows.contains_key("/topology/graph"));
     let has = |p: &str| rows.contains_key(p);
     let count = |f: &dyn Fn(&str) -> bool| rows.keys().filter(|k| f(k)).count();
     assert!(
@@ -76,4 +85,108 @@ fn a_planning_run_is_recorded_under_stable_paths() {
     assert_eq!(rows["/trajectory/robot/capsules"], traj.points.len());
     assert_eq!(rows["/trajectory/clearance"], traj.points.len());
     assert_eq!(count(&|k| k.starts_with("/trajectory/joints/")), 6);
+}
+
+/// The `rerun` command line (from `pip install rerun-sdk==0.36.3`), if present: `$TAPOM_RERUN_CLI`
+/// or `rerun` on the PATH. CI sets `TAPOM_CI`, which turns a missing CLI into a failure.
+fn rerun_cli() -> Option<std::path::PathBuf> {
+    let cand = std::env::var_os("TAPOM_RERUN_CLI")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| "rerun".into());
+    let ok = std::process::Command::new(&cand)
+        .arg("--version")
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if ok {
+        return Some(cand);
+    }
+    if std::env::var_os("TAPOM_CI").is_some() {
+        panic!(
+            "the rerun CLI ({}) is missing; .ci/run installs rerun-sdk==0.36.3",
+            cand.display()
+        );
+    }
+    eprintln!("skipping `rerun rrd verify`: no rerun CLI (pip install rerun-sdk==0.36.3, or set TAPOM_RERUN_CLI)");
+    None
+}
+
+/// `tapom plan SCENE --rrd FILE` for every bundled scene: the file decodes with rerun's reader,
+/// has the blueprint, one channel entity per channel `tapom topology --json` reports, and one
+/// trajectory row per waypoint; the rerun CLI verifies it when present.
+#[test]
+fn every_bundled_scene_records_a_file_that_reads_back() {
+    std::env::remove_var("RERUN");
+    let cli = rerun_cli();
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = tapom::scene::scene_files(&common::root().join("scenes"));
+    assert!(scenes.len() >= 6);
+    let check = |scene: &std::path::Path| {
+        let stem = scene.file_stem().unwrap().to_string_lossy().to_string();
+        let file = dir.path().join(format!("{stem}.rrd"));
+        let topo = common::tapom_json([
+            std::ffi::OsStr::new("topology"),
+            scene.as_os_str(),
+            std::ffi::OsStr::new("--json"),
+        ]);
+        let channels = topo["channels"].as_array().unwrap().len();
+        let o = common::tapom()
+            .arg("plan")
+            .arg(scene)
+            .args(["--json", "--time-limit", "60", "--rrd"])
+            .arg(&file)
+            .output()
+            .unwrap();
+        let plan: serde_json::Value = serde_json::from_slice(&o.stdout)
+            .unwrap_or_else(|e| panic!("{stem}: {e}: {}", String::from_utf8_lossy(&o.stderr)));
+        let c = Contents::read(&file).unwrap_or_else(|e| panic!("{stem}: {e}"));
+        assert!(c.blueprint.iter().any(|p| p == "/viewport"), "{stem}");
+        assert!(
+            c.count(|k| k.starts_with("/scene/obstacles/")) > 0,
+            "{stem}"
+        );
+        assert_eq!(
+            c.count(|k| k.starts_with("/topology/channels/") && k.matches('/').count() == 3),
+            channels,
+            "{stem}"
+        );
+        if plan["success"] == true {
+            let n = plan["waypoints"].as_u64().unwrap() as usize;
+            assert_eq!(c.rows.get("/trajectory/robot/capsules"), Some(&n), "{stem}");
+            assert_eq!(c.rows.get("/trajectory/clearance"), Some(&n), "{stem}");
+        } else {
+            eprintln!("{stem}: no path within 60 s, the recording holds the stages only");
+            assert_eq!(c.count(|k| k.starts_with("/trajectory/")), 0, "{stem}");
+        }
+        if let Some(cli) = &cli {
+            let v = std::process::Command::new(cli)
+                .args(["rrd", "verify"])
+                .arg(&file)
+                .output()
+                .unwrap();
+            assert!(
+                v.status.success(),
+                "{stem}: rerun rrd verify: {}{}",
+                String::from_utf8_lossy(&v.stdout),
+                String::from_utf8_lossy(&v.stderr)
+            );
+        }
+        (stem, plan["success"] == true)
+    };
+    // two at a time: the planner is single-threaded
+    let results: Vec<(String, bool)> = std::thread::scope(|s| {
+        let check = &check;
+        let (a, b): (Vec<_>, Vec<_>) = scenes.iter().enumerate().partition(|(i, _)| i % 2 == 0);
+        let ha = s.spawn(move || a.iter().map(|(_, p)| check(p)).collect::<Vec<_>>());
+        let hb = s.spawn(move || b.iter().map(|(_, p)| check(p)).collect::<Vec<_>>());
+        let mut r = ha.join().unwrap();
+        r.extend(hb.join().unwrap());
+        r
+    });
+    let solved = results.iter().filter(|r| r.1).count();
+    eprintln!(
+        "recorded {} scenes, {solved} with a trajectory",
+        results.len()
+    );
+    assert!(solved * 2 >= results.len(), "{results:?}");
 }

@@ -379,7 +379,7 @@ fn record_run(
     key: bench::RunKey,
     file: &Path,
 ) -> Result<Run, Error> {
-    let Some(mut rec) = super::recorder(scene, Some(file))? else {
+    let Some(mut rec) = super::recorder(scene, super::Sink::new(Some(file), None))? else {
         return Err(cl_err("--rrd", file, "no recorder was opened"));
     };
     let (run, report) = bench::run_one(scene, variant, params, settings, key, &mut rec);

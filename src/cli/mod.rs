@@ -57,8 +57,11 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Write every stage to this rerun recording (.rrd; feature `rerun`).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "connect")]
         rrd: Option<PathBuf>,
+        /// Stream every stage live to a running rerun viewer (default address: a local `rerun`).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = DEFAULT_VIEWER)]
+        connect: Option<String>,
         #[command(flatten)]
         params: params::ParamOverrides,
     },
@@ -84,8 +87,11 @@ enum Command {
         #[arg(long, default_value = "certified")]
         motion: String,
         /// Write every stage and the trajectory to this rerun recording (.rrd; feature `rerun`).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "connect")]
         rrd: Option<PathBuf>,
+        /// Stream every stage and the trajectory live to a running rerun viewer.
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = DEFAULT_VIEWER)]
+        connect: Option<String>,
         #[command(flatten)]
         params: params::ParamOverrides,
     },
@@ -93,6 +99,14 @@ enum Command {
     /// as runs.csv, summary.json/.md, OMPL benchmark logs and plots. `bench merge DIR...`
     /// joins shards.
     Bench(bench::BenchArgs),
+    /// List what a rerun recording holds: rows per entity path and the blueprint's entities,
+    /// read back with rerun's own decoder (feature `rerun`); for scripts that check recordings.
+    Rrd {
+        file: PathBuf,
+        /// One JSON object instead of the list.
+        #[arg(long)]
+        json: bool,
+    },
     /// Inverse kinematics for a tip (or object) pose: every solution with its validity.
     Ik {
         scene: PathBuf,
@@ -130,8 +144,15 @@ pub fn run() -> i32 {
             json,
             seed,
             rrd,
+            connect,
             params,
-        } => topology::run(&scene, seed, &params, json, rrd.as_deref()),
+        } => topology::run(
+            &scene,
+            seed,
+            &params,
+            json,
+            Sink::new(rrd.as_deref(), connect.as_deref()),
+        ),
         Command::Plan {
             scene,
             planner,
@@ -141,6 +162,7 @@ pub fn run() -> i32 {
             no_smooth,
             motion,
             rrd,
+            connect,
             params,
         } => plan::run(
             &scene,
@@ -151,11 +173,12 @@ pub fn run() -> i32 {
                 json,
                 no_smooth,
                 motion: &motion,
-                rrd: rrd.as_deref(),
+                sink: Sink::new(rrd.as_deref(), connect.as_deref()),
                 overrides: &params,
             },
         ),
         Command::Bench(args) => bench::run(&args),
+        Command::Rrd { file, json } => rrd_contents(&file, json),
         Command::Ik {
             scene,
             xyz,
@@ -181,33 +204,92 @@ pub fn run() -> i32 {
     }
 }
 
-/// Opens a recorder when `--rrd` was given; an input error when the build has no recorder.
+/// Where `rerun --serve`/a plain `rerun` viewer listens by default.
+const DEFAULT_VIEWER: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// Where a recording goes: `--rrd FILE` or `--connect [ADDR]` (clap makes them exclusive).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Sink<'a> {
+    pub file: Option<&'a std::path::Path>,
+    pub connect: Option<&'a str>,
+}
+
+impl<'a> Sink<'a> {
+    pub fn new(file: Option<&'a std::path::Path>, connect: Option<&'a str>) -> Sink<'a> {
+        Sink { file, connect }
+    }
+
+    fn flag(&self) -> (&'static str, String) {
+        match (self.file, self.connect) {
+            (Some(p), _) => ("--rrd", p.display().to_string()),
+            (None, Some(a)) => ("--connect", a.to_string()),
+            (None, None) => ("--rrd", String::new()),
+        }
+    }
+
+    /// An input error about this sink.
+    pub fn error(&self, reason: impl Into<String>) -> tapom::Error {
+        let (flag, value) = self.flag();
+        tapom::Error::field(std::path::Path::new("<command line>"), flag, value, reason)
+    }
+}
+
+/// Opens a recorder when `--rrd` or `--connect` was given; an input error when the build has
+/// no recorder.
 #[cfg(feature = "rerun")]
 pub fn recorder(
     scene: &tapom::Scene,
-    rrd: Option<&std::path::Path>,
+    sink: Sink,
 ) -> Result<Option<tapom::record::Recorder>, tapom::Error> {
-    rrd.map(|p| {
-        tapom::record::Recorder::to_file(scene, p)
-            .map_err(|e| tapom::Error::field(std::path::Path::new("<command line>"), "--rrd", p, e))
-    })
-    .transpose()
+    let r = match (sink.file, sink.connect) {
+        (Some(p), _) => tapom::record::Recorder::to_file(scene, p),
+        (None, Some(a)) => tapom::record::Recorder::connect(scene, a),
+        (None, None) => return Ok(None),
+    };
+    r.map(Some).map_err(|e| sink.error(e))
 }
 
 #[cfg(not(feature = "rerun"))]
 pub fn recorder(
     _scene: &tapom::Scene,
-    rrd: Option<&std::path::Path>,
+    sink: Sink,
 ) -> Result<Option<tapom::events::NullObserver>, tapom::Error> {
-    match rrd {
-        Some(p) => Err(tapom::Error::field(
-            std::path::Path::new("<command line>"),
-            "--rrd",
-            p,
-            "this tapom was built without the `rerun` feature (build with default features)",
-        )),
-        None => Ok(None),
+    if sink.file.is_none() && sink.connect.is_none() {
+        return Ok(None);
     }
+    Err(sink
+        .error("this tapom was built without the `rerun` feature (build with default features)"))
+}
+
+#[cfg(feature = "rerun")]
+fn rrd_contents(file: &std::path::Path, json: bool) -> Result<i32, tapom::Error> {
+    let c = tapom::record::Contents::read(file).map_err(|e| tapom::Error::Syntax {
+        path: file.to_path_buf(),
+        message: e,
+    })?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
+    } else {
+        for (path, rows) in &c.rows {
+            println!("{rows:6}  {path}");
+        }
+        println!(
+            "{} entity paths; blueprint: {}",
+            c.rows.len(),
+            if c.blueprint.is_empty() {
+                "none".to_string()
+            } else {
+                format!("{} entities", c.blueprint.len())
+            }
+        );
+    }
+    Ok(0)
+}
+
+#[cfg(not(feature = "rerun"))]
+fn rrd_contents(file: &std::path::Path, _json: bool) -> Result<i32, tapom::Error> {
+    Err(Sink::new(Some(file), None)
+        .error("this tapom was built without the `rerun` feature (build with default features)"))
 }
 
 /// `[x, y, z]` and `[roll, pitch, yaw]` of a pose, for printing.

@@ -43,7 +43,7 @@ pub struct Args<'a> {
     pub json: bool,
     pub no_smooth: bool,
     pub motion: &'a str,
-    pub rrd: Option<&'a Path>,
+    pub sink: super::Sink<'a>,
     pub overrides: &'a ParamOverrides,
 }
 
@@ -97,7 +97,7 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
         b
     });
     let mut progress = Progress { bar, segments: 0 };
-    let mut recorder = super::recorder(&scene, a.rrd)?;
+    let mut recorder = super::recorder(&scene, a.sink)?;
     let report = match recorder.as_mut() {
         Some(r) => planning::plan(
             &scene,
@@ -109,12 +109,11 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
         None => planning::plan(&scene, &checker, &params, &opts, &mut progress),
     };
     #[cfg(feature = "rerun")]
-    if let (Some(r), Some(p)) = (recorder, a.rrd) {
+    if let Some(r) = recorder {
         if let Some(t) = &report.trajectory {
             r.log_trajectory(t, &checker);
         }
-        r.finish()
-            .map_err(|e| Error::field(Path::new("<command line>"), "--rrd", p, e))?;
+        r.finish().map_err(|e| a.sink.error(e))?;
     }
     if let Some(b) = &progress.bar {
         b.finish_and_clear();

@@ -12,7 +12,7 @@ pub fn run(
     seed: u64,
     overrides: &ParamOverrides,
     as_json: bool,
-    rrd: Option<&Path>,
+    sink: super::Sink,
 ) -> Result<i32, Error> {
     let scene = Scene::load(path)?;
     let mut params = scene.params.clone();
@@ -28,15 +28,14 @@ pub fn run(
     let checker = scene.checker();
     scene.validate_query(&checker)?;
     let t = std::time::Instant::now();
-    let mut recorder = super::recorder(&scene, rrd)?;
+    let mut recorder = super::recorder(&scene, sink)?;
     let topo = match recorder.as_mut() {
         Some(r) => topology::analyze(&scene, &checker, &params, seed, r),
         None => topology::analyze(&scene, &checker, &params, seed, &mut NullObserver),
     };
     #[cfg(feature = "rerun")]
-    if let (Some(r), Some(p)) = (recorder, rrd) {
-        r.finish()
-            .map_err(|e| Error::field(Path::new("<command line>"), "--rrd", p, e))?;
+    if let Some(r) = recorder {
+        r.finish().map_err(|e| sink.error(e))?;
     }
     let secs = t.elapsed().as_secs_f64();
     if as_json {
