@@ -22,7 +22,14 @@ fn main() {
         "scene", "seed", "plain s", "--rrd s", "ratio", "file kB"
     );
     let (mut plain_sum, mut rec_sum) = (0.0, 0.0);
-    for name in ["window", "window_grid", "cube_frame", "shelf", "slot_h20", "rescue"] {
+    for name in [
+        "window",
+        "window_grid",
+        "cube_frame",
+        "shelf",
+        "slot_h20",
+        "rescue",
+    ] {
         let Ok(scene) = Scene::load(root.join("scenes").join(format!("{name}.toml"))) else {
             continue;
         };
@@ -59,7 +66,10 @@ fn main() {
             let recorded = t.elapsed().as_secs_f64();
             let kb = std::fs::metadata(&file).map(|m| m.len()).unwrap_or(0) as f64 / 1024.0;
             if a.iterations != b.iterations {
-                println!("  (seed {seed}: the two runs searched differently: {} vs {} iterations)", a.iterations, b.iterations);
+                println!(
+                    "  (seed {seed}: the two runs searched differently: {} vs {} iterations)",
+                    a.iterations, b.iterations
+                );
             }
             plain_sum += plain;
             rec_sum += recorded;

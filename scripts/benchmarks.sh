@@ -2,7 +2,8 @@
 # Regenerates the numbers and the plot in BENCHMARKS.md: the paper's scenes, every planner,
 # the ablations and a sweep of the path-score weights, then `bench merge` into one summary.
 # Copies bench-out/paper/all/summary.md and plots/all.png to benchmarks/ (committed, so the
-# document's images and tables match). Takes about 40 minutes on 2 cores.
+# document's images and tables match) and rewrites BENCHMARKS.md's measured tables
+# (scripts/benchmarks_table.py). Takes about 30 minutes on 2 cores.
 #
 #   scripts/benchmarks.sh            # defaults below; override with environment variables
 #   LIMIT=60 TRIALS=10 JOBS=1 scripts/benchmarks.sh
@@ -42,4 +43,5 @@ cp "$OUT/all/plots/all.png" benchmarks/all.png
 for p in alpha beta gamma; do
   cp "$OUT/sweep_$p/summary.md" "benchmarks/sweep_$p.md"
 done
-echo "benchmarks/ updated from $OUT"
+python3 scripts/benchmarks_table.py "$OUT"
+echo "benchmarks/ and BENCHMARKS.md updated from $OUT"

@@ -46,7 +46,13 @@ fn png_size(p: &Path) -> (u32, u32) {
 
 /// Checks every output of a bench in `out` that ran `scenes` x `planners` x `trials` at
 /// `limit` seconds, and returns its runs.
-fn check_outputs(out: &Path, scenes: &[&str], planners: &[&str], trials: u32, limit: f64) -> Vec<Run> {
+fn check_outputs(
+    out: &Path,
+    scenes: &[&str],
+    planners: &[&str],
+    trials: u32,
+    limit: f64,
+) -> Vec<Run> {
     // runs.csv: the documented columns, one row per (scene, planner, trial)
     let csv_text = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     assert_eq!(csv_text.lines().next(), Some(COLUMNS));
@@ -67,8 +73,14 @@ fn check_outputs(out: &Path, scenes: &[&str], planners: &[&str], trials: u32, li
         assert_eq!(r.seed, r.trial as u64, "seed = S0 + trial with S0 = 0");
         assert_eq!(r.time_limit_s, limit);
         assert_eq!(r.success, r.failed_stage.is_empty(), "{r:?}");
-        assert_eq!(r.success, r.waypoints.is_some() && r.joint_path_length.is_some());
-        assert!(r.time_s >= 0.0 && r.total_s >= r.time_s && r.cpu_s > 0.0, "{r:?}");
+        assert_eq!(
+            r.success,
+            r.waypoints.is_some() && r.joint_path_length.is_some()
+        );
+        assert!(
+            r.time_s >= 0.0 && r.total_s >= r.time_s && r.cpu_s > 0.0,
+            "{r:?}"
+        );
         assert!(r.collision_checks > 0);
         if !r.success && matches!(r.failed_stage.as_str(), "search" | "connection") {
             // a failed search gave up at the limit (within scheduling slack)
@@ -92,7 +104,13 @@ fn check_outputs(out: &Path, scenes: &[&str], planners: &[&str], trials: u32, li
         assert!((c.success_rate - ok.len() as f64 / rs.len() as f64).abs() < 1e-12);
         let at_limit: Vec<f64> = rs
             .iter()
-            .map(|r| if r.success { r.time_s } else { limit.max(r.time_s) })
+            .map(|r| {
+                if r.success {
+                    r.time_s
+                } else {
+                    limit.max(r.time_s)
+                }
+            })
             .collect();
         let avg = at_limit.iter().sum::<f64>() / at_limit.len() as f64;
         assert!((c.avg_time_s - avg).abs() < 1e-9, "{c:?}");
@@ -123,7 +141,10 @@ fn check_outputs(out: &Path, scenes: &[&str], planners: &[&str], trials: u32, li
         let names: Vec<&str> = log.planners.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(names, planners);
         for p in &log.planners {
-            assert!(p.properties.iter().any(|(n, t)| n == "solution_length" && t == "REAL"));
+            assert!(p
+                .properties
+                .iter()
+                .any(|(n, t)| n == "solution_length" && t == "REAL"));
             let times = p.column("time").unwrap();
             let solved = p.column("solved").unwrap();
             let seeds = p.column("seed").unwrap();
@@ -159,7 +180,13 @@ fn bench_writes_every_output_and_the_numbers_agree() {
         stdout.contains("## window") && stdout.contains("## table"),
         "{stdout}"
     );
-    let runs = check_outputs(&out, &["window", "table"], &["tapom", "rrt-connect", "prm"], 2, 3.0);
+    let runs = check_outputs(
+        &out,
+        &["window", "table"],
+        &["tapom", "rrt-connect", "prm"],
+        2,
+        3.0,
+    );
 
     // two shards cover the same runs, and merge joins them
     let s0 = dir.path().join("s0");
@@ -299,6 +326,12 @@ fn the_ci_bench_of_every_scene_and_planner_is_complete() {
         .collect();
     let runs = check_outputs(Path::new(&dir), &scenes, &planners, 2, 5.0);
     // the bundled scenes are all solvable: TAPOM solves most of them within 5 s
-    let tapom_ok = runs.iter().filter(|r| r.planner == "tapom" && r.success).count();
-    eprintln!("tapom solved {tapom_ok} of {} runs within 5 s", 2 * scenes.len());
+    let tapom_ok = runs
+        .iter()
+        .filter(|r| r.planner == "tapom" && r.success)
+        .count();
+    eprintln!(
+        "tapom solved {tapom_ok} of {} runs within 5 s",
+        2 * scenes.len()
+    );
 }

@@ -169,43 +169,51 @@ fn ur5e_self_collision_and_ignore_list() {
 /// modes disagree the other way (certified is conservative).
 #[test]
 fn certified_edges_have_no_colliding_state_at_1e4() {
-    let scene = Scene::load(common::scene_path("window.toml")).unwrap();
-    let c = scene.checker();
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
-    let (mut accepted, mut rejected, mut tried) = (0, 0, 0);
-    while accepted < 25 && tried < 2000 {
-        tried += 1;
-        let a: Vec<f64> = scene
-            .start
-            .iter()
-            .map(|v| v + rng.random_range(-0.6..0.6))
-            .collect();
-        if !c.is_valid(&a) {
-            continue;
+    // the UR5e with the rod, the ABB with a 1 m beam and with a 0.6 m tile, the UR5e with a
+    // 0.7 m rebar in a cage: edges around start and goal, where obstacles are close
+    for (name, seed) in [("window", 11), ("bt", 12), ("ci", 13), ("ra", 14)] {
+        let scene = Scene::load(common::scene_path(&format!("{name}.toml"))).unwrap();
+        let c = scene.checker();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let (mut accepted, mut rejected, mut tried) = (0, 0, 0);
+        while accepted < 40 && tried < 4000 {
+            tried += 1;
+            let centre = if tried % 2 == 0 {
+                &scene.start
+            } else {
+                &scene.goal
+            };
+            let a: Vec<f64> = centre
+                .iter()
+                .map(|v| v + rng.random_range(-0.4..0.4))
+                .collect();
+            if !c.is_valid(&a) {
+                continue;
+            }
+            let b: Vec<f64> = a
+                .iter()
+                .map(|v| v + rng.random_range(-0.25..0.25))
+                .collect();
+            if !c.is_valid(&b) {
+                continue;
+            }
+            if c.motion_valid(&a, &b, MotionCheck::CERTIFIED) {
+                accepted += 1;
+                let report = dense_check(&c, &[a.clone(), b.clone()], 1e-4);
+                assert!(
+                    report.valid,
+                    "{name}: certified edge {a:?} -> {b:?} has an invalid state: {:?}",
+                    report.first_invalid
+                );
+            } else {
+                rejected += 1;
+            }
         }
-        let b: Vec<f64> = a
-            .iter()
-            .map(|v| v + rng.random_range(-0.25..0.25))
-            .collect();
-        if !c.is_valid(&b) {
-            continue;
-        }
-        if c.motion_valid(&a, &b, MotionCheck::CERTIFIED) {
-            accepted += 1;
-            let report = dense_check(&c, &[a.clone(), b.clone()], 1e-4);
-            assert!(
-                report.valid,
-                "certified edge {a:?} -> {b:?} has an invalid state: {:?}",
-                report.first_invalid
-            );
-        } else {
-            rejected += 1;
-        }
+        assert!(
+            accepted >= 40,
+            "{name}: only {accepted} certified edges in {tried} tries ({rejected} rejected)"
+        );
     }
-    assert!(
-        accepted >= 25,
-        "only {accepted} certified edges in {tried} tries ({rejected} rejected)"
-    );
 }
 
 #[test]

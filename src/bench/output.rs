@@ -92,9 +92,17 @@ fn opt(v: Option<f64>) -> String {
 pub fn summary_md(info: &BenchInfo, cells: &[Cell]) -> String {
     let (scenes, _) = stats::order_cells(cells);
     let limit = cells.iter().map(|c| c.time_limit_s).fold(0.0, f64::max);
+    // merged benches may differ in trials per cell; say so instead of one number
+    let tmin = cells.iter().map(|c| c.trials).min().unwrap_or(0);
+    let tmax = cells.iter().map(|c| c.trials).max().unwrap_or(0);
+    let trials = if tmin == tmax {
+        format!("{tmax} trial(s)")
+    } else {
+        format!("{tmin} to {tmax} trials per planner (see each row)")
+    };
     let mut s = format!(
         "# tapom bench\n\nMeasured on `{}` ({}, {} logical CPUs) with {} parallel job(s), tapom {}, \
-         started {} UTC, {:.0} s of wall time. Time limit {} s per run, {} trial(s) with seeds {}..{}, \
+         started {} UTC, {:.0} s of wall time. Time limit {} s per run, {} with seeds from {}, \
          motion check `{}`{}{}.\n\n\
          *Average time* counts a failed trial at the time limit (the paper's protocol); *average \
          successful time* averages the successful trials only; median and p90 are over all trials \
@@ -108,9 +116,8 @@ pub fn summary_md(info: &BenchInfo, cells: &[Cell]) -> String {
         ompl::utc_string(info.started_unix),
         info.wall_s,
         limit,
-        info.trials,
+        trials,
         info.seed0,
-        info.seed0 + info.trials.saturating_sub(1) as u64,
         info.motion,
         if info.smooth { "" } else { ", no smoothing" },
         if info.overrides.is_empty() {

@@ -217,8 +217,21 @@ pub fn plan(
         });
         report.raw_waypoints = path.len();
         let endpoints_ok = path.first() == Some(&scene.start) && path.last() == Some(&scene.goal);
-        let raw_ok = endpoints_ok && dense_check(checker, &path, opts.recheck_resolution).valid;
+        let raw_check = dense_check(checker, &path, opts.recheck_resolution);
+        let raw_ok = endpoints_ok && raw_check.valid;
         if !raw_ok {
+            // what the re-check found, so a failure can be reproduced and diagnosed
+            let mut why = serde_json::json!({ "endpoints_match": endpoints_ok });
+            if let Some(bad) = &raw_check.first_invalid {
+                why["first_invalid"] = serde_json::to_value(bad).unwrap_or_default();
+                if let Some(w) = path.get(bad.segment..bad.segment + 2) {
+                    why["segment_from"] = serde_json::json!(w[0]);
+                    why["segment_to"] = serde_json::json!(w[1]);
+                    why["motion_check_accepts_segment"] =
+                        checker.motion_valid(&w[0], &w[1], opts.motion).into();
+                }
+            }
+            report.info.insert("recheck".into(), why);
             // the planner's own edge checks accepted a path the dense re-check refuses: with the
             // certified check this is a bug; with --motion discrete it is the known blind spot of
             // a coarse resolution. Either way the path is never returned as a success.

@@ -1,0 +1,120 @@
+#!/usr/bin/env python3
+"""Writes the measured tables of BENCHMARKS.md (between its `<!-- bench:... -->` markers) from
+the summary.json files of scripts/benchmarks.sh, next to the paper's numbers (robots.md)."""
+import json
+import re
+import sys
+from pathlib import Path
+
+OUT = Path(sys.argv[1] if len(sys.argv) > 1 else "bench-out/paper")
+DOC = Path("BENCHMARKS.md")
+
+# The paper's Table (TAPOM, 600 s limit, 10 trials, i9-12900H): success, avg, avg successful.
+PAPER = {
+    "bt": ("Beam Transportation (BT)", "100 %", "71.62", "71.62"),
+    "pd": ("Part Delivery (PD)", "90 %", "224.96", "183.28"),
+    "ci": ("Ceiling Installation (CI)", "90 %", "287.07", "252.30"),
+    "rescue": ("Rescue", "100 %", "173.09", "173.09"),
+    "ra": ("Rebar Assembly (RA)", "80 %", "325.99", "257.49"),
+}
+
+
+def load(p):
+    return json.loads((OUT / p / "summary.json").read_text())
+
+
+def cell_text(c):
+    ok = "-" if c["avg_success_time_s"] is None else f'{c["avg_success_time_s"]:.2f}'
+    return f'{c["successes"]}/{c["trials"]} | {c["avg_time_s"]:.2f} | {ok}'
+
+
+def main():
+    s = load("all")
+    cells = {(c["scene"], c["planner"]): c for c in s["cells"]}
+    scenes = []
+    for c in s["cells"]:
+        if c["scene"] not in scenes:
+            scenes.append(c["scene"])
+    planners = []
+    for c in s["cells"]:
+        if c["planner"] not in planners:
+            planners.append(c["planner"])
+    info = s["info"]
+    lines = []
+    lines.append(
+        f'Measured on `{info["machine"]["host"]}` ({info["machine"]["cpu"]}, '
+        f'{info["machine"]["logical_cpus"]} logical CPUs), {info["jobs"]} parallel jobs, '
+        f'time limit {cells[(scenes[0], planners[0])]["time_limit_s"]:g} s per run, '
+        f'tapom {info["tapom_version"]}, {info["wall_s"]:.0f} s of wall time in all.'
+    )
+    lines.append("")
+    lines.append("### TAPOM beside the paper")
+    lines.append("")
+    lines.append(
+        "| scenario | paper: success | paper: avg (s) | paper: avg successful (s) "
+        "| tapom here: success | avg (s) | avg successful (s) "
+        "| rrt-connect here: success | avg (s) | avg successful (s) |"
+    )
+    lines.append("|---|---|---|---|---|---|---|---|---|---|")
+    for sc in scenes:
+        p = PAPER.get(sc)
+        name = p[0] if p else f"`{sc}`"
+        paper = " | ".join(p[1:]) if p else "- | - | -"
+        t = cells.get((sc, "tapom"))
+        r = cells.get((sc, "rrt-connect"))
+        lines.append(
+            f"| {name} | {paper} | {cell_text(t) if t else '- | - | -'} "
+            f"| {cell_text(r) if r else '- | - | -'} |"
+        )
+    lines.append("")
+    lines.append("### Every planner: successes / trials, average time with failures at the limit (s)")
+    lines.append("")
+    lines.append("| scene | " + " | ".join(planners) + " |")
+    lines.append("|---|" + "---|" * len(planners))
+    for sc in scenes:
+        row = []
+        for pl in planners:
+            c = cells.get((sc, pl))
+            row.append("-" if c is None else f'{c["successes"]}/{c["trials"]}, {c["avg_time_s"]:.1f}')
+        lines.append(f"| {sc} | " + " | ".join(row) + " |")
+    for p in ["alpha", "beta", "gamma"]:
+        d = OUT / f"sweep_{p}"
+        if not (d / "summary.json").exists():
+            continue
+        sw = load(f"sweep_{p}")
+        labels = []
+        for c in sw["cells"]:
+            if c["planner"] not in labels:
+                labels.append(c["planner"])
+        scs = []
+        for c in sw["cells"]:
+            if c["scene"] not in scs:
+                scs.append(c["scene"])
+        sc_cells = {(c["scene"], c["planner"]): c for c in sw["cells"]}
+        lines.append("")
+        lines.append(f"### Sweep of {p} (TAPOM): successes / trials, average time (s)")
+        lines.append("")
+        lines.append("| scene | " + " | ".join(labels) + " |")
+        lines.append("|---|" + "---|" * len(labels))
+        for sc in scs:
+            row = []
+            for lb in labels:
+                c = sc_cells.get((sc, lb))
+                row.append("-" if c is None else f'{c["successes"]}/{c["trials"]}, {c["avg_time_s"]:.1f}')
+            lines.append(f"| {sc} | " + " | ".join(row) + " |")
+    block = "\n".join(lines)
+    text = DOC.read_text()
+    new, n = re.subn(
+        r"<!-- bench:begin -->.*<!-- bench:end -->",
+        lambda _: "<!-- bench:begin -->\n" + block + "\n<!-- bench:end -->",
+        text,
+        flags=re.S,
+    )
+    if n != 1:
+        sys.exit(f"{DOC}: expected one <!-- bench:begin --> ... <!-- bench:end --> block")
+    DOC.write_text(new)
+    print(f"{DOC}: measured tables rewritten from {OUT}")
+
+
+if __name__ == "__main__":
+    main()
