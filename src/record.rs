@@ -4,11 +4,11 @@
 //!
 //! Entity paths (stable, so scripts and CI can check them):
 //! - `scene/obstacles/<obstacle>/{boxes,cylinders,spheres}`, `scene/robot_start`, `scene/robot_goal`
-//! - `topology/contacts`, `topology/contact_graph`, `topology/loops/<i>`,
+//! - `topology/contacts/<n>`, `topology/contact_graph/<n>`, `topology/loops/<i>`,
 //!   `topology/channels/<id>` (+ `/normal`, `/weight`), `topology/channel_graph/<a>-<b>` (3-D),
 //!   `topology/graph` (graph nodes and edges, P* in red), `topology/paths`, `topology/best_path`
 //! - on the `step` timeline: `low_level/keyframes/c<ch>/k<i>`, `low_level/trees/c<ch>/k<k>`,
-//!   `low_level/segments`
+//!   `low_level/merges/c<ch>/<a>-<b>`, `low_level/priorities`, `low_level/segments`
 //! - on the `trajectory_time` timeline: `trajectory/robot`, `trajectory/clearance`,
 //!   `trajectory/joints/<joint>`
 //!
@@ -76,6 +76,11 @@ pub struct Recorder {
     graph_nodes: Vec<(String, String)>,
     graph_edges: Vec<(String, String)>,
     best_nodes: Vec<String>,
+    /// Object centre of each keyframe seen, by (channel, index), to draw merges.
+    keyframe_centres: HashMap<(usize, usize), [f32; 3]>,
+    /// Per channel, the keyframe indices Select kept: local trees, merges and priorities
+    /// number the kept keyframes.
+    selected: HashMap<usize, Vec<usize>>,
 }
 
 /// The layout a recording opens on: the 3-D scene (obstacles, topology, keyframes, trees and
@@ -108,7 +113,7 @@ pub fn blueprint() -> rerun::blueprint::Blueprint {
                     .with_origin("/trajectory")
                     .into(),
                 TextLogView::new("stages and segments")
-                    .with_contents(["/stages", "/low_level/segments"])
+                    .with_contents(["/stages", "/low_level/segments", "/low_level/priorities"])
                     .into(),
             ])
             .with_row_shares([0.3, 0.2, 0.3, 0.2])
@@ -217,6 +222,8 @@ impl Recorder {
             ],
             graph_edges: Vec::new(),
             best_nodes: Vec::new(),
+            keyframe_centres: HashMap::new(),
+            selected: HashMap::new(),
         };
         r.log_scene();
         r
@@ -444,13 +451,29 @@ impl Observer for Recorder {
         self.rec.set_time_sequence("step", self.step);
         let rec = &self.rec;
         match e {
-            Event::Contact { point, .. } => {
+            Event::Contact { a, b, point } => {
                 let _ = rec.log(
                     format!("topology/contacts/{}", self.step),
                     &rerun::Points3D::new([a3(*point)])
                         .with_radii([0.012])
                         .with_colors([rerun::Color::from_rgb(230, 40, 40)]),
                 );
+                // the contact graph's edge: part centre -> contact point -> part centre
+                let centre = |name: &str| {
+                    self.scene
+                        .parts
+                        .iter()
+                        .find(|p| p.name == name)
+                        .map(|p| v3(&p.pose.translation.vector))
+                };
+                if let (Some(ca), Some(cb)) = (centre(a), centre(b)) {
+                    let _ = rec.log(
+                        format!("topology/contact_graph/{}", self.step),
+                        &rerun::LineStrips3D::new([[ca, a3(*point), cb]])
+                            .with_colors([rerun::Color::from_rgb(230, 120, 40)])
+                            .with_labels([format!("{a} - {b}")]),
+                    );
+                }
             }
             Event::Loop {
                 index,
@@ -574,6 +597,10 @@ impl Observer for Recorder {
                 }
             }
             Event::Keyframe { channel, index, q } => {
+                self.keyframe_centres.insert(
+                    (*channel, *index),
+                    v3(&self.scene.object_pose(q).translation.vector),
+                );
                 self.log_robot(
                     &format!("low_level/keyframes/c{channel}/k{index}"),
                     q,
@@ -598,6 +625,37 @@ impl Observer for Recorder {
                     &rerun::LineStrips3D::new(strips)
                         .with_radii([0.002])
                         .with_colors([palette(*keyframe)]),
+                );
+            }
+            Event::Selected { channel, indices } => {
+                self.selected.insert(*channel, indices.clone());
+            }
+            Event::Merge { channel, a, b } => {
+                let centre = |k: &usize| {
+                    let all = self.selected.get(channel).and_then(|s| s.get(*k))?;
+                    self.keyframe_centres.get(&(*channel, *all))
+                };
+                let (pa, pb) = (centre(a), centre(b));
+                if let (Some(pa), Some(pb)) = (pa, pb) {
+                    let _ = rec.log(
+                        format!("low_level/merges/c{channel}/{a}-{b}"),
+                        &rerun::LineStrips3D::new([[*pa, *pb]])
+                            .with_radii([0.004])
+                            .with_colors([rerun::Color::from_rgb(250, 200, 0)])
+                            .with_labels([format!("trees of k{a} and k{b} merged")]),
+                    );
+                }
+            }
+            Event::Priority {
+                channel,
+                keyframe,
+                score,
+            } => {
+                let _ = rec.log(
+                    "low_level/priorities",
+                    &rerun::TextLog::new(format!(
+                        "channel {channel} keyframe {keyframe}: priority {score} (merged tree size)"
+                    )),
                 );
             }
             Event::Segment {

@@ -77,7 +77,13 @@ fn a_planning_run_is_recorded_under_stable_paths() {
         count(&|k| k.starts_with("/topology/contacts/")),
         topo.contacts.contacts.len()
     );
+    // one contact-graph edge per contact (every contact is between two named parts)
+    assert_eq!(
+        count(&|k| k.starts_with("/topology/contact_graph/")),
+        topo.contacts.contacts.len()
+    );
     assert!(has("/topology/paths") && has("/topology/best_path"));
+    assert!(has("/low_level/priorities"));
     assert!(count(&|k| k.starts_with("/low_level/keyframes/")) > 0);
     assert!(count(&|k| k.starts_with("/low_level/trees/")) > 0);
     assert!(has("/low_level/segments"));
