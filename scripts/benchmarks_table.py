@@ -23,6 +23,28 @@ def load(p):
     return json.loads((OUT / p / "summary.json").read_text())
 
 
+def order(cells, key):
+    """Distinct values of cells[i][key] in order of first appearance."""
+    out = []
+    for c in cells:
+        if c[key] not in out:
+            out.append(c[key])
+    return out
+
+
+def grid(lines, title, cells, scenes, planners):
+    """A table of successes / trials and average time, scenes by planners."""
+    by = {(c["scene"], c["planner"]): c for c in cells}
+    lines += ["", title, "", "| scene | " + " | ".join(planners) + " |",
+              "|---|" + "---|" * len(planners)]
+    for sc in scenes:
+        row = []
+        for pl in planners:
+            c = by.get((sc, pl))
+            row.append("-" if c is None else f'{c["successes"]}/{c["trials"]}, {c["avg_time_s"]:.1f}')
+        lines.append(f"| {sc} | " + " | ".join(row) + " |")
+
+
 def cell_text(c):
     ok = "-" if c["avg_success_time_s"] is None else f'{c["avg_success_time_s"]:.2f}'
     return f'{c["successes"]}/{c["trials"]} | {c["avg_time_s"]:.2f} | {ok}'
@@ -31,14 +53,8 @@ def cell_text(c):
 def main():
     s = load("all")
     cells = {(c["scene"], c["planner"]): c for c in s["cells"]}
-    scenes = []
-    for c in s["cells"]:
-        if c["scene"] not in scenes:
-            scenes.append(c["scene"])
-    planners = []
-    for c in s["cells"]:
-        if c["planner"] not in planners:
-            planners.append(c["planner"])
+    scenes = order(s["cells"], "scene")
+    planners = order(s["cells"], "planner")
     info = s["info"]
     lines = []
     lines.append(
@@ -66,42 +82,14 @@ def main():
             f"| {name} | {paper} | {cell_text(t) if t else '- | - | -'} "
             f"| {cell_text(r) if r else '- | - | -'} |"
         )
-    lines.append("")
-    lines.append("### Every planner: successes / trials, average time with failures at the limit (s)")
-    lines.append("")
-    lines.append("| scene | " + " | ".join(planners) + " |")
-    lines.append("|---|" + "---|" * len(planners))
-    for sc in scenes:
-        row = []
-        for pl in planners:
-            c = cells.get((sc, pl))
-            row.append("-" if c is None else f'{c["successes"]}/{c["trials"]}, {c["avg_time_s"]:.1f}')
-        lines.append(f"| {sc} | " + " | ".join(row) + " |")
+    grid(lines, "### Every planner: successes / trials, average time with failures at the limit (s)",
+         s["cells"], scenes, planners)
     for p in ["alpha", "beta", "gamma"]:
-        d = OUT / f"sweep_{p}"
-        if not (d / "summary.json").exists():
+        if not (OUT / f"sweep_{p}" / "summary.json").exists():
             continue
-        sw = load(f"sweep_{p}")
-        labels = []
-        for c in sw["cells"]:
-            if c["planner"] not in labels:
-                labels.append(c["planner"])
-        scs = []
-        for c in sw["cells"]:
-            if c["scene"] not in scs:
-                scs.append(c["scene"])
-        sc_cells = {(c["scene"], c["planner"]): c for c in sw["cells"]}
-        lines.append("")
-        lines.append(f"### Sweep of {p} (TAPOM): successes / trials, average time (s)")
-        lines.append("")
-        lines.append("| scene | " + " | ".join(labels) + " |")
-        lines.append("|---|" + "---|" * len(labels))
-        for sc in scs:
-            row = []
-            for lb in labels:
-                c = sc_cells.get((sc, lb))
-                row.append("-" if c is None else f'{c["successes"]}/{c["trials"]}, {c["avg_time_s"]:.1f}')
-            lines.append(f"| {sc} | " + " | ".join(row) + " |")
+        sw = load(f"sweep_{p}")["cells"]
+        grid(lines, f"### Sweep of {p} (TAPOM): successes / trials, average time (s)",
+             sw, order(sw, "scene"), order(sw, "planner"))
     block = "\n".join(lines)
     text = DOC.read_text()
     new, n = re.subn(

@@ -49,34 +49,31 @@ fn mean(values: impl IntoIterator<Item = f64>) -> Option<f64> {
     (n > 0).then(|| s / n as f64)
 }
 
-/// Scenes and planners in the order they first appear in `runs`.
-pub fn order(runs: &[Run]) -> (Vec<String>, Vec<String>) {
+/// Distinct scenes and planners of `(scene, planner)` pairs, in order of first appearance.
+fn first_appearance<'a>(
+    pairs: impl Iterator<Item = (&'a String, &'a String)>,
+) -> (Vec<String>, Vec<String>) {
     let mut scenes: Vec<String> = Vec::new();
     let mut planners: Vec<String> = Vec::new();
-    for r in runs {
-        if !scenes.contains(&r.scene) {
-            scenes.push(r.scene.clone());
+    for (s, p) in pairs {
+        if !scenes.contains(s) {
+            scenes.push(s.clone());
         }
-        if !planners.contains(&r.planner) {
-            planners.push(r.planner.clone());
+        if !planners.contains(p) {
+            planners.push(p.clone());
         }
     }
     (scenes, planners)
 }
 
+/// Scenes and planners in the order they first appear in `runs`.
+pub fn order(runs: &[Run]) -> (Vec<String>, Vec<String>) {
+    first_appearance(runs.iter().map(|r| (&r.scene, &r.planner)))
+}
+
 /// Scenes and planners of `cells` in order of appearance.
 pub fn order_cells(cells: &[Cell]) -> (Vec<String>, Vec<String>) {
-    let mut scenes: Vec<String> = Vec::new();
-    let mut planners: Vec<String> = Vec::new();
-    for c in cells {
-        if !scenes.contains(&c.scene) {
-            scenes.push(c.scene.clone());
-        }
-        if !planners.contains(&c.planner) {
-            planners.push(c.planner.clone());
-        }
-    }
-    (scenes, planners)
+    first_appearance(cells.iter().map(|c| (&c.scene, &c.planner)))
 }
 
 /// One cell per (scene, planner) that has runs, scenes outer, in first-appearance order.
