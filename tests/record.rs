@@ -196,3 +196,56 @@ fn every_bundled_scene_records_a_file_that_reads_back() {
     );
     assert!(solved * 2 >= results.len(), "{results:?}");
 }
+
+/// `tapom plan --connect ADDR` streams to a live rerun server: `rerun --save FILE --port P`
+/// receives the stream and writes it; the file holds the same recording as `--rrd` would.
+#[test]
+fn connect_streams_a_run_to_a_live_viewer() {
+    std::env::remove_var("RERUN");
+    let Some(cli) = rerun_cli() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("live.rrd");
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let mut server = std::process::Command::new(&cli)
+        .arg("--save")
+        .arg(&file)
+        .args(["--port", &port.to_string()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(t0.elapsed().as_secs() < 60, "rerun --save never listened");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let o = common::tapom()
+        .args(["plan", "--json", "--connect"])
+        .arg(format!("rerun+http://127.0.0.1:{port}/proxy"))
+        .arg(common::scene_path("window.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // rerun writes the file as data arrives; Ctrl-C ends it cleanly
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    // SAFETY: kill sends a signal to the child we spawned; no memory is involved
+    unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
+    let t0 = std::time::Instant::now();
+    while server.try_wait().unwrap().is_none() {
+        if t0.elapsed().as_secs() > 30 {
+            let _ = server.kill();
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let c = Contents::read(&file).unwrap();
+    assert!(c.blueprint.iter().any(|p| p == "/viewport"));
+    assert!(c.count(|k| k.starts_with("/topology/channels/")) >= 1);
+    let n = plan["waypoints"].as_u64().unwrap() as usize;
+    assert_eq!(c.rows.get("/trajectory/robot/capsules"), Some(&n));
+}
