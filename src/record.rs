@@ -38,6 +38,11 @@ fn quat(p: &Pose) -> rerun::Quaternion {
     rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
 }
 
+/// The object's centre at configuration `q`: where trees, keyframes and graph nodes are drawn.
+fn object_centre(scene: &Scene, q: &[f64]) -> [f32; 3] {
+    v3(&scene.object_pose(q).translation.vector)
+}
+
 /// A colour per index, spread around the hue circle.
 fn palette(i: usize) -> rerun::Color {
     const C: [[u8; 3]; 8] = [
@@ -202,14 +207,8 @@ impl Recorder {
 
     fn with_stream(scene: &Scene, rec: rerun::RecordingStream) -> Recorder {
         let mut nodes = HashMap::new();
-        nodes.insert(
-            NodeId::Start,
-            v3(&scene.object_pose(&scene.start).translation.vector),
-        );
-        nodes.insert(
-            NodeId::Goal,
-            v3(&scene.object_pose(&scene.goal).translation.vector),
-        );
+        nodes.insert(NodeId::Start, object_centre(scene, &scene.start));
+        nodes.insert(NodeId::Goal, object_centre(scene, &scene.goal));
         let r = Recorder {
             rec,
             scene: scene.clone(),
@@ -597,10 +596,8 @@ impl Observer for Recorder {
                 }
             }
             Event::Keyframe { channel, index, q } => {
-                self.keyframe_centres.insert(
-                    (*channel, *index),
-                    v3(&self.scene.object_pose(q).translation.vector),
-                );
+                self.keyframe_centres
+                    .insert((*channel, *index), object_centre(&self.scene, q));
                 self.log_robot(
                     &format!("low_level/keyframes/c{channel}/k{index}"),
                     q,
@@ -614,7 +611,7 @@ impl Observer for Recorder {
                 nodes,
                 parents,
             } => {
-                let centre = |q: &Vec<f64>| v3(&self.scene.object_pose(q).translation.vector);
+                let centre = |q: &Vec<f64>| object_centre(&self.scene, q);
                 let strips: Vec<Vec<[f32; 3]>> = nodes
                     .iter()
                     .zip(parents)

@@ -198,6 +198,8 @@ pub fn set_param(p: &mut PlannerParams, name: &str, value: &str) -> Result<(), S
 #[derive(Clone, Debug)]
 pub struct RunSettings {
     pub time_limit: f64,
+    /// The edge check; a discrete one steps by each run's `motion_resolution`, so
+    /// `--param motion_resolution=...` and a scene's own value apply.
     pub motion: MotionCheck,
     pub smooth: bool,
     /// Bench-wide `(parameter, value)` overrides, applied before the variant's own.
@@ -235,7 +237,12 @@ pub fn run_one(
     let opts = PlanOptions {
         planner: variant.kind,
         seed: key.seed,
-        motion: settings.motion,
+        motion: match settings.motion {
+            MotionCheck::Discrete { .. } => MotionCheck::Discrete {
+                resolution: params.motion_resolution,
+            },
+            certified => certified,
+        },
         smooth: settings.smooth,
         recheck_resolution: 1e-4,
     };

@@ -98,12 +98,7 @@ pub struct Header<'a> {
 
 /// The log of one scene's runs (every planner that has runs on it, in first-appearance order).
 pub fn write(h: &Header, runs: &[&Run]) -> String {
-    let mut planners: Vec<&str> = Vec::new();
-    for r in runs {
-        if !planners.contains(&r.planner.as_str()) {
-            planners.push(&r.planner);
-        }
-    }
+    let (_, planners) = super::stats::first_appearance(runs.iter().map(|r| (&r.scene, &r.planner)));
     let limit = runs.iter().map(|r| r.time_limit_s).fold(0.0, f64::max);
     let per_planner = planners
         .iter()

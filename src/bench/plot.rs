@@ -150,18 +150,8 @@ fn scene_row(area: &Area, scene: &str, cells: &[&Cell]) -> Result<(), String> {
 /// Draws one row per scene of `cells` (scenes in order of appearance) into a PNG.
 pub fn figure(path: &Path, cells: &[Cell]) -> Result<(), String> {
     register_font();
-    let mut scenes: Vec<&str> = Vec::new();
-    for c in cells {
-        if !scenes.contains(&c.scene.as_str()) {
-            scenes.push(&c.scene);
-        }
-    }
-    let planners = cells
-        .iter()
-        .map(|c| &c.planner)
-        .collect::<std::collections::BTreeSet<_>>()
-        .len()
-        .max(1);
+    let (scenes, planners) = super::stats::order_cells(cells);
+    let planners = planners.len().max(1);
     let row_h = (60 + 26 * planners) as u32;
     let h = row_h * scenes.len().max(1) as u32;
     let root = BitMapBackend::new(path, (1500, h)).into_drawing_area();

@@ -50,7 +50,7 @@ fn mean(values: impl IntoIterator<Item = f64>) -> Option<f64> {
 }
 
 /// Distinct scenes and planners of `(scene, planner)` pairs, in order of first appearance.
-fn first_appearance<'a>(
+pub fn first_appearance<'a>(
     pairs: impl Iterator<Item = (&'a String, &'a String)>,
 ) -> (Vec<String>, Vec<String>) {
     let mut scenes: Vec<String> = Vec::new();

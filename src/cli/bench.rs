@@ -9,7 +9,6 @@ use std::sync::Mutex;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 use tapom::bench::output::{self, BenchInfo};
 use tapom::bench::{self, Machine, Run, RunSettings, Shard, Variant};
-use tapom::collision::MotionCheck;
 use tapom::planning::PlannerKind;
 use tapom::{Error, Scene};
 
@@ -170,25 +169,10 @@ pub fn run(a: &BenchArgs) -> Result<i32, Error> {
         Some(s) => Shard::parse(s).map_err(|e| cl_err("--shard", s, e))?,
         None => Shard::ALL,
     };
-    let motion = match a.motion.as_str() {
-        "certified" => MotionCheck::CERTIFIED,
-        "discrete" => MotionCheck::Discrete {
-            resolution: tapom::params::PlannerParams::default().motion_resolution,
-        },
-        other => {
-            return Err(cl_err(
-                "--motion",
-                other,
-                "use \"certified\" or \"discrete\"",
-            ));
-        }
-    };
+    // the resolution is a placeholder: each run steps by its own `motion_resolution`
+    let motion = super::parse_motion(&a.motion, 1.0)?;
     if a.rrd && !cfg!(feature = "rerun") {
-        return Err(cl_err(
-            "--rrd",
-            true,
-            "this tapom was built without the `rerun` feature (build with default features)",
-        ));
+        return Err(cl_err("--rrd", true, super::NO_RERUN));
     }
     let overrides = a
         .params
@@ -399,9 +383,5 @@ fn record_run(
     _key: bench::RunKey,
     file: &Path,
 ) -> Result<Run, Error> {
-    Err(cl_err(
-        "--rrd",
-        file,
-        "this tapom was built without the `rerun` feature",
-    ))
+    Err(cl_err("--rrd", file, super::NO_RERUN))
 }

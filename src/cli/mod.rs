@@ -204,6 +204,28 @@ pub fn run() -> i32 {
     }
 }
 
+/// `--motion certified|discrete`; a discrete check steps by `resolution` (the run's
+/// `planner.motion_resolution`).
+pub fn parse_motion(
+    name: &str,
+    resolution: f64,
+) -> Result<tapom::collision::MotionCheck, tapom::Error> {
+    match name {
+        "certified" => Ok(tapom::collision::MotionCheck::CERTIFIED),
+        "discrete" => Ok(tapom::collision::MotionCheck::Discrete { resolution }),
+        other => Err(tapom::Error::field(
+            std::path::Path::new("<command line>"),
+            "--motion",
+            other,
+            "use \"certified\" or \"discrete\"",
+        )),
+    }
+}
+
+/// Why `--rrd`, `--connect` and `tapom rrd` are refused by a build without the recorder.
+pub const NO_RERUN: &str =
+    "this tapom was built without the `rerun` feature (build with default features)";
+
 /// Where `rerun --serve`/a plain `rerun` viewer listens by default.
 const DEFAULT_VIEWER: &str = "rerun+http://127.0.0.1:9876/proxy";
 
@@ -257,8 +279,7 @@ pub fn recorder(
     if sink.file.is_none() && sink.connect.is_none() {
         return Ok(None);
     }
-    Err(sink
-        .error("this tapom was built without the `rerun` feature (build with default features)"))
+    Err(sink.error(NO_RERUN))
 }
 
 #[cfg(feature = "rerun")]
@@ -288,8 +309,7 @@ fn rrd_contents(file: &std::path::Path, json: bool) -> Result<i32, tapom::Error>
 
 #[cfg(not(feature = "rerun"))]
 fn rrd_contents(file: &std::path::Path, _json: bool) -> Result<i32, tapom::Error> {
-    Err(Sink::new(Some(file), None)
-        .error("this tapom was built without the `rerun` feature (build with default features)"))
+    Err(Sink::new(Some(file), None).error(NO_RERUN))
 }
 
 /// `[x, y, z]` and `[roll, pitch, yaw]` of a pose, for printing.

@@ -4,7 +4,6 @@
 use super::params::ParamOverrides;
 use std::io::IsTerminal;
 use std::path::Path;
-use tapom::collision::MotionCheck;
 use tapom::events::{Event, Observer};
 use tapom::planning::{self, PlanOptions, PlannerKind};
 use tapom::{Error, Scene};
@@ -64,20 +63,7 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
     params
         .validate()
         .map_err(|(k, v, r)| Error::field(cl, format!("--{}", k.replace('_', "-")), v, r))?;
-    let motion = match a.motion {
-        "certified" => MotionCheck::CERTIFIED,
-        "discrete" => MotionCheck::Discrete {
-            resolution: params.motion_resolution,
-        },
-        other => {
-            return Err(Error::field(
-                cl,
-                "--motion",
-                other,
-                "use \"certified\" or \"discrete\"",
-            ))
-        }
-    };
+    let motion = super::parse_motion(a.motion, params.motion_resolution)?;
     let checker = scene.checker();
     scene.validate_query(&checker)?;
     let opts = PlanOptions {
