@@ -36,6 +36,7 @@ fn main() {
                     motion: MotionCheck::CERTIFIED,
                     smooth: true,
                     recheck_resolution: 1e-4,
+                    cancel: None,
                 };
                 let r = planning::plan(&scene, &checker, &params, &opts, &mut NullObserver);
                 solved += r.success as usize;

@@ -44,6 +44,7 @@ fn main() {
                 motion: MotionCheck::CERTIFIED,
                 smooth: true,
                 recheck_resolution: 1e-4,
+                cancel: None,
             };
             let t = Instant::now();
             let a = planning::plan(&scene, &checker, &params, &opts, &mut NullObserver);

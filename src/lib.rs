@@ -19,6 +19,7 @@
 
 pub mod bench;
 pub mod collision;
+pub mod draw;
 pub mod error;
 pub mod events;
 pub mod geometry;
@@ -31,6 +32,7 @@ pub mod record;
 pub mod robot;
 pub mod scene;
 pub mod topology;
+pub mod trace;
 pub mod trajectory;
 
 pub use error::{Error, Result};

@@ -19,6 +19,7 @@ fn opts(planner: PlannerKind, seed: u64) -> PlanOptions {
         motion: MotionCheck::CERTIFIED,
         smooth: true,
         recheck_resolution: 1e-4,
+        cancel: None,
     }
 }
 

@@ -24,6 +24,7 @@ fn a_planning_run_is_recorded_under_stable_paths() {
         motion: MotionCheck::CERTIFIED,
         smooth: true,
         recheck_resolution: 1e-4,
+        cancel: None,
     };
     let report = planning::plan(&scene, &checker, &params, &opts, &mut rec);
     assert!(report.success);

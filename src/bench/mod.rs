@@ -245,6 +245,7 @@ pub fn run_one(
         },
         smooth: settings.smooth,
         recheck_resolution: 1e-4,
+        cancel: None,
     };
     let cpu0 = thread_cpu_seconds();
     let report = planning::plan(scene, &checker, params, &opts, obs);

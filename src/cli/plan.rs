@@ -72,6 +72,7 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
         motion,
         smooth: !a.no_smooth,
         recheck_resolution: 1e-4,
+        cancel: None,
     };
     let bar = (!a.json && std::io::stderr().is_terminal()).then(|| {
         let b = indicatif::ProgressBar::new_spinner();

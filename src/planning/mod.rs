@@ -12,6 +12,7 @@ pub mod rrt_connect;
 pub mod rrt_star;
 pub mod smooth;
 pub mod space;
+pub mod stepper;
 pub mod tapom;
 pub mod tree;
 
@@ -88,6 +89,8 @@ pub struct PlanOptions {
     pub smooth: bool,
     /// Joint step of the final dense re-check (rad).
     pub recheck_resolution: f64,
+    /// Stops the search early (the viewer's Reset); `None` runs to the budget.
+    pub cancel: Option<budget::CancelToken>,
 }
 
 /// Everything `tapom plan --json` reports.
@@ -146,7 +149,7 @@ pub fn plan(
 ) -> PlanReport {
     let t0 = Instant::now();
     checker.reset_counters();
-    let overall = Budget::seconds(params.time_limit);
+    let overall = Budget::seconds(params.time_limit).with_cancel(opts.cancel);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(opts.seed);
     let problem = Problem {
         checker,

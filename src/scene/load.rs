@@ -105,10 +105,107 @@ impl Scene {
             object_ignore.push(link(format!("robot.object_ignore[{i}]"), n)?);
         }
         let object = object_of(path, &file.object)?;
+        let (obstacles, parts) = obstacles_of(path, dir, &file.obstacles)?;
+        query_of(path, &robot, &file.query)?;
+        file.planner
+            .validate()
+            .map_err(|(k, v, r)| Error::field(path, format!("planner.{k}"), v, r))?;
+        Ok(Scene {
+            name: file.name.clone(),
+            path: path.to_path_buf(),
+            start: file.query.start.clone(),
+            goal: file.query.goal.clone(),
+            params: file.planner.clone(),
+            file,
+            robot,
+            ik,
+            base,
+            object,
+            obstacles,
+            parts,
+            ignore_pairs,
+            object_ignore,
+        })
+    }
+
+    /// The same scene with other obstacles and query: what the editor calls after every edit.
+    /// The robot and object are kept (no URDF or mesh re-read), so it is cheap enough to run
+    /// on each drag; the new obstacles and query are validated as `load` would.
+    pub fn with_obstacles(
+        &self,
+        obstacles: &[super::file::ObstacleSpec],
+        query: &super::file::QuerySpec,
+    ) -> Result<Scene> {
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        let (obs, parts) = obstacles_of(&self.path, dir, obstacles)?;
+        let mut file = self.file.clone();
+        file.obstacles = obstacles.to_vec();
+        file.query = query.clone();
+        query_of(&self.path, &self.robot, &file.query)?;
+        Ok(Scene {
+            obstacles: obs,
+            parts,
+            start: file.query.start.clone(),
+            goal: file.query.goal.clone(),
+            file,
+            ..self.clone()
+        })
+    }
+
+    /// Start and goal against limits and collisions: the first problem, as an error naming
+    /// the field, the value and the colliding pair.
+    pub fn validate_query(&self, checker: &crate::collision::Checker) -> Result<()> {
+        for (field, q) in [("query.start", &self.start), ("query.goal", &self.goal)] {
+            let st = checker.check_state(q);
+            if !st.is_valid() {
+                return Err(Error::field(&self.path, field, q, st.to_string()));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Start and goal: one finite value per actuated joint (limits and collisions come later,
+/// in `validate_query`, because they need the checker).
+fn query_of(path: &Path, robot: &Robot, query: &super::file::QuerySpec) -> Result<()> {
+        let dof = robot.dof();
+        for (field, q) in [
+            ("query.start", &query.start),
+            ("query.goal", &query.goal),
+        ] {
+            if q.len() != dof {
+                return Err(Error::field(
+                    path,
+                    field,
+                    q,
+                    format!(
+                        "needs {dof} values, one per actuated joint ({})",
+                        robot.joint_names().join(", ")
+                    ),
+                ));
+            }
+            if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+                return Err(Error::field(
+                    path,
+                    format!("{field}[{i}]"),
+                    q[i],
+                    "must be a finite number",
+                ));
+            }
+        }
+    Ok(())
+}
+
+/// Validates the obstacles of a scene file: names, meshes (relative to `dir`) and every part.
+fn obstacles_of(
+    path: &Path,
+    dir: &Path,
+    specs: &[super::file::ObstacleSpec],
+) -> Result<(Vec<Obstacle>, Vec<Part>)> {
         let mut obstacles = Vec::new();
         let mut parts = Vec::new();
         let mut seen = std::collections::HashSet::new();
-        for (oi, o) in file.obstacles.iter().enumerate() {
+        for (oi, o) in specs.iter().enumerate() {
             if o.name.trim().is_empty() || o.name.contains('/') {
                 return Err(Error::field(
                     path,
@@ -195,63 +292,7 @@ impl Scene {
                 parts: idx,
             });
         }
-        let dof = robot.dof();
-        for (field, q) in [
-            ("query.start", &file.query.start),
-            ("query.goal", &file.query.goal),
-        ] {
-            if q.len() != dof {
-                return Err(Error::field(
-                    path,
-                    field,
-                    q,
-                    format!(
-                        "needs {dof} values, one per actuated joint ({})",
-                        robot.joint_names().join(", ")
-                    ),
-                ));
-            }
-            if let Some(i) = q.iter().position(|v| !v.is_finite()) {
-                return Err(Error::field(
-                    path,
-                    format!("{field}[{i}]"),
-                    q[i],
-                    "must be a finite number",
-                ));
-            }
-        }
-        file.planner
-            .validate()
-            .map_err(|(k, v, r)| Error::field(path, format!("planner.{k}"), v, r))?;
-        Ok(Scene {
-            name: file.name.clone(),
-            path: path.to_path_buf(),
-            start: file.query.start.clone(),
-            goal: file.query.goal.clone(),
-            params: file.planner.clone(),
-            file,
-            robot,
-            ik,
-            base,
-            object,
-            obstacles,
-            parts,
-            ignore_pairs,
-            object_ignore,
-        })
-    }
-
-    /// Start and goal against limits and collisions: the first problem, as an error naming
-    /// the field, the value and the colliding pair.
-    pub fn validate_query(&self, checker: &crate::collision::Checker) -> Result<()> {
-        for (field, q) in [("query.start", &self.start), ("query.goal", &self.goal)] {
-            let st = checker.check_state(q);
-            if !st.is_valid() {
-                return Err(Error::field(&self.path, field, q, st.to_string()));
-            }
-        }
-        Ok(())
-    }
+    Ok((obstacles, parts))
 }
 
 fn finite3(path: &Path, field: &str, v: [f64; 3]) -> Result<()> {

@@ -1,5 +1,6 @@
 //! Scenes: the robot, the grasped elongated object, the segmented obstacles and the query.
 
+pub mod edit;
 pub mod file;
 pub mod generate;
 pub mod load;

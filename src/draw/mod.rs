@@ -1,0 +1,702 @@
+//! What the viewer and `tapom render` draw, as plain data: instanced primitives, thick lines,
+//! translucent polygons and meshes, in world coordinates with colours. Building it needs no
+//! GPU, so what a layer shows is tested in the core; the wgpu renderer only turns a
+//! [`DrawList`] into pixels.
+
+pub mod camera;
+
+pub use camera::Camera;
+
+use crate::geometry::Primitive;
+use crate::math::Pose;
+use crate::scene::Scene;
+use crate::topology::{LoopStatus, NodeId};
+use crate::trace::Trace;
+use glam::{Mat3, Mat4, Quat, Vec3};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Unit shapes the renderer instances (unit cube [-0.5, 0.5]^3, cylinder of radius 1 and
+/// length 1 along z, sphere of radius 1), or a mesh from the [`MeshCache`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Shape {
+    Cube,
+    Cylinder,
+    Sphere,
+    Mesh(usize),
+}
+
+#[derive(Clone, Debug)]
+pub struct Instance {
+    pub shape: Shape,
+    /// Unit shape to world, scale included.
+    pub transform: Mat4,
+    /// Linear RGBA; alpha < 1 is drawn in the transparent pass.
+    pub color: [f32; 4],
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Line {
+    pub a: Vec3,
+    pub b: Vec3,
+    pub color: [f32; 4],
+    /// On screen, in pixels.
+    pub width: f32,
+}
+
+/// A convex polygon (a channel), filled translucent.
+#[derive(Clone, Debug)]
+pub struct Polygon {
+    pub points: Vec<Vec3>,
+    pub color: [f32; 4],
+}
+
+/// Triangles, for convex hulls of robot meshes and raw obstacle meshes.
+#[derive(Clone, Debug, Default)]
+pub struct MeshData {
+    pub positions: Vec<[f32; 3]>,
+    pub indices: Vec<u32>,
+}
+
+/// Meshes by name, appended only: the renderer uploads each once (ids never change).
+#[derive(Default)]
+pub struct MeshCache {
+    pub meshes: Vec<Arc<MeshData>>,
+    by_key: HashMap<String, usize>,
+}
+
+impl MeshCache {
+    pub fn get_or(&mut self, key: &str, make: impl FnOnce() -> MeshData) -> usize {
+        if let Some(&i) = self.by_key.get(key) {
+            return i;
+        }
+        self.meshes.push(Arc::new(make()));
+        self.by_key.insert(key.to_string(), self.meshes.len() - 1);
+        self.meshes.len() - 1
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct DrawList {
+    pub instances: Vec<Instance>,
+    pub lines: Vec<Line>,
+    pub polygons: Vec<Polygon>,
+    pub background: [f32; 4],
+}
+
+/// What can be shown, one switch per layer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layers {
+    pub grid: bool,
+    pub obstacles: bool,
+    /// Raw (unsegmented) obstacle meshes, translucent.
+    pub meshes: bool,
+    pub robot: bool,
+    pub contacts: bool,
+    pub loops: bool,
+    pub channels: bool,
+    pub graph: bool,
+    pub paths: bool,
+    pub keyframes: bool,
+    pub trees: bool,
+    pub trajectory: bool,
+}
+
+impl Default for Layers {
+    fn default() -> Self {
+        Layers {
+            grid: true,
+            obstacles: true,
+            meshes: true,
+            robot: true,
+            contacts: false,
+            loops: false,
+            channels: true,
+            graph: false,
+            paths: true,
+            keyframes: true,
+            trees: true,
+            trajectory: true,
+        }
+    }
+}
+
+impl Layers {
+    pub const NAMES: [&'static str; 12] = [
+        "grid",
+        "obstacles",
+        "meshes",
+        "robot",
+        "contacts",
+        "loops",
+        "channels",
+        "graph",
+        "paths",
+        "keyframes",
+        "trees",
+        "trajectory",
+    ];
+
+    pub fn none() -> Layers {
+        Layers {
+            grid: false,
+            obstacles: false,
+            meshes: false,
+            robot: false,
+            contacts: false,
+            loops: false,
+            channels: false,
+            graph: false,
+            paths: false,
+            keyframes: false,
+            trees: false,
+            trajectory: false,
+        }
+    }
+
+    pub fn get_mut(&mut self, name: &str) -> Option<&mut bool> {
+        Some(match name {
+            "grid" => &mut self.grid,
+            "obstacles" => &mut self.obstacles,
+            "meshes" => &mut self.meshes,
+            "robot" => &mut self.robot,
+            "contacts" => &mut self.contacts,
+            "loops" => &mut self.loops,
+            "channels" => &mut self.channels,
+            "graph" => &mut self.graph,
+            "paths" => &mut self.paths,
+            "keyframes" => &mut self.keyframes,
+            "trees" => &mut self.trees,
+            "trajectory" => &mut self.trajectory,
+            _ => return None,
+        })
+    }
+
+    /// `obstacles,channels,...` (the `--layers` argument); "all" turns everything on.
+    pub fn parse(s: &str) -> Result<Layers, String> {
+        let mut l = Layers::none();
+        for name in s.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+            if name == "all" {
+                for n in Layers::NAMES {
+                    *l.get_mut(n).unwrap_or(&mut false) = true;
+                }
+                continue;
+            }
+            match l.get_mut(name) {
+                Some(b) => *b = true,
+                None => {
+                    return Err(format!(
+                        "unknown layer {name:?}; use all or some of: {}",
+                        Layers::NAMES.join(", ")
+                    ))
+                }
+            }
+        }
+        Ok(l)
+    }
+}
+
+/// What to emphasise: the UI's selection and hover state.
+#[derive(Clone, Debug, Default)]
+pub struct Highlight {
+    /// [`Scene::parts`] indices.
+    pub parts: Vec<usize>,
+    /// Index into `trace.paths`.
+    pub path: Option<usize>,
+    pub channel: Option<usize>,
+    /// Index into `trace.loops`.
+    pub loop_index: Option<usize>,
+}
+
+pub const BACKGROUND: [f32; 4] = [0.11, 0.12, 0.14, 1.0];
+
+/// Tableau-like colours, one per obstacle.
+pub fn palette(i: usize) -> [f32; 4] {
+    const P: [[f32; 3]; 8] = [
+        [0.31, 0.47, 0.65],
+        [0.95, 0.56, 0.17],
+        [0.35, 0.63, 0.31],
+        [0.71, 0.47, 0.63],
+        [0.93, 0.79, 0.28],
+        [0.46, 0.72, 0.70],
+        [0.61, 0.46, 0.38],
+        [0.73, 0.69, 0.67],
+    ];
+    let c = P[i % P.len()];
+    [c[0], c[1], c[2], 1.0]
+}
+
+pub fn loop_color(s: LoopStatus) -> [f32; 4] {
+    match s {
+        LoopStatus::Channel => [0.2, 0.85, 0.35, 1.0],
+        LoopStatus::Degenerate => [0.6, 0.6, 0.6, 1.0],
+        LoopStatus::NonPlanar => [0.9, 0.6, 0.1, 1.0],
+        LoopStatus::Blocked => [0.9, 0.2, 0.2, 1.0],
+        LoopStatus::Composite => [0.6, 0.4, 0.9, 1.0],
+        LoopStatus::Duplicate => [0.45, 0.45, 0.55, 1.0],
+    }
+}
+
+fn v(p: [f64; 3]) -> Vec3 {
+    Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32)
+}
+
+fn mat(p: &Pose) -> Mat4 {
+    let t = p.translation.vector;
+    let q = p.rotation;
+    Mat4::from_rotation_translation(
+        Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
+        Vec3::new(t.x as f32, t.y as f32, t.z as f32),
+    )
+}
+
+/// Where a graph node is drawn: its channel's centre, or the object's centre at start / goal.
+pub fn node_position(scene: &Scene, trace: &Trace, n: NodeId) -> Vec3 {
+    match n {
+        NodeId::Start => v(crate::topology::object_center(scene, &scene.start).into()),
+        NodeId::Goal => v(crate::topology::object_center(scene, &scene.goal).into()),
+        NodeId::Channel(i) => trace.channel(i).map(|c| v(c.center)).unwrap_or(Vec3::ZERO),
+    }
+}
+
+impl DrawList {
+    pub fn new() -> DrawList {
+        DrawList {
+            background: BACKGROUND,
+            ..Default::default()
+        }
+    }
+
+    pub fn line(&mut self, a: Vec3, b: Vec3, color: [f32; 4], width: f32) {
+        self.lines.push(Line { a, b, color, width });
+    }
+
+    pub fn polyline(&mut self, pts: &[Vec3], closed: bool, color: [f32; 4], width: f32) {
+        for w in pts.windows(2) {
+            self.line(w[0], w[1], color, width);
+        }
+        if closed && pts.len() > 2 {
+            self.line(pts[pts.len() - 1], pts[0], color, width);
+        }
+    }
+
+    pub fn sphere(&mut self, c: Vec3, r: f32, color: [f32; 4]) {
+        self.instances.push(Instance {
+            shape: Shape::Sphere,
+            transform: Mat4::from_scale_rotation_translation(Vec3::splat(r), Quat::IDENTITY, c),
+            color,
+        });
+    }
+
+    /// A primitive at a world pose. Capsules become a cylinder and two spheres; convex
+    /// hulls go through the cache under `key`.
+    pub fn primitive(
+        &mut self,
+        pose: &Pose,
+        prim: &Primitive,
+        color: [f32; 4],
+        cache: &mut MeshCache,
+        key: &str,
+    ) {
+        let m = mat(pose);
+        let push = |list: &mut DrawList, shape, scale: Vec3, offset: Mat4| {
+            list.instances.push(Instance {
+                shape,
+                transform: m * offset * Mat4::from_scale(scale),
+                color,
+            })
+        };
+        match prim {
+            Primitive::Box { size } => push(self, Shape::Cube, v(*size), Mat4::IDENTITY),
+            Primitive::Cylinder { radius, length } => {
+                let r = *radius as f32;
+                push(
+                    self,
+                    Shape::Cylinder,
+                    Vec3::new(r, r, *length as f32),
+                    Mat4::IDENTITY,
+                )
+            }
+            Primitive::Sphere { radius } => {
+                push(self, Shape::Sphere, Vec3::splat(*radius as f32), Mat4::IDENTITY)
+            }
+            Primitive::Capsule { radius, length } => {
+                let (r, l) = (*radius as f32, *length as f32);
+                push(self, Shape::Cylinder, Vec3::new(r, r, l), Mat4::IDENTITY);
+                for s in [-0.5, 0.5] {
+                    push(
+                        self,
+                        Shape::Sphere,
+                        Vec3::splat(r),
+                        Mat4::from_translation(Vec3::new(0.0, 0.0, s * l)),
+                    );
+                }
+            }
+            Primitive::ConvexHull { points } => {
+                let id = cache.get_or(key, || hull_mesh(points));
+                push(self, Shape::Mesh(id), Vec3::ONE, Mat4::IDENTITY);
+            }
+        }
+    }
+
+    /// A raw mesh from the cache at identity (obstacle meshes are in world coordinates).
+    pub fn mesh(&mut self, id: usize, color: [f32; 4]) {
+        self.instances.push(Instance {
+            shape: Shape::Mesh(id),
+            transform: Mat4::IDENTITY,
+            color,
+        });
+    }
+
+    /// The ground grid: 0.1 m cells over 4 x 4 m, 1 m lines brighter, on z = 0.
+    pub fn grid(&mut self) {
+        for i in -20..=20 {
+            let x = i as f32 * 0.1;
+            let c = if i % 10 == 0 {
+                [0.42, 0.43, 0.46, 1.0]
+            } else {
+                [0.22, 0.23, 0.26, 1.0]
+            };
+            self.line(Vec3::new(x, -2.0, 0.0), Vec3::new(x, 2.0, 0.0), c, 1.0);
+            self.line(Vec3::new(-2.0, x, 0.0), Vec3::new(2.0, x, 0.0), c, 1.0);
+        }
+        // the world axes
+        self.line(Vec3::ZERO, Vec3::X * 0.3, [0.9, 0.2, 0.2, 1.0], 2.5);
+        self.line(Vec3::ZERO, Vec3::Y * 0.3, [0.2, 0.8, 0.2, 1.0], 2.5);
+        self.line(Vec3::ZERO, Vec3::Z * 0.3, [0.25, 0.4, 0.95, 1.0], 2.5);
+    }
+
+    /// Obstacle parts (selected ones brightened) and, when on, raw meshes translucent.
+    pub fn obstacles(&mut self, scene: &Scene, layers: &Layers, hl: &Highlight, cache: &mut MeshCache) {
+        if layers.obstacles {
+            for (i, p) in scene.parts.iter().enumerate() {
+                let mut c = palette(p.obstacle);
+                if hl.parts.contains(&i) {
+                    c = [1.0, 0.85, 0.3, 1.0];
+                }
+                self.primitive(&p.pose, &p.primitive, c, cache, &format!("part/{i}"));
+            }
+        }
+        if layers.meshes {
+            for (oi, o) in scene.obstacles.iter().enumerate() {
+                let Some(path) = &o.mesh else { continue };
+                let key = format!("mesh/{}", path.display());
+                let id = cache.get_or(&key, || {
+                    crate::mesh::load_triangles(path).unwrap_or_default()
+                });
+                let mut c = palette(oi);
+                c[3] = 0.35;
+                self.mesh(id, c);
+            }
+        }
+    }
+
+    /// The robot's links and the grasped object at `q`.
+    pub fn robot(&mut self, scene: &Scene, q: &[f64], color: [f32; 4], cache: &mut MeshCache) {
+        if q.len() != scene.robot.dof() {
+            return;
+        }
+        let frames = scene.robot.fk_all(q);
+        for (l, link) in scene.robot.links.iter().enumerate() {
+            for (k, (local, prim)) in link.collision.iter().enumerate() {
+                let pose = scene.base * frames[l] * local;
+                self.primitive(&pose, prim, color, cache, &format!("link/{l}/{k}"));
+            }
+        }
+        let obj = scene.object_pose(q) * scene.object.shape_offset;
+        let mut oc = [0.95, 0.75, 0.2, color[3]];
+        if color[3] >= 1.0 {
+            oc[3] = 1.0;
+        }
+        self.primitive(&obj, &scene.object.primitive, oc, cache, "object");
+    }
+
+    /// Contacts, loops, channels, the channel graph and the ranked paths, from the trace.
+    pub fn topology(&mut self, scene: &Scene, trace: &Trace, layers: &Layers, hl: &Highlight) {
+        let centre = |name: &str| {
+            scene
+                .parts
+                .iter()
+                .find(|p| p.name == name)
+                .map(|p| mat(&p.pose).w_axis.truncate())
+        };
+        if layers.contacts {
+            for (a, b, p) in &trace.contacts {
+                let p = v(*p);
+                self.sphere(p, 0.012, [0.95, 0.25, 0.25, 1.0]);
+                for c in [centre(a), centre(b)].into_iter().flatten() {
+                    self.line(c, p, [0.95, 0.45, 0.45, 1.0], 1.5);
+                }
+            }
+        }
+        if layers.loops {
+            for (i, l) in trace.loops.iter().enumerate() {
+                let pts: Vec<Vec3> = l.points.iter().map(|p| v(*p)).collect();
+                let w = if hl.loop_index == Some(i) { 5.0 } else { 2.0 };
+                self.polyline(&pts, true, loop_color(l.status), w);
+            }
+        }
+        if layers.channels {
+            for c in &trace.channels {
+                let on = hl.channel == Some(c.id);
+                let color = if on {
+                    [1.0, 0.8, 0.2, 0.55]
+                } else {
+                    [0.25, 0.65, 1.0, 0.38]
+                };
+                let pts: Vec<Vec3> = c.polygon.iter().map(|p| v(*p)).collect();
+                self.polygons.push(Polygon {
+                    points: pts.clone(),
+                    color,
+                });
+                self.polyline(&pts, true, [0.45, 0.8, 1.0, 1.0], if on { 3.5 } else { 2.0 });
+                let centre = v(c.center);
+                let n = v(c.normal).normalize_or_zero();
+                let len = (c.inscribed_radius as f32).max(0.05) * 1.2;
+                self.arrow(centre, n * len, [0.45, 0.8, 1.0, 1.0], 2.5);
+            }
+        }
+        if layers.graph {
+            for (a, b, _) in &trace.graph_edges {
+                self.line(
+                    node_position(scene, trace, *a),
+                    node_position(scene, trace, *b),
+                    [0.95, 0.6, 0.2, 1.0],
+                    1.5,
+                );
+            }
+            for n in [NodeId::Start, NodeId::Goal] {
+                self.sphere(node_position(scene, trace, n), 0.02, [0.95, 0.6, 0.2, 1.0]);
+            }
+            for c in &trace.channels {
+                self.sphere(v(c.center), 0.015, [0.95, 0.6, 0.2, 1.0]);
+            }
+        }
+        if layers.paths {
+            // P* (or the clicked path) drawn last, on top, in red
+            let chosen = hl.path.unwrap_or(0);
+            for (i, (nodes, _)) in trace.paths.iter().enumerate() {
+                if i == chosen {
+                    continue;
+                }
+                if hl.path.is_none() && i > 4 {
+                    break;
+                }
+                let pts: Vec<Vec3> = nodes
+                    .iter()
+                    .map(|n| node_position(scene, trace, *n))
+                    .collect();
+                self.polyline(&pts, false, [0.75, 0.55, 0.85, 0.9], 1.5);
+            }
+            if let Some((nodes, _)) = trace.paths.get(chosen) {
+                let pts: Vec<Vec3> = nodes
+                    .iter()
+                    .map(|n| node_position(scene, trace, *n))
+                    .collect();
+                self.polyline(&pts, false, [0.95, 0.15, 0.15, 1.0], 4.0);
+            }
+        }
+    }
+
+    /// An arrow from `p` along `d`: a shaft and two barbs.
+    pub fn arrow(&mut self, p: Vec3, d: Vec3, color: [f32; 4], width: f32) {
+        let tip = p + d;
+        self.line(p, tip, color, width);
+        let side = d.any_orthonormal_vector() * d.length() * 0.15;
+        self.line(tip, tip - d * 0.25 + side, color, width);
+        self.line(tip, tip - d * 0.25 - side, color, width);
+    }
+
+    /// Keyframes as ghost robots, local trees and merges as object-centre graphs, the
+    /// BiRRT segments, the raw path.
+    pub fn planner(
+        &mut self,
+        scene: &Scene,
+        trace: &Trace,
+        layers: &Layers,
+        cache: &mut MeshCache,
+    ) {
+        let centre = |q: &[f64]| v(crate::topology::object_center(scene, q).into());
+        if layers.keyframes {
+            for (ch, i, q) in &trace.keyframes {
+                let kept = trace.selected.get(ch).is_some_and(|s| s.contains(i));
+                let c = if kept {
+                    [0.55, 0.9, 0.55, 0.28]
+                } else {
+                    [0.7, 0.7, 0.75, 0.12]
+                };
+                if kept || !trace.selected.contains_key(ch) {
+                    self.robot(scene, q, c, cache);
+                }
+                self.sphere(centre(q), 0.012, [0.55, 0.9, 0.55, 1.0]);
+            }
+        }
+        if layers.trees {
+            for t in &trace.trees {
+                let pts: Vec<Vec3> = t.nodes.iter().map(|q| centre(q)).collect();
+                for (i, p) in t.parents.iter().enumerate() {
+                    if let Some(p) = p {
+                        self.line(pts[*p], pts[i], [0.4, 0.85, 0.9, 0.9], 1.0);
+                    }
+                }
+            }
+            for (ch, a, b) in &trace.merges {
+                if let (Some(qa), Some(qb)) = (
+                    trace.selected_keyframe(*ch, *a),
+                    trace.selected_keyframe(*ch, *b),
+                ) {
+                    self.line(centre(qa), centre(qb), [0.95, 0.95, 0.3, 1.0], 3.0);
+                }
+            }
+            let named = |s: &str| -> Option<Vec3> {
+                match s {
+                    "start" => Some(centre(&scene.start)),
+                    "goal" => Some(centre(&scene.goal)),
+                    other => {
+                        let rest = other.strip_prefix('c')?;
+                        let (c, k) = rest.split_once('k')?;
+                        let (c, k): (usize, usize) = (c.parse().ok()?, k.parse().ok()?);
+                        trace.selected_keyframe(c, k).map(centre)
+                    }
+                }
+            };
+            for (i, s) in trace.segments.iter().enumerate() {
+                if let (Some(a), Some(b)) = (named(&s.from), named(&s.to)) {
+                    let last = i + 1 == trace.segments.len();
+                    let color = if s.success {
+                        [0.3, 0.95, 0.4, 1.0]
+                    } else {
+                        [0.95, 0.3, 0.3, 1.0]
+                    };
+                    self.line(a, b, color, if last { 4.0 } else { 2.0 });
+                }
+            }
+        }
+        if layers.trajectory {
+            if let Some(raw) = &trace.raw_path {
+                let pts: Vec<Vec3> = raw.iter().map(|q| centre(q)).collect();
+                self.polyline(&pts, false, [0.95, 0.8, 0.25, 1.0], 3.0);
+            }
+        }
+    }
+
+    /// The trajectory's object-centre curve and the robot at waypoint position `at`
+    /// (fractional: interpolated between waypoints).
+    pub fn trajectory(&mut self, scene: &Scene, points: &[Vec<f64>], at: f64, cache: &mut MeshCache) {
+        if points.is_empty() {
+            return;
+        }
+        let pts: Vec<Vec3> = points
+            .iter()
+            .map(|q| v(crate::topology::object_center(scene, q).into()))
+            .collect();
+        self.polyline(&pts, false, [1.0, 0.85, 0.3, 1.0], 3.0);
+        let q = interpolate(points, at);
+        self.robot(scene, &q, [0.85, 0.85, 0.9, 1.0], cache);
+    }
+}
+
+/// The configuration at fractional waypoint index `at` (clamped).
+pub fn interpolate(points: &[Vec<f64>], at: f64) -> Vec<f64> {
+    let n = points.len();
+    if n == 1 {
+        return points[0].clone();
+    }
+    let at = at.clamp(0.0, (n - 1) as f64);
+    let i = (at.floor() as usize).min(n - 2);
+    let s = at - i as f64;
+    points[i]
+        .iter()
+        .zip(&points[i + 1])
+        .map(|(a, b)| a + (b - a) * s)
+        .collect()
+}
+
+/// A convex hull's triangles (parry's hull of the points).
+pub fn hull_mesh(points: &[[f64; 3]]) -> MeshData {
+    let pts: Vec<Vec3> = points.iter().map(|p| v(*p)).collect();
+    if pts.len() < 4 {
+        return MeshData::default();
+    }
+    let (vs, tris) = parry3d::transformation::convex_hull(&pts);
+    MeshData {
+        positions: vs.iter().map(|p| [p.x, p.y, p.z]).collect(),
+        indices: tris.iter().flatten().copied().collect(),
+    }
+}
+
+/// Normal matrix of an instance transform (inverse transpose of its linear part).
+pub fn normal_matrix(m: &Mat4) -> Mat3 {
+    Mat3::from_mat4(*m).inverse().transpose()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn window() -> Scene {
+        Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/window.toml")).unwrap()
+    }
+
+    #[test]
+    fn layers_parse() {
+        let l = Layers::parse("obstacles, channels").unwrap();
+        assert!(l.obstacles && l.channels && !l.grid && !l.robot);
+        let all = Layers::parse("all").unwrap();
+        assert!(all.trees && all.meshes && all.grid);
+        let e = Layers::parse("obstacles,chanels").unwrap_err();
+        assert!(e.contains("\"chanels\""), "{e}");
+    }
+
+    #[test]
+    fn the_window_draws_four_bars_and_one_channel() {
+        let scene = window();
+        let mut trace = Trace::default();
+        crate::topology::analyze(&scene, &scene.checker(), &scene.params, 0, &mut trace);
+        let mut cache = MeshCache::default();
+        let mut list = DrawList::new();
+        let layers = Layers::parse("obstacles,channels").unwrap();
+        list.obstacles(&scene, &layers, &Highlight::default(), &mut cache);
+        list.topology(&scene, &trace, &layers, &Highlight::default());
+        assert_eq!(list.instances.len(), 4);
+        assert!(list.instances.iter().all(|i| i.shape == Shape::Cube));
+        // the top bar: a 0.05 x 0.5 x 0.05 cube at (0.55, 0, 0.675)
+        let top = list.instances[0].transform;
+        let (s, _, t) = top.to_scale_rotation_translation();
+        assert!((s - Vec3::new(0.05, 0.5, 0.05)).length() < 1e-6);
+        assert!((t - Vec3::new(0.55, 0.0, 0.675)).length() < 1e-6);
+        assert_eq!(list.polygons.len(), 1);
+        // the channel lies in the window's plane x = 0.55, within the opening
+        for p in &list.polygons[0].points {
+            assert!((p.x - 0.55).abs() < 0.03, "{p}");
+            assert!(p.y.abs() <= 0.251 && (p.z - 0.45).abs() <= 0.251, "{p}");
+        }
+    }
+
+    #[test]
+    fn robot_draws_every_link_shape_and_the_object() {
+        let scene = window();
+        let mut cache = MeshCache::default();
+        let mut list = DrawList::new();
+        list.robot(&scene, &scene.start, [1.0; 4], &mut cache);
+        let shapes: usize = scene.robot.links.iter().map(|l| l.collision.len()).sum();
+        assert!(list.instances.len() > shapes, "{} <= {shapes}", list.instances.len());
+        // drawn twice: the hull meshes are made once
+        let n = cache.meshes.len();
+        list.robot(&scene, &scene.goal, [1.0; 4], &mut cache);
+        assert_eq!(cache.meshes.len(), n);
+        // a wrong-length configuration draws nothing rather than panicking
+        let before = list.instances.len();
+        list.robot(&scene, &[0.0; 2], [1.0; 4], &mut cache);
+        assert_eq!(list.instances.len(), before);
+    }
+
+    #[test]
+    fn interpolate_between_waypoints() {
+        let pts = vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![2.0, 2.0]];
+        assert_eq!(interpolate(&pts, 0.5), vec![0.5, 1.0]);
+        assert_eq!(interpolate(&pts, 2.0), vec![2.0, 2.0]);
+        assert_eq!(interpolate(&pts, 9.0), vec![2.0, 2.0]);
+        assert_eq!(interpolate(&pts, -1.0), vec![0.0, 0.0]);
+    }
+}

@@ -1,0 +1,854 @@
+//! The scene editor's document: the scene file being segmented, where every edit can be
+//! undone, each edit is validated like a loaded file, and saving rewrites only what changed.
+//!
+//! The desktop app is one caller; tests drive the same methods directly, so the editing rules
+//! (unique names, valid sizes, what undo restores) are checked without a window. The document
+//! owns a validated [`Scene`] at all times: an edit that would make the file invalid (a zero
+//! size, NaN) is refused with the loader's error and leaves the document as it was.
+
+use super::file::{ObstacleSpec, PartSpec, QuerySpec};
+use super::Scene;
+use crate::error::{Error, Result};
+use crate::math::to_parry;
+use std::path::{Path, PathBuf};
+
+/// A part of the scene file: `obstacles[obstacle].parts[part]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct PartRef {
+    pub obstacle: usize,
+    pub part: usize,
+}
+
+/// What undo restores: the editable half of the file.
+#[derive(Clone, Debug, PartialEq)]
+struct Snapshot {
+    obstacles: Vec<ObstacleSpec>,
+    query: QuerySpec,
+    /// What the edit that replaced this state did ("move box1", ...), for the Undo menu.
+    label: String,
+}
+
+/// An open scene file with its undo history.
+pub struct SceneDoc {
+    scene: Scene,
+    undo: Vec<Snapshot>,
+    redo: Vec<Snapshot>,
+    /// Bumped on every change (edits, undo, redo); consumers compare it to know when to
+    /// recompute the topology.
+    revision: u64,
+    saved: Snapshot,
+    /// The label of an edit that further edits with the same label fold into (a drag).
+    open_group: Option<String>,
+}
+
+/// The size fields a shape uses, with defaults for a new part of that shape.
+pub fn new_part(shape: &str, name: String, xyz: [f64; 3]) -> Result<PartSpec> {
+    let (size, radius, length) = match shape {
+        "box" => (Some([0.1, 0.1, 0.1]), None, None),
+        "cylinder" => (None, Some(0.05), Some(0.2)),
+        "sphere" => (None, Some(0.05), None),
+        other => {
+            return Err(Error::field(
+                Path::new("<editor>"),
+                "shape",
+                other,
+                "use box, cylinder or sphere",
+            ))
+        }
+    };
+    Ok(PartSpec {
+        name: Some(name),
+        shape: shape.into(),
+        size,
+        radius,
+        length,
+        xyz,
+        rpy: [0.0; 3],
+    })
+}
+
+fn part_label(p: &PartSpec, index: usize) -> String {
+    p.name.clone().unwrap_or_else(|| index.to_string())
+}
+
+/// `stem` followed by the first number that no name in `taken` uses.
+fn fresh_name(stem: &str, taken: &[String]) -> String {
+    (1..)
+        .map(|i| format!("{stem}{i}"))
+        .find(|n| !taken.contains(n))
+        .unwrap_or_else(|| stem.to_string())
+}
+
+impl SceneDoc {
+    pub fn open(path: impl AsRef<Path>) -> Result<SceneDoc> {
+        Ok(SceneDoc::new(Scene::load(path)?))
+    }
+
+    pub fn new(scene: Scene) -> SceneDoc {
+        let saved = Snapshot {
+            obstacles: scene.file.obstacles.clone(),
+            query: scene.file.query.clone(),
+            label: String::new(),
+        };
+        SceneDoc {
+            scene,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            revision: 0,
+            saved,
+            open_group: None,
+        }
+    }
+
+    /// The current, validated scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.scene.path
+    }
+
+    pub fn obstacles(&self) -> &[ObstacleSpec] {
+        &self.scene.file.obstacles
+    }
+
+    pub fn part(&self, r: PartRef) -> Option<&PartSpec> {
+        self.obstacles().get(r.obstacle)?.parts.get(r.part)
+    }
+
+    /// Index into [`Scene::parts`] (the collision and topology order) of a part reference.
+    pub fn part_index(&self, r: PartRef) -> Option<usize> {
+        self.scene
+            .obstacles
+            .get(r.obstacle)?
+            .parts
+            .get(r.part)
+            .copied()
+    }
+
+    /// The reference of a [`Scene::parts`] index.
+    pub fn part_ref(&self, index: usize) -> Option<PartRef> {
+        let part = self.scene.parts.get(index)?;
+        let o = &self.scene.obstacles[part.obstacle];
+        Some(PartRef {
+            obstacle: part.obstacle,
+            part: o.parts.iter().position(|&i| i == index)?,
+        })
+    }
+
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// Unsaved changes?
+    pub fn dirty(&self) -> bool {
+        self.current() != self.saved
+    }
+
+    pub fn undo_label(&self) -> Option<&str> {
+        self.undo.last().map(|s| s.label.as_str())
+    }
+
+    pub fn redo_label(&self) -> Option<&str> {
+        self.redo.last().map(|s| s.label.as_str())
+    }
+
+    fn current(&self) -> Snapshot {
+        Snapshot {
+            obstacles: self.scene.file.obstacles.clone(),
+            query: self.scene.file.query.clone(),
+            label: String::new(),
+        }
+    }
+
+    fn restore(&mut self, s: &Snapshot) -> Result<()> {
+        self.scene = self.scene.with_obstacles(&s.obstacles, &s.query)?;
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// Applies `f` to a copy of the obstacles and query; keeps the result only when it
+    /// validates. One undo step per call, except that consecutive calls with the same
+    /// `label` between [`SceneDoc::end_group`]s fold into one (a drag is one step).
+    pub fn edit(
+        &mut self,
+        label: &str,
+        f: impl FnOnce(&mut Vec<ObstacleSpec>, &mut QuerySpec) -> Result<()>,
+    ) -> Result<()> {
+        let mut obstacles = self.scene.file.obstacles.clone();
+        let mut query = self.scene.file.query.clone();
+        f(&mut obstacles, &mut query)?;
+        if obstacles == self.scene.file.obstacles && query == self.scene.file.query {
+            return Ok(());
+        }
+        let next = self.scene.with_obstacles(&obstacles, &query)?;
+        if self.open_group.as_deref() != Some(label) {
+            let mut prev = self.current();
+            prev.label = label.to_string();
+            self.undo.push(prev);
+            self.open_group = Some(label.to_string());
+        }
+        self.redo.clear();
+        self.scene = next;
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// Ends the current drag: the next edit is a new undo step even with the same label.
+    pub fn end_group(&mut self) {
+        self.open_group = None;
+    }
+
+    /// Undoes the last edit; returns its label.
+    pub fn undo(&mut self) -> Option<String> {
+        let prev = self.undo.pop()?;
+        let mut now = self.current();
+        now.label = prev.label.clone();
+        // a state on the stack was valid when it was pushed and the robot has not changed
+        self.restore(&prev).ok()?;
+        self.redo.push(now);
+        self.open_group = None;
+        Some(prev.label)
+    }
+
+    pub fn redo(&mut self) -> Option<String> {
+        let next = self.redo.pop()?;
+        let mut now = self.current();
+        now.label = next.label.clone();
+        self.restore(&next).ok()?;
+        self.undo.push(now);
+        self.open_group = None;
+        Some(next.label)
+    }
+
+    /// Adds a new part of `shape` at `xyz` to obstacle `obstacle`, or to a new obstacle when
+    /// `None`. Returns where it went.
+    pub fn add_part(
+        &mut self,
+        obstacle: Option<usize>,
+        shape: &str,
+        xyz: [f64; 3],
+    ) -> Result<PartRef> {
+        let mut out = PartRef {
+            obstacle: 0,
+            part: 0,
+        };
+        self.edit(&format!("add {shape}"), |obs, _| {
+            let oi = match obstacle {
+                Some(i) if i < obs.len() => i,
+                Some(i) => {
+                    return Err(Error::field(
+                        Path::new("<editor>"),
+                        "obstacle",
+                        i,
+                        "no such obstacle",
+                    ))
+                }
+                None => {
+                    let names: Vec<String> = obs.iter().map(|o| o.name.clone()).collect();
+                    obs.push(ObstacleSpec {
+                        name: fresh_name("obstacle", &names),
+                        mesh: None,
+                        parts: Vec::new(),
+                    });
+                    obs.len() - 1
+                }
+            };
+            let taken: Vec<String> = obs[oi]
+                .parts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| part_label(p, i))
+                .collect();
+            obs[oi]
+                .parts
+                .push(new_part(shape, fresh_name(shape, &taken), xyz)?);
+            out = PartRef {
+                obstacle: oi,
+                part: obs[oi].parts.len() - 1,
+            };
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(out)
+    }
+
+    /// Replaces a part (the numeric fields and the gizmo end here). Edits with the same
+    /// `label` fold into one undo step until [`SceneDoc::end_group`].
+    pub fn set_part(&mut self, r: PartRef, label: &str, spec: PartSpec) -> Result<()> {
+        self.edit(label, |obs, _| {
+            let slot = obs
+                .get_mut(r.obstacle)
+                .and_then(|o| o.parts.get_mut(r.part))
+                .ok_or_else(|| missing(r))?;
+            *slot = spec;
+            Ok(())
+        })
+    }
+
+    /// Deletes parts; an obstacle left with neither parts nor a mesh goes too.
+    pub fn delete_parts(&mut self, refs: &[PartRef]) -> Result<()> {
+        let mut refs = refs.to_vec();
+        refs.sort();
+        refs.dedup();
+        let label = if refs.len() == 1 {
+            format!("delete {}", self.label_of(refs[0]))
+        } else {
+            format!("delete {} parts", refs.len())
+        };
+        self.edit(&label, |obs, _| {
+            for r in refs.iter().rev() {
+                let o = obs.get_mut(r.obstacle).ok_or_else(|| missing(*r))?;
+                if r.part >= o.parts.len() {
+                    return Err(missing(*r));
+                }
+                o.parts.remove(r.part);
+            }
+            obs.retain(|o| !o.parts.is_empty() || o.mesh.is_some());
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(())
+    }
+
+    /// Copies parts into their obstacles, shifted by `offset`; returns the copies.
+    pub fn duplicate(&mut self, refs: &[PartRef], offset: [f64; 3]) -> Result<Vec<PartRef>> {
+        let mut out = Vec::new();
+        self.edit("duplicate", |obs, _| {
+            for r in refs {
+                let o = obs.get_mut(r.obstacle).ok_or_else(|| missing(*r))?;
+                let mut p = o.parts.get(r.part).cloned().ok_or_else(|| missing(*r))?;
+                let taken: Vec<String> = o
+                    .parts
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| part_label(p, i))
+                    .collect();
+                p.name = Some(fresh_name(&format!("{}_copy", part_label(&p, r.part)), &taken));
+                for k in 0..3 {
+                    p.xyz[k] += offset[k];
+                }
+                o.parts.push(p);
+                out.push(PartRef {
+                    obstacle: r.obstacle,
+                    part: o.parts.len() - 1,
+                });
+            }
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(out)
+    }
+
+    /// Moves parts into one new obstacle called `name` (a parent O_i of sub-obstacles o_ij).
+    /// Obstacles left empty (and without a mesh) are removed. Returns the new obstacle's index.
+    pub fn group(&mut self, refs: &[PartRef], name: &str) -> Result<usize> {
+        let mut refs = refs.to_vec();
+        refs.sort();
+        refs.dedup();
+        let mut index = 0;
+        self.edit(&format!("group into {name}"), |obs, _| {
+            if refs.is_empty() {
+                return Err(Error::field(
+                    Path::new("<editor>"),
+                    "selection",
+                    "[]",
+                    "select the parts to group first",
+                ));
+            }
+            let mut moved = Vec::new();
+            for r in refs.iter().rev() {
+                let o = obs.get_mut(r.obstacle).ok_or_else(|| missing(*r))?;
+                if r.part >= o.parts.len() {
+                    return Err(missing(*r));
+                }
+                moved.push(o.parts.remove(r.part));
+            }
+            moved.reverse();
+            let mut taken = Vec::new();
+            for p in &mut moved {
+                let label = part_label(p, taken.len());
+                let unique = if taken.contains(&label) {
+                    fresh_name(&format!("{label}_"), &taken)
+                } else {
+                    label
+                };
+                taken.push(unique.clone());
+                p.name = Some(unique);
+            }
+            obs.retain(|o| !o.parts.is_empty() || o.mesh.is_some());
+            obs.push(ObstacleSpec {
+                name: name.to_string(),
+                mesh: None,
+                parts: moved,
+            });
+            index = obs.len() - 1;
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(index)
+    }
+
+    /// Moves a part straight towards its nearest neighbour until the two touch (overlapping
+    /// by `overlap`, so the contact graph sees the contact). Returns the distance moved; 0
+    /// when it already touches something or has no neighbour.
+    pub fn snap(&mut self, r: PartRef, overlap: f64) -> Result<f64> {
+        let index = self.part_index(r).ok_or_else(|| missing(r))?;
+        let parts = &self.scene.parts;
+        let shape_of = |i: usize| {
+            let p = &parts[i];
+            p.primitive
+                .to_shape()
+                .map(|(local, s)| (to_parry(&p.pose) * local, s))
+        };
+        let Some((pose, shape)) = shape_of(index) else {
+            return Ok(0.0);
+        };
+        let mut best: Option<(f32, glam::Vec3)> = None;
+        for j in (0..parts.len()).filter(|&j| j != index) {
+            let Some((pj, sj)) = shape_of(j) else {
+                continue;
+            };
+            let Ok(cp) = parry3d::query::closest_points(
+                &pose,
+                shape.as_ref(),
+                &pj,
+                sj.as_ref(),
+                f32::MAX,
+            ) else {
+                continue;
+            };
+            match cp {
+                parry3d::query::ClosestPoints::Intersecting => return Ok(0.0),
+                parry3d::query::ClosestPoints::WithinMargin(a, b) => {
+                    let d = (b - a).length();
+                    if best.is_none_or(|(bd, _)| d < bd) {
+                        best = Some((d, b - a));
+                    }
+                }
+                parry3d::query::ClosestPoints::Disjoint => {}
+            }
+        }
+        let Some((d, gap)) = best else {
+            return Ok(0.0);
+        };
+        if (d as f64) <= overlap * 0.5 {
+            return Ok(0.0);
+        }
+        let step = gap * ((d + overlap as f32) / d);
+        let mut spec = self.part(r).cloned().ok_or_else(|| missing(r))?;
+        for k in 0..3 {
+            spec.xyz[k] += step[k] as f64;
+        }
+        let label = format!("snap {}", self.label_of(r));
+        self.set_part(r, &label, spec)?;
+        self.end_group();
+        Ok(d as f64 + overlap)
+    }
+
+    /// Sets the query's start or goal.
+    pub fn set_query(&mut self, start: Option<Vec<f64>>, goal: Option<Vec<f64>>) -> Result<()> {
+        let label = match (&start, &goal) {
+            (Some(_), None) => "set start",
+            (None, Some(_)) => "set goal",
+            _ => "set start and goal",
+        };
+        self.edit(label, |_, q| {
+            if let Some(s) = start {
+                q.start = s;
+            }
+            if let Some(g) = goal {
+                q.goal = g;
+            }
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(())
+    }
+
+    /// `obstacle/part`, as the topology names it.
+    pub fn label_of(&self, r: PartRef) -> String {
+        match (self.obstacles().get(r.obstacle), self.part(r)) {
+            (Some(o), Some(p)) => format!("{}/{}", o.name, part_label(p, r.part)),
+            _ => format!("obstacles[{}].parts[{}]", r.obstacle, r.part),
+        }
+    }
+
+    /// Writes the file atomically (a temporary file in the same folder, then a rename), so a
+    /// crash mid-write never leaves half a scene. Only `obstacles` and `query` are rewritten;
+    /// comments, layout and every other table stay as the user wrote them, and obstacles that
+    /// did not change keep their original text.
+    pub fn save(&mut self) -> Result<()> {
+        let path = self.scene.path.clone();
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| Error::io(&path, "cannot read scene", e))?;
+        let out = rewrite(&path, &text, &self.scene.file.obstacles, &self.scene.file.query)?;
+        write_atomically(&path, &out)?;
+        self.saved = self.current();
+        Ok(())
+    }
+}
+
+fn missing(r: PartRef) -> Error {
+    Error::field(
+        Path::new("<editor>"),
+        format!("obstacles[{}].parts[{}]", r.obstacle, r.part),
+        "missing",
+        "no such part",
+    )
+}
+
+/// The scene text with new obstacles and query, everything else untouched.
+pub fn rewrite(
+    path: &Path,
+    text: &str,
+    obstacles: &[ObstacleSpec],
+    query: &QuerySpec,
+) -> Result<String> {
+    let syntax = |e: &dyn std::fmt::Display| Error::Syntax {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    };
+    let mut doc: toml_edit::DocumentMut = text.parse().map_err(|e| syntax(&e))?;
+    let old: Vec<ObstacleSpec> = toml::from_str::<super::SceneFile>(text)
+        .map(|f| f.obstacles)
+        .unwrap_or_default();
+    let old_tables: Vec<toml_edit::Table> = doc
+        .get("obstacles")
+        .and_then(|i| i.as_array_of_tables())
+        .map(|a| a.iter().cloned().collect())
+        .unwrap_or_default();
+
+    #[derive(serde::Serialize)]
+    struct Wrapper<'a> {
+        obstacles: &'a [ObstacleSpec],
+    }
+    let fresh: toml_edit::DocumentMut = toml::to_string(&Wrapper { obstacles })
+        .map_err(|e| syntax(&e))?
+        .parse()
+        .map_err(|e| syntax(&e))?;
+    let fresh_tables: Vec<toml_edit::Table> = fresh
+        .get("obstacles")
+        .and_then(|i| i.as_array_of_tables())
+        .map(|a| a.iter().cloned().collect())
+        .unwrap_or_default();
+    let mut array = toml_edit::ArrayOfTables::new();
+    // an unchanged obstacle keeps its original text (comments included); matching in order
+    // keeps the kept tables' positions increasing, so the printed order is the array's
+    let mut next_old = 0;
+    for (i, new) in obstacles.iter().enumerate() {
+        let kept = (next_old..old.len().min(old_tables.len())).find(|&j| old[j] == *new);
+        match kept {
+            Some(j) => {
+                array.push(old_tables[j].clone());
+                next_old = j + 1;
+            }
+            None => array.push(fresh_tables[i].clone()),
+        }
+    }
+    if obstacles.is_empty() {
+        doc.remove("obstacles");
+    } else {
+        doc.insert("obstacles", toml_edit::Item::ArrayOfTables(array));
+    }
+    let values = |q: &[f64]| {
+        let mut a = toml_edit::Array::new();
+        for v in q {
+            a.push(*v);
+        }
+        toml_edit::value(a)
+    };
+    match doc.get_mut("query").and_then(|i| i.as_table_like_mut()) {
+        Some(t) => {
+            for (key, q) in [("start", &query.start), ("goal", &query.goal)] {
+                let unchanged = t
+                    .get(key)
+                    .and_then(|i| i.as_array())
+                    .map(|a| a.iter().map(|v| v.as_float()).collect::<Vec<_>>())
+                    .is_some_and(|old| {
+                        old.len() == q.len()
+                            && old.iter().zip(q.iter()).all(|(o, n)| *o == Some(*n))
+                    });
+                if !unchanged {
+                    t.insert(key, values(q));
+                }
+            }
+        }
+        None => {
+            let mut t = toml_edit::Table::new();
+            t.insert("start", values(&query.start));
+            t.insert("goal", values(&query.goal));
+            doc.insert("query", toml_edit::Item::Table(t));
+        }
+    }
+    // tables print in the order of their document positions; the copied-in tables carry
+    // positions from another text, so number every table again in key order (which is the
+    // file's order for everything that was there)
+    let mut next = 0;
+    renumber(doc.as_table_mut(), &mut next);
+    Ok(doc.to_string())
+}
+
+fn renumber(t: &mut toml_edit::Table, next: &mut usize) {
+    t.set_position(*next);
+    *next += 1;
+    for (_, item) in t.iter_mut() {
+        match item {
+            toml_edit::Item::Table(sub) => renumber(sub, next),
+            toml_edit::Item::ArrayOfTables(a) => {
+                for sub in a.iter_mut() {
+                    renumber(sub, next);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Temp file in the same folder (same file system), flushed, then renamed over `path`.
+pub fn write_atomically(path: &Path, text: &str) -> Result<()> {
+    use std::io::Write;
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    let dir = dir.unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "scene.toml".into());
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(text.as_bytes())?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(path, "cannot save scene", e));
+    }
+    Ok(())
+}
+
+/// The part hit first by the ray `origin + t dir` (t >= 0), as a [`Scene::parts`] index with
+/// its distance along the ray: the viewer's click to select.
+pub fn pick(scene: &Scene, origin: [f64; 3], dir: [f64; 3]) -> Option<(usize, f64)> {
+    let ray = parry3d::query::Ray::new(
+        glam::Vec3::new(origin[0] as f32, origin[1] as f32, origin[2] as f32),
+        glam::Vec3::new(dir[0] as f32, dir[1] as f32, dir[2] as f32).normalize_or_zero(),
+    );
+    scene
+        .parts
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| {
+            let (local, shape) = p.primitive.to_shape()?;
+            let pose = to_parry(&p.pose) * local;
+            let t = shape.cast_ray(&pose, &ray, f32::MAX, true)?;
+            Some((i, t as f64))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The window scene copied into a temporary folder (its URDF path made absolute), so
+    /// saving cannot touch the bundled file.
+    fn window_copy() -> (tempfile::TempDir, PathBuf) {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(root.join("scenes/window.toml")).unwrap();
+        let urdf = root.join("assets/robots/ur5e.urdf");
+        let text = text.replace("../assets/robots/ur5e.urdf", &urdf.to_string_lossy());
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("window.toml");
+        std::fs::write(&path, text).unwrap();
+        (dir, path)
+    }
+
+    #[test]
+    fn add_undo_redo_and_dirty() {
+        let (_d, path) = window_copy();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        assert!(!doc.dirty());
+        assert_eq!(doc.scene().parts.len(), 4);
+        let r = doc.add_part(Some(0), "box", [0.3, 0.3, 0.3]).unwrap();
+        assert_eq!(r, PartRef { obstacle: 0, part: 4 });
+        assert_eq!(doc.scene().parts.len(), 5);
+        assert_eq!(doc.scene().parts[4].name, "frame/box1");
+        assert!(doc.dirty());
+        let r2 = doc.add_part(None, "sphere", [0.0, 0.5, 0.2]).unwrap();
+        assert_eq!(r2, PartRef { obstacle: 1, part: 0 });
+        assert_eq!(doc.obstacles()[1].name, "obstacle1");
+        assert_eq!(doc.undo().as_deref(), Some("add sphere"));
+        assert_eq!(doc.obstacles().len(), 1);
+        assert_eq!(doc.undo().as_deref(), Some("add box"));
+        assert_eq!(doc.scene().parts.len(), 4);
+        assert!(!doc.dirty());
+        assert!(doc.undo().is_none());
+        assert_eq!(doc.redo().as_deref(), Some("add box"));
+        assert_eq!(doc.scene().parts.len(), 5);
+        // a new edit drops the redo branch
+        doc.delete_parts(&[r]).unwrap();
+        assert!(doc.redo_label().is_none());
+        assert_eq!(doc.scene().parts.len(), 4);
+    }
+
+    #[test]
+    fn invalid_edit_is_refused_and_changes_nothing() {
+        let (_d, path) = window_copy();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        let r = PartRef {
+            obstacle: 0,
+            part: 0,
+        };
+        let mut p = doc.part(r).unwrap().clone();
+        p.size = Some([0.05, 0.0, 0.05]);
+        let err = doc.set_part(r, "resize top", p).unwrap_err().to_string();
+        assert!(err.contains("obstacles[0].parts[0].size[1]"), "{err}");
+        assert!(err.contains("> 0"), "{err}");
+        assert_eq!(doc.part(r).unwrap().size, Some([0.05, 0.5, 0.05]));
+        assert!(doc.undo_label().is_none());
+        let mut p = doc.part(r).unwrap().clone();
+        p.xyz[0] = f64::NAN;
+        assert!(doc.set_part(r, "move top", p).is_err());
+        assert_eq!(doc.revision(), 0);
+    }
+
+    #[test]
+    fn a_drag_is_one_undo_step() {
+        let (_d, path) = window_copy();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        let r = PartRef {
+            obstacle: 0,
+            part: 1,
+        };
+        for dz in [0.01, 0.02, 0.03] {
+            let mut p = doc.part(r).unwrap().clone();
+            p.xyz[2] = 0.225 + dz;
+            doc.set_part(r, "move bottom", p).unwrap();
+        }
+        doc.end_group();
+        let mut p = doc.part(r).unwrap().clone();
+        p.xyz[2] = 0.3;
+        doc.set_part(r, "move bottom", p).unwrap();
+        assert_eq!(doc.revision(), 4);
+        doc.undo();
+        assert!((doc.part(r).unwrap().xyz[2] - 0.255).abs() < 1e-12);
+        doc.undo();
+        assert!((doc.part(r).unwrap().xyz[2] - 0.225).abs() < 1e-12);
+        assert!(doc.undo().is_none());
+    }
+
+    #[test]
+    fn save_rewrites_only_what_changed() {
+        let (_d, path) = window_copy();
+        let before = std::fs::read_to_string(&path).unwrap();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        let r = PartRef {
+            obstacle: 0,
+            part: 2,
+        };
+        let mut p = doc.part(r).unwrap().clone();
+        p.size = Some([0.05, 0.08, 0.4]);
+        doc.set_part(r, "resize left", p).unwrap();
+        doc.add_part(None, "cylinder", [0.8, 0.0, 0.2]).unwrap();
+        doc.save().unwrap();
+        assert!(!doc.dirty());
+        let after = std::fs::read_to_string(&path).unwrap();
+        // the user's comments stay, the header first, the query's comments too
+        assert!(after.starts_with("# A square window of four bars"));
+        assert!(after.contains("# held 0.05 m off the end"));
+        assert!(after.contains("# rod pushed through the window along +x"));
+        assert!(after.contains("size = [0.05, 0.08, 0.4]"));
+        // order of tables: robot, object, obstacles, query
+        let at = |s: &str| after.find(s).unwrap_or_else(|| panic!("{s} in {after}"));
+        assert!(at("[robot]") < at("[object]"));
+        assert!(at("[object]") < at("[[obstacles]]"));
+        assert!(at("name = \"obstacle1\"") < at("[query]"));
+        // nothing left behind
+        let leftovers: Vec<_> = std::fs::read_dir(path.parent().unwrap())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+            .collect();
+        assert!(leftovers.is_empty());
+        // reloads to the same scene
+        let again = Scene::load(&path).unwrap();
+        assert_eq!(again.file.obstacles, doc.obstacles());
+        assert_eq!(again.parts.len(), 5);
+        // the changed obstacle is written fresh, the others as they were
+        assert!(after.contains("name = \"top\""));
+        assert_ne!(before, after);
+        // an unchanged document saves to the same text
+        let mut doc2 = SceneDoc::open(&path).unwrap();
+        doc2.save().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), after);
+    }
+
+    #[test]
+    fn snap_moves_a_part_until_it_touches() {
+        let (_d, path) = window_copy();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        // a 0.1 m cube 0.2 m above the top bar (top face of the bar at z = 0.7)
+        let r = doc.add_part(Some(0), "box", [0.55, 0.0, 0.95]).unwrap();
+        let moved = doc.snap(r, 1e-3).unwrap();
+        assert!((moved - 0.201).abs() < 1e-4, "{moved}");
+        let z = doc.part(r).unwrap().xyz[2];
+        assert!((z - 0.749).abs() < 1e-4, "{z}");
+        // touching now: a second snap does nothing
+        assert_eq!(doc.snap(r, 1e-3).unwrap(), 0.0);
+        assert_eq!(doc.undo_label(), Some("snap frame/box1"));
+    }
+
+    #[test]
+    fn group_moves_parts_into_a_new_obstacle() {
+        let (_d, path) = window_copy();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        let refs = [
+            PartRef {
+                obstacle: 0,
+                part: 0,
+            },
+            PartRef {
+                obstacle: 0,
+                part: 1,
+            },
+        ];
+        let oi = doc.group(&refs, "rails").unwrap();
+        assert_eq!(oi, 1);
+        assert_eq!(doc.obstacles()[0].parts.len(), 2);
+        let names: Vec<&str> = doc.scene().parts.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["frame/left", "frame/right", "rails/top", "rails/bottom"]
+        );
+        // grouping every part of an obstacle removes the emptied obstacle
+        let all: Vec<PartRef> = (0..2)
+            .map(|part| PartRef { obstacle: 0, part })
+            .collect();
+        doc.group(&all, "posts").unwrap();
+        let obs: Vec<&str> = doc.obstacles().iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(obs, ["rails", "posts"]);
+        assert!(doc.group(&[], "none").is_err());
+    }
+
+    #[test]
+    fn pick_hits_the_nearest_part() {
+        let (_d, path) = window_copy();
+        let doc = SceneDoc::open(&path).unwrap();
+        // along -x at the top bar's height: its front face is at x = 0.575
+        let (i, t) = pick(doc.scene(), [2.0, 0.0, 0.675], [-1.0, 0.0, 0.0]).unwrap();
+        assert_eq!(doc.scene().parts[i].name, "frame/top");
+        assert!((t - 1.425).abs() < 1e-4, "{t}");
+        assert_eq!(
+            doc.part_ref(i),
+            Some(PartRef {
+                obstacle: 0,
+                part: 0
+            })
+        );
+        // through the opening: nothing
+        assert!(pick(doc.scene(), [2.0, 0.0, 0.45], [-1.0, 0.0, 0.0]).is_none());
+    }
+}
