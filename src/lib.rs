@@ -34,6 +34,8 @@ pub mod scene;
 pub mod topology;
 pub mod trace;
 pub mod trajectory;
+#[cfg(feature = "viewer")]
+pub mod viewer;
 
 pub use error::{Error, Result};
 pub use scene::Scene;

@@ -8,6 +8,7 @@ mod info;
 mod params;
 mod plan;
 mod topology;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -107,6 +108,33 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The desktop app: segment obstacles, inspect the topology, step the planner (feature
+    /// `viewer`). Without a scene it opens the bundled `scenes/segment.toml`.
+    View { scene: Option<PathBuf> },
+    /// Render a scene offscreen to a PNG with the app's renderer (no window needed; feature
+    /// `viewer`). Layers with keyframes, trees or the trajectory run TAPOM first.
+    Render {
+        scene: PathBuf,
+        /// The PNG to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Comma-separated: grid, obstacles, meshes, robot, contacts, loops, channels, graph,
+        /// paths, keyframes, trees, trajectory, or all.
+        #[arg(long, default_value = "grid,obstacles,meshes,robot,channels,paths")]
+        layers: String,
+        /// Image size WxH in pixels.
+        #[arg(long, default_value = "1280x800")]
+        size: String,
+        /// yaw,pitch,distance[,x,y,z] (degrees, metres); default: frame the scene.
+        #[arg(long, allow_hyphen_values = true)]
+        camera: Option<String>,
+        /// Seed of the planner run (when a layer needs one).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Where along the trajectory the robot is drawn (0 = start, 1 = goal).
+        #[arg(long, default_value_t = 0.5)]
+        at: f64,
+    },
     /// Inverse kinematics for a tip (or object) pose: every solution with its validity.
     Ik {
         scene: PathBuf,
@@ -179,6 +207,26 @@ pub fn run() -> i32 {
         ),
         Command::Bench(args) => bench::run(&args),
         Command::Rrd { file, json } => rrd_contents(&file, json),
+        Command::View { scene } => view::view(scene.as_deref()),
+        Command::Render {
+            scene,
+            out,
+            layers,
+            size,
+            camera,
+            seed,
+            at,
+        } => view::render(
+            &scene,
+            &view::RenderArgs {
+                out: &out,
+                layers: &layers,
+                size: &size,
+                camera: camera.as_deref(),
+                seed,
+                at,
+            },
+        ),
         Command::Ik {
             scene,
             xyz,

@@ -19,8 +19,9 @@ impl Default for Camera {
     fn default() -> Self {
         Camera {
             target: Vec3::new(0.3, 0.0, 0.4),
-            yaw: -0.6,
-            pitch: 0.45,
+            // from behind and beside the robot, looking where it reaches
+            yaw: -2.3,
+            pitch: 0.5,
             distance: 2.6,
             fov_y: 45f32.to_radians(),
         }
@@ -34,7 +35,7 @@ impl Camera {
         let radius = ((max - min).length() * 0.5).max(0.2);
         Camera {
             target: (min + max) * 0.5,
-            distance: radius / (c.fov_y * 0.5).sin() * 1.05,
+            distance: radius / (c.fov_y * 0.5).sin() * 0.85,
             ..c
         }
     }

@@ -208,7 +208,8 @@ pub struct Highlight {
     pub loop_index: Option<usize>,
 }
 
-pub const BACKGROUND: [f32; 4] = [0.11, 0.12, 0.14, 1.0];
+/// Linear RGB (the image is sRGB-encoded): a dark slate.
+pub const BACKGROUND: [f32; 4] = [0.012, 0.014, 0.02, 1.0];
 
 /// Tableau-like colours, one per obstacle.
 pub fn palette(i: usize) -> [f32; 4] {
@@ -248,6 +249,28 @@ fn mat(p: &Pose) -> Mat4 {
         Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
         Vec3::new(t.x as f32, t.y as f32, t.z as f32),
     )
+}
+
+/// A box around the obstacles, the robot base and the object at start and goal: what a
+/// default camera frames.
+pub fn scene_bounds(scene: &Scene) -> (Vec3, Vec3) {
+    let mut min = Vec3::splat(f32::INFINITY);
+    let mut max = Vec3::splat(f32::NEG_INFINITY);
+    let mut add = |c: Vec3, r: f32| {
+        min = min.min(c - Vec3::splat(r));
+        max = max.max(c + Vec3::splat(r));
+    };
+    for p in &scene.parts {
+        let t = p.pose.translation.vector;
+        add(v([t.x, t.y, t.z]), p.primitive.bounding_radius() as f32);
+    }
+    let b = scene.base.translation.vector;
+    add(v([b.x, b.y, b.z]), 0.2);
+    for q in [&scene.start, &scene.goal] {
+        let c = crate::topology::object_center(scene, q);
+        add(v([c.x, c.y, c.z]), scene.object.length as f32 * 0.5);
+    }
+    (min, max)
 }
 
 /// Where a graph node is drawn: its channel's centre, or the object's centre at start / goal.
@@ -353,9 +376,9 @@ impl DrawList {
         for i in -20..=20 {
             let x = i as f32 * 0.1;
             let c = if i % 10 == 0 {
-                [0.42, 0.43, 0.46, 1.0]
+                [0.12, 0.12, 0.14, 1.0]
             } else {
-                [0.22, 0.23, 0.26, 1.0]
+                [0.04, 0.042, 0.05, 1.0]
             };
             self.line(Vec3::new(x, -2.0, 0.0), Vec3::new(x, 2.0, 0.0), c, 1.0);
             self.line(Vec3::new(-2.0, x, 0.0), Vec3::new(2.0, x, 0.0), c, 1.0);

@@ -1,0 +1,119 @@
+//! `tapom view` (the desktop app) and `tapom render` (an offscreen screenshot with the same
+//! renderer), both behind the `viewer` feature.
+
+use std::path::Path;
+use tapom::Error;
+
+/// What a build without the viewer says.
+#[cfg(not(feature = "viewer"))]
+const NO_VIEWER: &str =
+    "this tapom was built without the `viewer` feature (build with default features)";
+
+/// The bundled default scene `tapom view` opens without an argument.
+pub const DEFAULT_SCENE: &str = "segment.toml";
+
+pub fn view(scene: Option<&Path>) -> Result<i32, Error> {
+    let path = match scene {
+        Some(p) => p.to_path_buf(),
+        None => default_scene(),
+    };
+    #[cfg(feature = "viewer")]
+    {
+        let app = tapom::viewer::app::App::open(&path)?;
+        tapom::viewer::window::run(app).map_err(|e| Error::Syntax {
+            path: "<window>".into(),
+            message: e,
+        })?;
+        Ok(0)
+    }
+    #[cfg(not(feature = "viewer"))]
+    {
+        let _ = path;
+        Err(Error::Syntax {
+            path: "<command line>".into(),
+            message: NO_VIEWER.into(),
+        })
+    }
+}
+
+fn default_scene() -> std::path::PathBuf {
+    let local = Path::new("scenes").join(DEFAULT_SCENE);
+    if local.exists() {
+        local
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes")
+            .join(DEFAULT_SCENE)
+    }
+}
+
+pub struct RenderArgs<'a> {
+    pub out: &'a Path,
+    pub layers: &'a str,
+    pub size: &'a str,
+    pub camera: Option<&'a str>,
+    pub seed: u64,
+    pub at: f64,
+}
+
+fn parse_size(s: &str) -> Option<(u32, u32)> {
+    let (w, h) = s.split_once(['x', 'X'])?;
+    let (w, h) = (w.trim().parse().ok()?, h.trim().parse().ok()?);
+    ((16..=8192).contains(&w) && (16..=8192).contains(&h)).then_some((w, h))
+}
+
+pub fn render(scene: &Path, a: &RenderArgs) -> Result<i32, Error> {
+    let cl = Path::new("<command line>");
+    let layers = tapom::draw::Layers::parse(a.layers)
+        .map_err(|r| Error::field(cl, "--layers", a.layers, r))?;
+    let size = parse_size(a.size).ok_or_else(|| {
+        Error::field(cl, "--size", a.size, "use WxH with 16..8192 pixels each, e.g. 1280x800")
+    })?;
+    if !(0.0..=1.0).contains(&a.at) {
+        return Err(Error::field(cl, "--at", a.at, "must be in 0..1"));
+    }
+    let s = tapom::Scene::load(scene)?;
+    let camera = match a.camera {
+        Some(c) => Some(
+            tapom::draw::Camera::parse(c, tapom::draw::Camera::default())
+                .map_err(|r| Error::field(cl, "--camera", c, r))?,
+        ),
+        None => None,
+    };
+    #[cfg(feature = "viewer")]
+    {
+        let spec = tapom::viewer::RenderSpec {
+            layers,
+            size,
+            camera,
+            seed: a.seed,
+            at: a.at,
+        };
+        let (img, note) = tapom::viewer::render_scene(&s, &spec).map_err(|e| Error::Syntax {
+            path: "<renderer>".into(),
+            message: e,
+        })?;
+        if let Some(n) = note {
+            eprintln!("note: {n}");
+        }
+        img.save(a.out).map_err(|e| {
+            Error::io(a.out, "cannot write image", std::io::Error::other(e.to_string()))
+        })?;
+        println!(
+            "rendered {} ({}x{}) to {}",
+            scene.display(),
+            size.0,
+            size.1,
+            a.out.display()
+        );
+        Ok(0)
+    }
+    #[cfg(not(feature = "viewer"))]
+    {
+        let _ = (layers, size, camera, s);
+        Err(Error::Syntax {
+            path: cl.into(),
+            message: NO_VIEWER.into(),
+        })
+    }
+}
