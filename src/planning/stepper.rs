@@ -76,6 +76,10 @@ impl Observer for GateObserver {
     }
 }
 
+/// "No time limit" for a stepped run (about four months; `Instant` arithmetic needs a finite
+/// number). Reset stops a run through its cancel token instead.
+const UNLIMITED_S: f64 = 1e7;
+
 /// A planner run on its own thread, gated by the user.
 pub struct Stepper {
     gate: Arc<Gate>,
@@ -90,7 +94,20 @@ pub struct Stepper {
 impl Stepper {
     /// Starts planning the scene's query, paused before its first event. Refuses a start or
     /// goal that is in collision or out of limits, as `tapom plan` does.
-    pub fn spawn(scene: Scene, params: PlannerParams, mut opts: PlanOptions) -> Result<Stepper> {
+    ///
+    /// A gated run counts its segment budgets in iterations (`b_min_iters`, 300 unless the
+    /// scene sets it) and has no overall time limit: the time a user spends looking at a
+    /// paused step would otherwise use up second-based budgets, and the run would depend on
+    /// how fast they click.
+    pub fn spawn(
+        scene: Scene,
+        mut params: PlannerParams,
+        mut opts: PlanOptions,
+    ) -> Result<Stepper> {
+        if params.b_min_iters == 0 {
+            params.b_min_iters = 300;
+        }
+        params.time_limit = UNLIMITED_S;
         params
             .validate()
             .map_err(|(k, v, r)| crate::Error::field(&scene.path, format!("planner.{k}"), v, r))?;
@@ -240,6 +257,8 @@ mod tests {
         // the same seed without the gate gives the same event count
         let mut c = crate::events::Collector::default();
         let checker = scene.checker();
+        let mut params = params;
+        params.b_min_iters = 300;
         let direct = plan(&scene, &checker, &params, &opts(), &mut c);
         assert!(direct.success);
         assert_eq!(n, c.events.len());
@@ -249,8 +268,7 @@ mod tests {
     #[test]
     fn stop_ends_a_paused_run() {
         let scene = window();
-        let mut params = scene.params.clone();
-        params.time_limit = 600.0;
+        let params = scene.params.clone();
         let mut s = Stepper::spawn(scene, params, opts()).unwrap();
         s.step(3);
         std::thread::sleep(Duration::from_millis(100));

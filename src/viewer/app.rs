@@ -75,6 +75,8 @@ pub struct App {
     loop_hover: Option<usize>,
     pub gizmo_mode: GizmoMode,
     drag: Option<GizmoDrag>,
+    /// Where "Add" puts new parts: an obstacle index, or `None` for a new obstacle.
+    pub add_to: Option<usize>,
     pub pose: Vec<f64>,
     pub pose_target: PoseTarget,
     checker: Option<(u64, Checker)>,
@@ -122,6 +124,7 @@ impl App {
             loop_hover: None,
             gizmo_mode: GizmoMode::Move,
             drag: None,
+            add_to: None,
             pose,
             pose_target: PoseTarget::Start,
             checker: None,
@@ -134,6 +137,8 @@ impl App {
             quit: false,
             synchronous: false,
         };
+        // segmenting a scan: new parts go to the first obstacle that has a raw mesh
+        app.add_to = app.doc.scene().obstacles.iter().position(|o| o.mesh.is_some());
         app.refresh_topology();
         app
     }
@@ -241,15 +246,16 @@ impl App {
             .collect()
     }
 
-    /// Adds a part of `shape` in front of the view (at the camera target), to the obstacle
-    /// of the selected part or to a new obstacle; selects it.
+    /// Adds a part of `shape` at the camera target to the "Add to" obstacle (the selected
+    /// part's, by default) or to a new obstacle; selects it.
     pub fn add_part(&mut self, shape: &str) {
-        let obstacle = self.selected_refs().first().map(|r| r.obstacle);
+        let obstacle = self.add_to.filter(|&i| i < self.doc.obstacles().len());
         let t = self.camera.target;
         let at = [t.x as f64, t.y as f64, t.z as f64];
         match self.doc.add_part(obstacle, shape, at) {
             Ok(r) => {
                 self.selection = self.doc.part_index(r).into_iter().collect();
+                self.add_to = Some(r.obstacle);
                 self.after_edit(Ok(()));
             }
             Err(e) => self.set_error(e),
@@ -680,6 +686,21 @@ impl App {
 
     fn scene_panel(&mut self, ui: &mut egui::Ui) {
         ui.heading("Segmentation");
+        let names: Vec<String> = self.doc.obstacles().iter().map(|o| o.name.clone()).collect();
+        ui.horizontal(|ui| {
+            let current = match self.add_to {
+                Some(i) if i < names.len() => names[i].clone(),
+                _ => "a new obstacle".to_string(),
+            };
+            egui::ComboBox::new("add to", "new parts go here")
+                .selected_text(current)
+                .show_ui(ui, |ui| {
+                    for (i, n) in names.iter().enumerate() {
+                        ui.selectable_value(&mut self.add_to, Some(i), n);
+                    }
+                    ui.selectable_value(&mut self.add_to, None, "a new obstacle");
+                });
+        });
         ui.horizontal_wrapped(|ui| {
             for shape in ["box", "cylinder", "sphere"] {
                 if ui.button(format!("Add {shape}")).clicked() {
@@ -753,6 +774,9 @@ impl App {
 
     /// Selects part `index`; with `add` it toggles the part in a multi-selection.
     pub fn select(&mut self, index: usize, add: bool) {
+        if let Some(p) = self.doc.scene().parts.get(index) {
+            self.add_to = Some(p.obstacle);
+        }
         if add {
             if let Some(k) = self.selection.iter().position(|&i| i == index) {
                 self.selection.remove(k);
@@ -837,7 +861,7 @@ impl App {
                     .striped(true)
                     .num_columns(7)
                     .show(ui, |ui| {
-                        for h in ["id", "area m²", "r_in m", "thick m", "w_reach", "w_pass", "weight"] {
+                        for h in ["id", "area m^2", "r_in m", "thick m", "w_reach", "w_pass", "weight"] {
                             ui.strong(h);
                         }
                         ui.end_row();
@@ -872,7 +896,7 @@ impl App {
                             .iter()
                             .map(|n| n.to_string())
                             .collect::<Vec<_>>()
-                            .join(" → ")
+                            .join(" -> ")
                     );
                     let on = self.path_highlight == Some(i);
                     if ui.selectable_label(on, text).clicked() {
@@ -924,7 +948,7 @@ impl App {
             .default_open(true)
             .show(ui, |ui| {
                 ui.horizontal(|ui| {
-                    egui::ComboBox::from_id_salt("planner kind")
+                    egui::ComboBox::new("planner kind", "planner")
                         .selected_text(self.planner.name())
                         .show_ui(ui, |ui| {
                             for k in PlannerKind::ALL {
@@ -971,7 +995,7 @@ impl App {
                 }
                 if let Some(s) = t.segments.last() {
                     ui.label(format!(
-                        "current segment {} → {}: budget {}, {}",
+                        "current segment {} -> {}: budget {}, {}",
                         s.from,
                         s.to,
                         s.budget,

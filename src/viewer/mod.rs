@@ -12,7 +12,6 @@ pub mod render;
 pub mod window;
 
 use crate::draw::{Camera, DrawList, Highlight, Layers, MeshCache};
-use crate::events::Fanout;
 use crate::planning::{PlanOptions, PlannerKind};
 use crate::trace::Trace;
 use crate::Scene;
@@ -57,13 +56,12 @@ pub fn scene_draw_list(
         };
         match scene.validate_query(&checker) {
             Ok(()) => {
-                let report = crate::planning::plan(
-                    scene,
-                    &checker,
-                    &scene.params,
-                    &opts,
-                    &mut Fanout(vec![&mut trace]),
-                );
+                // iteration budgets, so the same seed draws the same picture on any machine
+                let mut params = scene.params.clone();
+                if params.b_min_iters == 0 {
+                    params.b_min_iters = 300;
+                }
+                let report = crate::planning::plan(scene, &checker, &params, &opts, &mut trace);
                 if !report.success {
                     note = Some(format!(
                         "the planner found no path (stage {}); drawing what it reached",

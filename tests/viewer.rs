@@ -1,0 +1,437 @@
+//! The desktop app driven through its UI (egui_kittest, no window), and the renderer checked
+//! on real pixels (offscreen; Mesa's lavapipe in CI). Needs the `viewer` feature.
+//!
+//! Rendering tests skip with a printed reason when there is no graphics adapter; with
+//! `TAPOM_CI=1` (set by `.ci/run`, which installs mesa-vulkan-drivers) they fail instead.
+
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use tapom::draw::{Camera, DrawList, MeshCache};
+use tapom::viewer::app::App;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A bundled scene copied to a temporary folder with its relative paths made absolute, so
+/// saving never touches the repository.
+fn copy_scene(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let text = std::fs::read_to_string(root().join("scenes").join(name)).unwrap();
+    let assets = root().join("assets");
+    let text = text.replace("\"../assets", &format!("\"{}", assets.display()));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    (dir, path)
+}
+
+fn harness(path: &Path) -> Harness<'static, App> {
+    let mut app = App::open(path).unwrap();
+    app.synchronous = true;
+    Harness::builder()
+        .with_size(egui::vec2(1500.0, 1100.0))
+        .with_max_steps(40)
+        .build_ui_state(|ui, app: &mut App| app.ui(ui), app)
+}
+
+fn channel_areas(app: &App) -> Vec<f64> {
+    app.topology.channels.iter().map(|c| c.area).collect()
+}
+
+#[test]
+fn adding_a_part_adds_it_to_the_scene_and_undo_removes_it() {
+    let (_d, path) = copy_scene("window.toml");
+    let mut h = harness(&path);
+    h.run();
+    assert_eq!(h.state().doc.scene().parts.len(), 4);
+    h.get_by_label("Add box").click();
+    h.run();
+    let scene = h.state().doc.scene();
+    assert_eq!(scene.parts.len(), 5);
+    assert_eq!(scene.parts[4].name, "obstacle1/box1");
+    assert_eq!(scene.parts[4].primitive.kind(), "box");
+    assert_eq!(h.state().selection, vec![4]);
+    assert!(h.state().doc.dirty());
+    // the title says so
+    assert!(h.query_by_label("window (unsaved)").is_some());
+    h.get_by_label("Undo").click();
+    h.run();
+    assert_eq!(h.state().doc.scene().parts.len(), 4);
+    assert!(!h.state().doc.dirty());
+    h.get_by_label("Redo").click();
+    h.run();
+    assert_eq!(h.state().doc.scene().parts.len(), 5);
+}
+
+#[test]
+fn editing_a_part_changes_the_channel_table() {
+    let (_d, path) = copy_scene("window.toml");
+    let mut h = harness(&path);
+    h.run();
+    let before = channel_areas(h.state());
+    assert_eq!(before.len(), 1);
+    // the contact polygon of the four bars: 0.45 m between the top and bottom contacts
+    // times 0.40 m between the side bars' contacts
+    assert!((before[0] - 0.18).abs() < 1e-6, "{before:?}");
+    let label = format!("{:.4}", before[0]);
+    assert!(h.query_by_label(&label).is_some(), "table shows {label}");
+    // select the top bar in the scene tree and lower it by 5 cm with its z field (it then
+    // overlaps the side bars, whose contacts move down with it)
+    h.get_by_label("frame/top (box)").click();
+    h.run();
+    assert_eq!(h.state().selection, vec![0]);
+    h.get_by_label("z").set_value_accesskit(0.625);
+    h.run();
+    assert!((h.state().doc.scene().parts[0].pose.translation.z - 0.625).abs() < 1e-9);
+    let after = channel_areas(h.state());
+    assert_eq!(after.len(), 1);
+    // what the core computes for the same edit, and clearly smaller than before
+    let edited = {
+        let scene = tapom::Scene::load(&path).unwrap();
+        let mut obstacles = scene.file.obstacles.clone();
+        obstacles[0].parts[0].xyz[2] = 0.625;
+        scene.with_obstacles(&obstacles, &scene.file.query).unwrap()
+    };
+    let topo = tapom::topology::analyze(
+        &edited,
+        &edited.checker(),
+        &edited.params,
+        0,
+        &mut tapom::events::NullObserver,
+    );
+    assert!((after[0] - topo.channels[0].area).abs() < 1e-12, "{after:?}");
+    assert!(before[0] - after[0] > 0.01, "{before:?} -> {after:?}");
+    let label = format!("{:.4}", after[0]);
+    assert!(h.query_by_label(&label).is_some(), "table shows {label}");
+    // one undo step for the edit
+    assert_eq!(h.state().doc.undo_label(), Some("edit frame/top"));
+}
+
+#[test]
+fn segmenting_the_scan_into_four_boxes_gives_the_window_channel_and_saves() {
+    let (_d, path) = copy_scene("segment.toml");
+    let mut h = harness(&path);
+    h.run();
+    assert_eq!(h.state().doc.scene().parts.len(), 0);
+    assert!(h.state().topology.channels.is_empty());
+    // the four bars of the scan, as a user would type them
+    let bars = [
+        ([0.55, 0.0, 0.675], [0.05, 0.5, 0.05]),
+        ([0.55, 0.0, 0.225], [0.05, 0.5, 0.05]),
+        ([0.55, 0.225, 0.45], [0.05, 0.05, 0.4]),
+        ([0.55, -0.225, 0.45], [0.05, 0.05, 0.4]),
+    ];
+    for (xyz, size) in bars {
+        h.get_by_label("Add box").click();
+        h.run();
+        for (k, n) in ["x", "y", "z"].iter().enumerate() {
+            h.get_by_label(n).set_value_accesskit(xyz[k]);
+            h.run();
+        }
+        for (k, n) in ["size x", "size y", "size z"].iter().enumerate() {
+            h.get_by_label(n).set_value_accesskit(size[k]);
+            h.run();
+        }
+    }
+    let app = h.state();
+    let names: Vec<&str> = app.doc.scene().parts.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["gate/box1", "gate/box2", "gate/box3", "gate/box4"]);
+    // the same channel as the hand-made window scene
+    let window = tapom::Scene::load(root().join("scenes/window.toml")).unwrap();
+    let topo = tapom::topology::analyze(
+        &window,
+        &window.checker(),
+        &window.params,
+        0,
+        &mut tapom::events::NullObserver,
+    );
+    let areas = channel_areas(app);
+    assert_eq!(areas.len(), 1);
+    assert!((areas[0] - topo.channels[0].area).abs() < 1e-9, "{areas:?}");
+    h.get_by_label("Save").click();
+    h.run();
+    assert!(!h.state().doc.dirty());
+    let saved = tapom::Scene::load(&path).unwrap();
+    assert_eq!(saved.parts.len(), 4);
+    assert_eq!(saved.obstacles[0].mesh.as_deref().map(|m| m.exists()), Some(true));
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.starts_with("# The segmentation tutorial"), "{text}");
+}
+
+#[test]
+fn step_advances_one_event() {
+    let (_d, path) = copy_scene("window.toml");
+    let mut h = harness(&path);
+    h.run();
+    h.get_by_label("Plan").click();
+    h.run_steps(2);
+    assert!(h.state().is_planning());
+    // paused before the first event
+    std::thread::sleep(Duration::from_millis(200));
+    h.run_steps(2);
+    assert_eq!(h.state().plan_events(), 0);
+    for n in 1..=3 {
+        h.get_by_label("Step").click();
+        let t = Instant::now();
+        while h.state().plan_events() < n {
+            assert!(t.elapsed() < Duration::from_secs(30), "step {n} gave no event");
+            h.run_steps(1);
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        // and not a second one
+        std::thread::sleep(Duration::from_millis(150));
+        h.run_steps(2);
+        assert_eq!(h.state().plan_events(), n);
+    }
+    // the first events are the high level's: sub-obstacles, then the contact graph stage
+    let log = &h.state().trace().log;
+    assert_eq!(log[0], "4 sub-obstacles");
+    assert_eq!(log[1], "stage contact_graph started");
+    // Run plays the rest and ends with a trajectory to scrub
+    h.state_mut().speed = 1000.0;
+    h.get_by_label("Run").click();
+    let t = Instant::now();
+    while h.state().trajectory().is_none() {
+        assert!(t.elapsed() < Duration::from_secs(120), "no trajectory");
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    h.run_steps(2);
+    assert!(h.query_by_label("Play").is_some());
+    let n = h.state().trajectory().unwrap().len();
+    assert!(n >= 2);
+    // Reset drops the run
+    h.get_by_label("Reset").click();
+    h.run_steps(2);
+    assert!(!h.state().is_planning());
+}
+
+#[test]
+fn quitting_with_unsaved_changes_asks_first() {
+    let (_d, path) = copy_scene("window.toml");
+    let mut h = harness(&path);
+    h.run();
+    h.state_mut().request_close();
+    h.run();
+    assert!(h.state().quit, "nothing to save: quits at once");
+    h.state_mut().quit = false;
+    h.get_by_label("Add sphere").click();
+    h.run();
+    h.state_mut().request_close();
+    h.run();
+    assert!(!h.state().quit);
+    assert!(h.query_by_label_contains("has unsaved changes").is_some());
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert!(!h.state().quit);
+    h.state_mut().request_close();
+    h.run();
+    h.get_by_label("Discard changes").click();
+    h.run();
+    assert!(h.state().quit);
+    // the file on disk is untouched
+    assert_eq!(tapom::Scene::load(&path).unwrap().parts.len(), 4);
+}
+
+#[test]
+fn an_invalid_edit_is_refused_with_the_reason() {
+    let (_d, path) = copy_scene("window.toml");
+    let mut h = harness(&path);
+    h.run();
+    h.get_by_label("frame/left (box)").click();
+    h.run();
+    h.get_by_label("size y").set_value_accesskit(0.0);
+    h.run();
+    let app = h.state();
+    assert_eq!(app.doc.part(tapom::scene::edit::PartRef { obstacle: 0, part: 2 }).unwrap().size, Some([0.05, 0.05, 0.4]));
+    let (is_err, msg) = app.status.clone().unwrap();
+    assert!(is_err && msg.contains("size[1]"), "{msg}");
+}
+
+// ---------------------------------------------------------------- rendering
+
+/// The offscreen device, or `None` (with the reason printed) where there is none and CI
+/// does not require one.
+fn gpu() -> Option<tapom::viewer::render::Renderer> {
+    match tapom::viewer::render::offscreen_device() {
+        Ok((device, queue, info)) => {
+            eprintln!("rendering on {} ({:?})", info.name, info.backend);
+            Some(tapom::viewer::render::Renderer::new(device, queue))
+        }
+        Err(e) => {
+            if std::env::var_os("TAPOM_CI").is_some() {
+                panic!("TAPOM_CI is set but there is no graphics adapter: {e}");
+            }
+            eprintln!("skipping: {e}");
+            None
+        }
+    }
+}
+
+fn srgb(linear: f32) -> u8 {
+    let c = if linear <= 0.003_130_8 {
+        linear * 12.92
+    } else {
+        1.055 * linear.powf(1.0 / 2.4) - 0.055
+    };
+    (c.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+#[test]
+fn a_red_box_is_red_where_it_projects_and_background_elsewhere() {
+    let Some(mut r) = gpu() else { return };
+    let mut list = DrawList::new();
+    let mut cache = MeshCache::default();
+    let pose = tapom::math::pose([0.0, 0.0, 0.5], [0.0; 3]);
+    list.primitive(
+        &pose,
+        &tapom::geometry::Primitive::Box {
+            size: [0.4, 0.4, 0.4],
+        },
+        [1.0, 0.0, 0.0, 1.0],
+        &mut cache,
+        "box",
+    );
+    let camera = Camera {
+        target: glam::Vec3::new(0.0, 0.0, 0.5),
+        yaw: 0.3,
+        pitch: 0.4,
+        distance: 2.0,
+        fov_y: 45f32.to_radians(),
+    };
+    let (w, h) = (320u32, 240u32);
+    r.render(&list, &camera, (w, h), &cache);
+    let img = r.read_image().unwrap();
+    assert_eq!(img.dimensions(), (w, h));
+    // the box's projected outline from its 8 corners
+    let mut lo = glam::Vec2::splat(f32::MAX);
+    let mut hi = glam::Vec2::splat(f32::MIN);
+    for k in 0..8 {
+        let c = glam::Vec3::new(
+            if k & 1 == 0 { -0.2 } else { 0.2 },
+            if k & 2 == 0 { -0.2 } else { 0.2 },
+            0.5 + if k & 4 == 0 { -0.2 } else { 0.2 },
+        );
+        let p = camera.project(c, w as f32, h as f32).unwrap();
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let bg = tapom::draw::BACKGROUND;
+    let bg = [srgb(bg[0]), srgb(bg[1]), srgb(bg[2])];
+    let (mut red, mut inside, mut background, mut outside) = (0, 0, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let p = img.get_pixel(x, y).0;
+            let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+            // well inside the centre third of the outline: the box's faces
+            let c = (lo + hi) * 0.5;
+            let half = (hi - lo) / 6.0;
+            if (fx - c.x).abs() < half.x && (fy - c.y).abs() < half.y {
+                inside += 1;
+                if p[0] > 60 && p[1] < 10 && p[2] < 10 {
+                    red += 1;
+                }
+            }
+            // clearly outside the outline
+            if fx < lo.x - 3.0 || fx > hi.x + 3.0 || fy < lo.y - 3.0 || fy > hi.y + 3.0 {
+                outside += 1;
+                if (0..3).all(|k| (p[k] as i32 - bg[k] as i32).abs() <= 2) {
+                    background += 1;
+                }
+            }
+        }
+    }
+    assert!(inside > 100 && outside > 1000, "{inside} {outside}");
+    assert_eq!(red, inside, "every pixel inside the box is red");
+    assert_eq!(background, outside, "every pixel outside is the background {bg:?}");
+}
+
+/// One README screenshot: the file name and the `tapom render` arguments after the scene.
+struct Shot {
+    file: String,
+    scene: String,
+    args: Vec<String>,
+}
+
+fn shots() -> Vec<Shot> {
+    let text = std::fs::read_to_string(root().join("screenshots/shots.txt")).unwrap();
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let mut words = l.split_whitespace().map(String::from);
+            Shot {
+                file: words.next().unwrap(),
+                scene: words.next().unwrap(),
+                args: words.collect(),
+            }
+        })
+        .collect()
+}
+
+/// Share of pixels whose largest channel difference exceeds `tol`.
+fn differing(a: &image::RgbaImage, b: &image::RgbaImage, tol: u8) -> f64 {
+    let n = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|k| p.0[k].abs_diff(q.0[k]) > tol))
+        .count();
+    n as f64 / a.pixels().len() as f64
+}
+
+#[test]
+fn readme_screenshots_match_what_tapom_render_draws() {
+    if gpu().is_none() {
+        return;
+    }
+    let bin = env!("CARGO_BIN_EXE_tapom");
+    let out = tempfile::tempdir().unwrap();
+    let list = shots();
+    assert!(list.len() >= 3);
+    for s in list {
+        let png = out.path().join(&s.file);
+        let o = std::process::Command::new(bin)
+            .current_dir(root())
+            .arg("render")
+            .arg(&s.scene)
+            .arg("--out")
+            .arg(&png)
+            .args(&s.args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let got = image::open(&png).unwrap().to_rgba8();
+        let golden = image::open(root().join("screenshots").join(&s.file))
+            .unwrap()
+            .to_rgba8();
+        assert_eq!(got.dimensions(), golden.dimensions(), "{}", s.file);
+        // software and hardware rasterisers differ on edges; the picture must not
+        let d = differing(&got, &golden, 48);
+        assert!(d < 0.02, "{}: {:.2} % of pixels differ", s.file, d * 100.0);
+    }
+}
+
+#[test]
+fn render_refuses_bad_arguments() {
+    let bin = env!("CARGO_BIN_EXE_tapom");
+    let cases: [(&[&str], &str); 5] = [
+        (&["--layers", "obstacles,chanels"], "--layers"),
+        (&["--size", "10x10"], "--size"),
+        (&["--size", "big"], "--size"),
+        (&["--camera", "1,2"], "--camera"),
+        (&["--at", "2"], "--at"),
+    ];
+    for (args, field) in cases {
+        let o = std::process::Command::new(bin)
+            .current_dir(root())
+            .args(["render", "scenes/window.toml", "--out", "/nonexistent/x.png"])
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(field), "{args:?}: {err}");
+    }
+}
