@@ -33,6 +33,8 @@ const BASIC_SCENES: &[&str] = &[
     "table",
     "shelf",
     "slot",
+    // the segmentation tutorial of `tapom view` (a raw mesh, no parts yet)
+    "segment",
 ];
 
 fn scenes() -> Vec<PathBuf> {

@@ -435,3 +435,61 @@ fn render_refuses_bad_arguments() {
         assert!(err.contains(field), "{args:?}: {err}");
     }
 }
+
+// ---------------------------------------------------------------- the real window
+
+fn have(program: &str) -> bool {
+    std::process::Command::new("sh")
+        .args(["-c", &format!("command -v {program}")])
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn the_window_opens_and_draws_under_xvfb() {
+    if !have("xvfb-run") {
+        if std::env::var_os("TAPOM_CI").is_some() {
+            panic!("TAPOM_CI is set but xvfb-run is missing (apt-get install xvfb)");
+        }
+        eprintln!("skipping: xvfb-run is not installed (apt-get install xvfb)");
+        return;
+    }
+    if gpu().is_none() {
+        return;
+    }
+    let xdg = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1400x900x24"])
+        .arg(env!("CARGO_BIN_EXE_tapom"))
+        .args(["view", "scenes/window.toml"])
+        .current_dir(root())
+        .env("TAPOM_VIEW_EXIT_AFTER", "30")
+        .env("XDG_RUNTIME_DIR", xdg.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("drew 30 frames"), "{err}");
+}
+
+#[test]
+fn without_a_display_view_says_what_to_do() {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tapom"))
+        .args(["view", "scenes/window.toml"])
+        .current_dir(root())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("tapom render") && err.contains("xvfb-run"), "{err}");
+    // a bad scene is named before any window opens
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tapom"))
+        .args(["view", "no/such.toml"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no/such.toml"));
+}

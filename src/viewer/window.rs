@@ -22,6 +22,10 @@ struct Gfx {
 }
 
 struct Handler {
+    /// `TAPOM_VIEW_EXIT_AFTER` frames, then quit: lets tests and CI open a real window
+    /// (under Xvfb) and check that it draws, without a person closing it.
+    exit_after: Option<u64>,
+    frames: u64,
     app: App,
     ctx: egui::Context,
     gfx: Option<Gfx>,
@@ -41,7 +45,12 @@ pub fn run(app: App) -> Result<(), String> {
     let event_loop = EventLoop::new().map_err(|e| {
         format!("cannot open the window system ({e}); without a display use `tapom render` or xvfb-run")
     })?;
+    let exit_after = std::env::var("TAPOM_VIEW_EXIT_AFTER")
+        .ok()
+        .and_then(|v| v.parse().ok());
     let mut h = Handler {
+        exit_after,
+        frames: 0,
         app,
         ctx: egui::Context::default(),
         gfx: None,
@@ -127,7 +136,7 @@ impl Handler {
         let raw = g.egui_state.take_egui_input(&g.window);
         let app = &mut self.app;
         app.viewport_texture = g.texture;
-        let out = self.ctx.run_ui(raw, |ui| app.ui(ui));
+        let mut out = self.ctx.run_ui(raw, |ui| app.ui(ui));
         g.egui_state
             .handle_platform_output(&g.window, out.platform_output);
 
@@ -155,20 +164,31 @@ impl Handler {
             }
         }
 
-        let prims = self.ctx.tessellate(out.shapes, out.pixels_per_point);
-        for (id, deltas) in &out.textures_delta.set {
+        let prims = self.ctx.tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
+        // egui's texture changes are applied on every path (a skipped frame included) and the
+        // delta cleared, as egui requires
+        let mut textures = std::mem::take(&mut out.textures_delta);
+        for (id, deltas) in &textures.set {
             for delta in deltas {
                 g.egui_renderer.update_texture(&device, &queue, *id, delta);
             }
         }
+        let finish = |g: &mut Gfx, textures: &mut egui::TexturesDelta| {
+            for id in &textures.free {
+                g.egui_renderer.free_texture(id);
+            }
+            textures.clear();
+        };
         let frame = match g.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                g.surface.configure(&device, &g.config);
-                g.window.request_redraw();
-                return;
-            }
-            _ => {
+            other => {
+                if matches!(
+                    other,
+                    wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost
+                ) {
+                    g.surface.configure(&device, &g.config);
+                }
+                finish(g, &mut textures);
                 g.window.request_redraw();
                 return;
             }
@@ -209,8 +229,14 @@ impl Handler {
         queue.submit(cmds.into_iter().chain([encoder.finish()]));
         g.window.pre_present_notify();
         queue.present(frame);
-        for id in &out.textures_delta.free {
-            g.egui_renderer.free_texture(id);
+        finish(g, &mut textures);
+        self.frames += 1;
+        if self.exit_after.is_some_and(|n| self.frames >= n) {
+            self.app.quit = true;
+            eprintln!("drew {} frames, quitting (TAPOM_VIEW_EXIT_AFTER)", self.frames);
+        }
+        if self.exit_after.is_some() {
+            g.window.request_redraw();
         }
         let delay = out
             .viewport_output
