@@ -67,12 +67,8 @@ pub fn load_triangles(path: &Path) -> Result<crate::draw::MeshData, String> {
                 tobj::load_obj(path, &opts).map_err(|e| format!("not a readable OBJ: {e}"))?;
             for m in &models {
                 let base = out.positions.len() as u32;
-                out.positions.extend(
-                    m.mesh
-                        .positions
-                        .chunks_exact(3)
-                        .map(|p| [p[0], p[1], p[2]]),
-                );
+                out.positions
+                    .extend(m.mesh.positions.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
                 out.indices.extend(m.mesh.indices.iter().map(|i| i + base));
             }
         }

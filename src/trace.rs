@@ -137,7 +137,9 @@ pub fn describe(e: &Event) -> String {
             ..
         } => format!("channel {id}: area {area:.4} m^2, inscribed radius {inscribed_radius:.3} m"),
         Event::ChannelWeight { id, weight, .. } => format!("channel {id}: weight {weight:.3}"),
-        Event::GraphEdge { from, to, weight, .. } => {
+        Event::GraphEdge {
+            from, to, weight, ..
+        } => {
             format!("graph edge {from} - {to} (weight {weight:.3})")
         }
         Event::Path { rank, nodes, score } => {
@@ -148,7 +150,10 @@ pub fn describe(e: &Event) -> String {
         }
         Event::Keyframe { channel, index, .. } => format!("keyframe {index} in channel {channel}"),
         Event::Selected { channel, indices } => {
-            format!("select kept {} keyframes of channel {channel}", indices.len())
+            format!(
+                "select kept {} keyframes of channel {channel}",
+                indices.len()
+            )
         }
         Event::LocalTree {
             channel,
@@ -301,8 +306,7 @@ mod tests {
     #[test]
     fn a_topology_run_fills_the_trace() {
         let scene =
-            crate::Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/window.toml"))
-                .unwrap();
+            crate::Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/window.toml")).unwrap();
         let checker = scene.checker();
         let mut t = Trace::default();
         let topo = crate::topology::analyze(&scene, &checker, &scene.params, 0, &mut t);

@@ -101,7 +101,10 @@ fn editing_a_part_changes_the_channel_table() {
         0,
         &mut tapom::events::NullObserver,
     );
-    assert!((after[0] - topo.channels[0].area).abs() < 1e-12, "{after:?}");
+    assert!(
+        (after[0] - topo.channels[0].area).abs() < 1e-12,
+        "{after:?}"
+    );
     assert!(before[0] - after[0] > 0.01, "{before:?} -> {after:?}");
     let label = format!("{:.4}", after[0]);
     assert!(h.query_by_label(&label).is_some(), "table shows {label}");
@@ -136,7 +139,13 @@ fn segmenting_the_scan_into_four_boxes_gives_the_window_channel_and_saves() {
         }
     }
     let app = h.state();
-    let names: Vec<&str> = app.doc.scene().parts.iter().map(|p| p.name.as_str()).collect();
+    let names: Vec<&str> = app
+        .doc
+        .scene()
+        .parts
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect();
     assert_eq!(names, ["gate/box1", "gate/box2", "gate/box3", "gate/box4"]);
     // the same channel as the hand-made window scene
     let window = tapom::Scene::load(root().join("scenes/window.toml")).unwrap();
@@ -155,7 +164,10 @@ fn segmenting_the_scan_into_four_boxes_gives_the_window_channel_and_saves() {
     assert!(!h.state().doc.dirty());
     let saved = tapom::Scene::load(&path).unwrap();
     assert_eq!(saved.parts.len(), 4);
-    assert_eq!(saved.obstacles[0].mesh.as_deref().map(|m| m.exists()), Some(true));
+    assert_eq!(
+        saved.obstacles[0].mesh.as_deref().map(|m| m.exists()),
+        Some(true)
+    );
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.starts_with("# The segmentation tutorial"), "{text}");
 }
@@ -176,7 +188,10 @@ fn step_advances_one_event() {
         h.get_by_label("Step").click();
         let t = Instant::now();
         while h.state().plan_events() < n {
-            assert!(t.elapsed() < Duration::from_secs(30), "step {n} gave no event");
+            assert!(
+                t.elapsed() < Duration::from_secs(30),
+                "step {n} gave no event"
+            );
             h.run_steps(1);
             std::thread::sleep(Duration::from_millis(10));
         }
@@ -245,7 +260,16 @@ fn an_invalid_edit_is_refused_with_the_reason() {
     h.get_by_label("size y").set_value_accesskit(0.0);
     h.run();
     let app = h.state();
-    assert_eq!(app.doc.part(tapom::scene::edit::PartRef { obstacle: 0, part: 2 }).unwrap().size, Some([0.05, 0.05, 0.4]));
+    assert_eq!(
+        app.doc
+            .part(tapom::scene::edit::PartRef {
+                obstacle: 0,
+                part: 2
+            })
+            .unwrap()
+            .size,
+        Some([0.05, 0.05, 0.4])
+    );
     let (is_err, msg) = app.status.clone().unwrap();
     assert!(is_err && msg.contains("size[1]"), "{msg}");
 }
@@ -345,7 +369,10 @@ fn a_red_box_is_red_where_it_projects_and_background_elsewhere() {
     }
     assert!(inside > 100 && outside > 1000, "{inside} {outside}");
     assert_eq!(red, inside, "every pixel inside the box is red");
-    assert_eq!(background, outside, "every pixel outside is the background {bg:?}");
+    assert_eq!(
+        background, outside,
+        "every pixel outside is the background {bg:?}"
+    );
 }
 
 /// One README screenshot: the file name and the `tapom render` arguments after the scene.
@@ -426,7 +453,12 @@ fn render_refuses_bad_arguments() {
     for (args, field) in cases {
         let o = std::process::Command::new(bin)
             .current_dir(root())
-            .args(["render", "scenes/window.toml", "--out", "/nonexistent/x.png"])
+            .args([
+                "render",
+                "scenes/window.toml",
+                "--out",
+                "/nonexistent/x.png",
+            ])
             .args(args)
             .output()
             .unwrap();
@@ -483,7 +515,10 @@ fn without_a_display_view_says_what_to_do() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("tapom render") && err.contains("xvfb-run"), "{err}");
+    assert!(
+        err.contains("tapom render") && err.contains("xvfb-run"),
+        "{err}"
+    );
     // a bad scene is named before any window opens
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_tapom"))
         .args(["view", "no/such.toml"])

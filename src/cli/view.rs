@@ -67,7 +67,12 @@ pub fn render(scene: &Path, a: &RenderArgs) -> Result<i32, Error> {
     let layers = tapom::draw::Layers::parse(a.layers)
         .map_err(|r| Error::field(cl, "--layers", a.layers, r))?;
     let size = parse_size(a.size).ok_or_else(|| {
-        Error::field(cl, "--size", a.size, "use WxH with 16..8192 pixels each, e.g. 1280x800")
+        Error::field(
+            cl,
+            "--size",
+            a.size,
+            "use WxH with 16..8192 pixels each, e.g. 1280x800",
+        )
     })?;
     if !(0.0..=1.0).contains(&a.at) {
         return Err(Error::field(cl, "--at", a.at, "must be in 0..1"));
@@ -97,7 +102,11 @@ pub fn render(scene: &Path, a: &RenderArgs) -> Result<i32, Error> {
             eprintln!("note: {n}");
         }
         img.save(a.out).map_err(|e| {
-            Error::io(a.out, "cannot write image", std::io::Error::other(e.to_string()))
+            Error::io(
+                a.out,
+                "cannot write image",
+                std::io::Error::other(e.to_string()),
+            )
         })?;
         println!(
             "rendered {} ({}x{}) to {}",
@@ -110,7 +119,7 @@ pub fn render(scene: &Path, a: &RenderArgs) -> Result<i32, Error> {
     }
     #[cfg(not(feature = "viewer"))]
     {
-        let _ = (layers, size, camera, s);
+        let _ = (layers, size, camera, s, a.out, a.seed);
         Err(Error::Syntax {
             path: cl.into(),
             message: NO_VIEWER.into(),

@@ -340,9 +340,12 @@ impl DrawList {
                     Mat4::IDENTITY,
                 )
             }
-            Primitive::Sphere { radius } => {
-                push(self, Shape::Sphere, Vec3::splat(*radius as f32), Mat4::IDENTITY)
-            }
+            Primitive::Sphere { radius } => push(
+                self,
+                Shape::Sphere,
+                Vec3::splat(*radius as f32),
+                Mat4::IDENTITY,
+            ),
             Primitive::Capsule { radius, length } => {
                 let (r, l) = (*radius as f32, *length as f32);
                 push(self, Shape::Cylinder, Vec3::new(r, r, l), Mat4::IDENTITY);
@@ -390,7 +393,13 @@ impl DrawList {
     }
 
     /// Obstacle parts (selected ones brightened) and, when on, raw meshes translucent.
-    pub fn obstacles(&mut self, scene: &Scene, layers: &Layers, hl: &Highlight, cache: &mut MeshCache) {
+    pub fn obstacles(
+        &mut self,
+        scene: &Scene,
+        layers: &Layers,
+        hl: &Highlight,
+        cache: &mut MeshCache,
+    ) {
         if layers.obstacles {
             for (i, p) in scene.parts.iter().enumerate() {
                 let mut c = palette(p.obstacle);
@@ -472,7 +481,12 @@ impl DrawList {
                     points: pts.clone(),
                     color,
                 });
-                self.polyline(&pts, true, [0.45, 0.8, 1.0, 1.0], if on { 3.5 } else { 2.0 });
+                self.polyline(
+                    &pts,
+                    true,
+                    [0.45, 0.8, 1.0, 1.0],
+                    if on { 3.5 } else { 2.0 },
+                );
                 let centre = v(c.center);
                 let n = v(c.normal).normalize_or_zero();
                 let len = (c.inscribed_radius as f32).max(0.05) * 1.2;
@@ -605,7 +619,13 @@ impl DrawList {
 
     /// The trajectory's object-centre curve and the robot at waypoint position `at`
     /// (fractional: interpolated between waypoints).
-    pub fn trajectory(&mut self, scene: &Scene, points: &[Vec<f64>], at: f64, cache: &mut MeshCache) {
+    pub fn trajectory(
+        &mut self,
+        scene: &Scene,
+        points: &[Vec<f64>],
+        at: f64,
+        cache: &mut MeshCache,
+    ) {
         if points.is_empty() {
             return;
         }
@@ -703,7 +723,11 @@ mod tests {
         let mut list = DrawList::new();
         list.robot(&scene, &scene.start, [1.0; 4], &mut cache);
         let shapes: usize = scene.robot.links.iter().map(|l| l.collision.len()).sum();
-        assert!(list.instances.len() > shapes, "{} <= {shapes}", list.instances.len());
+        assert!(
+            list.instances.len() > shapes,
+            "{} <= {shapes}",
+            list.instances.len()
+        );
         // drawn twice: the hull meshes are made once
         let n = cache.meshes.len();
         list.robot(&scene, &scene.goal, [1.0; 4], &mut cache);

@@ -325,9 +325,12 @@ impl SceneDoc {
                     .enumerate()
                     .map(|(i, p)| part_label(p, i))
                     .collect();
-                p.name = Some(fresh_name(&format!("{}_copy", part_label(&p, r.part)), &taken));
-                for k in 0..3 {
-                    p.xyz[k] += offset[k];
+                p.name = Some(fresh_name(
+                    &format!("{}_copy", part_label(&p, r.part)),
+                    &taken,
+                ));
+                for (x, d) in p.xyz.iter_mut().zip(offset) {
+                    *x += d;
                 }
                 o.parts.push(p);
                 out.push(PartRef {
@@ -410,13 +413,9 @@ impl SceneDoc {
             let Some((pj, sj)) = shape_of(j) else {
                 continue;
             };
-            let Ok(cp) = parry3d::query::closest_points(
-                &pose,
-                shape.as_ref(),
-                &pj,
-                sj.as_ref(),
-                f32::MAX,
-            ) else {
+            let Ok(cp) =
+                parry3d::query::closest_points(&pose, shape.as_ref(), &pj, sj.as_ref(), f32::MAX)
+            else {
                 continue;
             };
             match cp {
@@ -483,7 +482,12 @@ impl SceneDoc {
         let path = self.scene.path.clone();
         let text =
             std::fs::read_to_string(&path).map_err(|e| Error::io(&path, "cannot read scene", e))?;
-        let out = rewrite(&path, &text, &self.scene.file.obstacles, &self.scene.file.query)?;
+        let out = rewrite(
+            &path,
+            &text,
+            &self.scene.file.obstacles,
+            &self.scene.file.query,
+        )?;
         write_atomically(&path, &out)?;
         self.saved = self.current();
         Ok(())
@@ -673,12 +677,24 @@ mod tests {
         assert!(!doc.dirty());
         assert_eq!(doc.scene().parts.len(), 4);
         let r = doc.add_part(Some(0), "box", [0.3, 0.3, 0.3]).unwrap();
-        assert_eq!(r, PartRef { obstacle: 0, part: 4 });
+        assert_eq!(
+            r,
+            PartRef {
+                obstacle: 0,
+                part: 4
+            }
+        );
         assert_eq!(doc.scene().parts.len(), 5);
         assert_eq!(doc.scene().parts[4].name, "frame/box1");
         assert!(doc.dirty());
         let r2 = doc.add_part(None, "sphere", [0.0, 0.5, 0.2]).unwrap();
-        assert_eq!(r2, PartRef { obstacle: 1, part: 0 });
+        assert_eq!(
+            r2,
+            PartRef {
+                obstacle: 1,
+                part: 0
+            }
+        );
         assert_eq!(doc.obstacles()[1].name, "obstacle1");
         assert_eq!(doc.undo().as_deref(), Some("add sphere"));
         assert_eq!(doc.obstacles().len(), 1);
@@ -824,9 +840,7 @@ mod tests {
             ["frame/left", "frame/right", "rails/top", "rails/bottom"]
         );
         // grouping every part of an obstacle removes the emptied obstacle
-        let all: Vec<PartRef> = (0..2)
-            .map(|part| PartRef { obstacle: 0, part })
-            .collect();
+        let all: Vec<PartRef> = (0..2).map(|part| PartRef { obstacle: 0, part }).collect();
         doc.group(&all, "posts").unwrap();
         let obs: Vec<&str> = doc.obstacles().iter().map(|o| o.name.as_str()).collect();
         assert_eq!(obs, ["rails", "posts"]);

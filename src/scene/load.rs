@@ -168,31 +168,28 @@ impl Scene {
 /// Start and goal: one finite value per actuated joint (limits and collisions come later,
 /// in `validate_query`, because they need the checker).
 fn query_of(path: &Path, robot: &Robot, query: &super::file::QuerySpec) -> Result<()> {
-        let dof = robot.dof();
-        for (field, q) in [
-            ("query.start", &query.start),
-            ("query.goal", &query.goal),
-        ] {
-            if q.len() != dof {
-                return Err(Error::field(
-                    path,
-                    field,
-                    q,
-                    format!(
-                        "needs {dof} values, one per actuated joint ({})",
-                        robot.joint_names().join(", ")
-                    ),
-                ));
-            }
-            if let Some(i) = q.iter().position(|v| !v.is_finite()) {
-                return Err(Error::field(
-                    path,
-                    format!("{field}[{i}]"),
-                    q[i],
-                    "must be a finite number",
-                ));
-            }
+    let dof = robot.dof();
+    for (field, q) in [("query.start", &query.start), ("query.goal", &query.goal)] {
+        if q.len() != dof {
+            return Err(Error::field(
+                path,
+                field,
+                q,
+                format!(
+                    "needs {dof} values, one per actuated joint ({})",
+                    robot.joint_names().join(", ")
+                ),
+            ));
         }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(Error::field(
+                path,
+                format!("{field}[{i}]"),
+                q[i],
+                "must be a finite number",
+            ));
+        }
+    }
     Ok(())
 }
 
@@ -202,96 +199,96 @@ fn obstacles_of(
     dir: &Path,
     specs: &[super::file::ObstacleSpec],
 ) -> Result<(Vec<Obstacle>, Vec<Part>)> {
-        let mut obstacles = Vec::new();
-        let mut parts = Vec::new();
-        let mut seen = std::collections::HashSet::new();
-        for (oi, o) in specs.iter().enumerate() {
-            if o.name.trim().is_empty() || o.name.contains('/') {
+    let mut obstacles = Vec::new();
+    let mut parts = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for (oi, o) in specs.iter().enumerate() {
+        if o.name.trim().is_empty() || o.name.contains('/') {
+            return Err(Error::field(
+                path,
+                format!("obstacles[{oi}].name"),
+                &o.name,
+                "must be non-empty and contain no '/'",
+            ));
+        }
+        if !seen.insert(o.name.clone()) {
+            return Err(Error::field(
+                path,
+                format!("obstacles[{oi}].name"),
+                &o.name,
+                "two obstacles share this name",
+            ));
+        }
+        let mesh = match &o.mesh {
+            Some(m) => {
+                let p = dir.join(m);
+                if !p.exists() {
+                    return Err(Error::field(
+                        path,
+                        format!("obstacles[{oi}].mesh"),
+                        m,
+                        format!("file {} does not exist", p.display()),
+                    ));
+                }
+                if let Err(e) = crate::mesh::load_points(&p) {
+                    return Err(Error::field(path, format!("obstacles[{oi}].mesh"), m, e));
+                }
+                Some(p)
+            }
+            None => None,
+        };
+        if o.parts.is_empty() && mesh.is_none() {
+            return Err(Error::field(
+                path,
+                format!("obstacles[{oi}].parts"),
+                "[]",
+                "an obstacle needs parts (or a mesh to segment in the viewer)",
+            ));
+        }
+        let mut idx = Vec::new();
+        let mut part_names = std::collections::HashSet::new();
+        for (pi, p) in o.parts.iter().enumerate() {
+            let field = format!("obstacles[{oi}].parts[{pi}]");
+            let label = p.name.clone().unwrap_or_else(|| pi.to_string());
+            if label.trim().is_empty() || label.contains('/') {
                 return Err(Error::field(
                     path,
-                    format!("obstacles[{oi}].name"),
-                    &o.name,
+                    format!("{field}.name"),
+                    &label,
                     "must be non-empty and contain no '/'",
                 ));
             }
-            if !seen.insert(o.name.clone()) {
+            if !part_names.insert(label.clone()) {
                 return Err(Error::field(
                     path,
-                    format!("obstacles[{oi}].name"),
-                    &o.name,
-                    "two obstacles share this name",
+                    format!("{field}.name"),
+                    &label,
+                    format!("two parts of obstacle {:?} share this name", o.name),
                 ));
             }
-            let mesh = match &o.mesh {
-                Some(m) => {
-                    let p = dir.join(m);
-                    if !p.exists() {
-                        return Err(Error::field(
-                            path,
-                            format!("obstacles[{oi}].mesh"),
-                            m,
-                            format!("file {} does not exist", p.display()),
-                        ));
-                    }
-                    if let Err(e) = crate::mesh::load_points(&p) {
-                        return Err(Error::field(path, format!("obstacles[{oi}].mesh"), m, e));
-                    }
-                    Some(p)
-                }
-                None => None,
-            };
-            if o.parts.is_empty() && mesh.is_none() {
-                return Err(Error::field(
-                    path,
-                    format!("obstacles[{oi}].parts"),
-                    "[]",
-                    "an obstacle needs parts (or a mesh to segment in the viewer)",
-                ));
-            }
-            let mut idx = Vec::new();
-            let mut part_names = std::collections::HashSet::new();
-            for (pi, p) in o.parts.iter().enumerate() {
-                let field = format!("obstacles[{oi}].parts[{pi}]");
-                let label = p.name.clone().unwrap_or_else(|| pi.to_string());
-                if label.trim().is_empty() || label.contains('/') {
-                    return Err(Error::field(
-                        path,
-                        format!("{field}.name"),
-                        &label,
-                        "must be non-empty and contain no '/'",
-                    ));
-                }
-                if !part_names.insert(label.clone()) {
-                    return Err(Error::field(
-                        path,
-                        format!("{field}.name"),
-                        &label,
-                        format!("two parts of obstacle {:?} share this name", o.name),
-                    ));
-                }
-                let primitive = part_primitive(path, &field, p)?;
-                let pose = pose_of(
-                    path,
-                    &field,
-                    &PoseSpec {
-                        xyz: p.xyz,
-                        rpy: p.rpy,
-                    },
-                )?;
-                idx.push(parts.len());
-                parts.push(Part {
-                    name: format!("{}/{}", o.name, label),
-                    obstacle: oi,
-                    primitive,
-                    pose,
-                });
-            }
-            obstacles.push(Obstacle {
-                name: o.name.clone(),
-                mesh,
-                parts: idx,
+            let primitive = part_primitive(path, &field, p)?;
+            let pose = pose_of(
+                path,
+                &field,
+                &PoseSpec {
+                    xyz: p.xyz,
+                    rpy: p.rpy,
+                },
+            )?;
+            idx.push(parts.len());
+            parts.push(Part {
+                name: format!("{}/{}", o.name, label),
+                obstacle: oi,
+                primitive,
+                pose,
             });
         }
+        obstacles.push(Obstacle {
+            name: o.name.clone(),
+            mesh,
+            parts: idx,
+        });
+    }
     Ok((obstacles, parts))
 }
 

@@ -138,7 +138,12 @@ impl App {
             synchronous: false,
         };
         // segmenting a scan: new parts go to the first obstacle that has a raw mesh
-        app.add_to = app.doc.scene().obstacles.iter().position(|o| o.mesh.is_some());
+        app.add_to = app
+            .doc
+            .scene()
+            .obstacles
+            .iter()
+            .position(|o| o.mesh.is_some());
         app.refresh_topology();
         app
     }
@@ -291,7 +296,12 @@ impl App {
 
     pub fn group_selected(&mut self) {
         let refs = self.selected_refs();
-        let names: Vec<String> = self.doc.obstacles().iter().map(|o| o.name.clone()).collect();
+        let names: Vec<String> = self
+            .doc
+            .obstacles()
+            .iter()
+            .map(|o| o.name.clone())
+            .collect();
         let name = (1..)
             .map(|i| format!("group{i}"))
             .find(|n| !names.contains(n))
@@ -520,9 +530,11 @@ impl App {
         self.shortcuts(ctx);
         self.menu(ui);
         self.status_line(ui);
-        egui::Panel::left("scene").default_size(280.0).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| self.scene_panel(ui));
-        });
+        egui::Panel::left("scene")
+            .default_size(280.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.scene_panel(ui));
+            });
         egui::Panel::right("inspect")
             .default_size(380.0)
             .show(ui, |ui| {
@@ -686,7 +698,12 @@ impl App {
 
     fn scene_panel(&mut self, ui: &mut egui::Ui) {
         ui.heading("Segmentation");
-        let names: Vec<String> = self.doc.obstacles().iter().map(|o| o.name.clone()).collect();
+        let names: Vec<String> = self
+            .doc
+            .obstacles()
+            .iter()
+            .map(|o| o.name.clone())
+            .collect();
         ui.horizontal(|ui| {
             let current = match self.add_to {
                 Some(i) if i < names.len() => names[i].clone(),
@@ -710,7 +727,10 @@ impl App {
         });
         let any = !self.selection.is_empty();
         ui.horizontal_wrapped(|ui| {
-            if ui.add_enabled(any, egui::Button::new("Duplicate")).clicked() {
+            if ui
+                .add_enabled(any, egui::Button::new("Duplicate"))
+                .clicked()
+            {
                 self.duplicate_selected();
             }
             if ui.add_enabled(any, egui::Button::new("Delete")).clicked() {
@@ -741,7 +761,9 @@ impl App {
                     "{} ({} parts, mesh {})",
                     o.name,
                     o.parts.len(),
-                    m.file_name().map(|f| f.to_string_lossy()).unwrap_or_default()
+                    m.file_name()
+                        .map(|f| f.to_string_lossy())
+                        .unwrap_or_default()
                 ),
                 None => format!("{} ({} parts)", o.name, o.parts.len()),
             };
@@ -804,29 +826,31 @@ impl App {
                     .labelled_by(l.id);
             });
         };
-        egui::Grid::new("part fields").num_columns(3).show(ui, |ui| {
-            for (k, n) in ["x", "y", "z"].iter().enumerate() {
-                field(ui, n, &mut s.xyz[k], 0.005);
-            }
-            ui.end_row();
-            for (k, n) in ["roll", "pitch", "yaw"].iter().enumerate() {
-                field(ui, n, &mut s.rpy[k], 0.01);
-            }
-            ui.end_row();
-            if let Some(size) = &mut s.size {
-                for (k, n) in ["size x", "size y", "size z"].iter().enumerate() {
-                    field(ui, n, &mut size[k], 0.002);
+        egui::Grid::new("part fields")
+            .num_columns(3)
+            .show(ui, |ui| {
+                for (k, n) in ["x", "y", "z"].iter().enumerate() {
+                    field(ui, n, &mut s.xyz[k], 0.005);
                 }
                 ui.end_row();
-            }
-            if let Some(rad) = &mut s.radius {
-                field(ui, "radius", rad, 0.002);
-            }
-            if let Some(len) = &mut s.length {
-                field(ui, "length", len, 0.002);
-            }
-            ui.end_row();
-        });
+                for (k, n) in ["roll", "pitch", "yaw"].iter().enumerate() {
+                    field(ui, n, &mut s.rpy[k], 0.01);
+                }
+                ui.end_row();
+                if let Some(size) = &mut s.size {
+                    for (k, n) in ["size x", "size y", "size z"].iter().enumerate() {
+                        field(ui, n, &mut size[k], 0.002);
+                    }
+                    ui.end_row();
+                }
+                if let Some(rad) = &mut s.radius {
+                    field(ui, "radius", rad, 0.002);
+                }
+                if let Some(len) = &mut s.length {
+                    field(ui, "length", len, 0.002);
+                }
+                ui.end_row();
+            });
         if s != spec {
             self.set_part(index, "edit", s);
         }
@@ -861,7 +885,9 @@ impl App {
                     .striped(true)
                     .num_columns(7)
                     .show(ui, |ui| {
-                        for h in ["id", "area m^2", "r_in m", "thick m", "w_reach", "w_pass", "weight"] {
+                        for h in [
+                            "id", "area m^2", "r_in m", "thick m", "w_reach", "w_pass", "weight",
+                        ] {
                             ui.strong(h);
                         }
                         ui.end_row();
@@ -956,7 +982,8 @@ impl App {
                             }
                         });
                     let l = ui.label("seed");
-                    ui.add(egui::DragValue::new(&mut self.seed)).labelled_by(l.id);
+                    ui.add(egui::DragValue::new(&mut self.seed))
+                        .labelled_by(l.id);
                 });
                 ui.horizontal(|ui| {
                     if ui.button("Plan").clicked() {
@@ -988,7 +1015,8 @@ impl App {
                 ui.label(format!(
                     "{} events, stage: {}",
                     t.count,
-                    t.current_stage().unwrap_or(if p.summary.is_some() { "done" } else { "-" })
+                    t.current_stage()
+                        .unwrap_or(if p.summary.is_some() { "done" } else { "-" })
                 ));
                 if let Some(l) = t.log.last() {
                     ui.label(RichText::new(l).monospace());

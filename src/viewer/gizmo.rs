@@ -70,20 +70,20 @@ pub fn handles(camera: &Camera, pose: &Pose, mode: GizmoMode, w: f32, h: f32) ->
 
 pub fn paint(painter: &egui::Painter, offset: egui::Vec2, hs: &Handles, mode: GizmoMode) {
     let p = |v: Vec2| egui::pos2(v.x, v.y) + offset;
-    for k in 0..3 {
-        painter.line_segment([p(hs.centre), p(hs.ends[k])], Stroke::new(3.0, COLORS[k]));
+    for (end, color) in hs.ends.iter().zip(COLORS) {
+        painter.line_segment([p(hs.centre), p(*end)], Stroke::new(3.0, color));
         match mode {
             GizmoMode::Move => {
-                painter.circle_filled(p(hs.ends[k]), 6.0, COLORS[k]);
+                painter.circle_filled(p(*end), 6.0, color);
             }
             GizmoMode::Rotate => {
-                painter.circle_stroke(p(hs.ends[k]), 7.0, Stroke::new(2.5, COLORS[k]));
+                painter.circle_stroke(p(*end), 7.0, Stroke::new(2.5, color));
             }
             GizmoMode::Scale => {
                 painter.rect_filled(
-                    egui::Rect::from_center_size(p(hs.ends[k]), egui::vec2(11.0, 11.0)),
+                    egui::Rect::from_center_size(p(*end), egui::vec2(11.0, 11.0)),
                     0.0,
-                    COLORS[k],
+                    color,
                 );
             }
         }
@@ -190,7 +190,11 @@ mod tests {
         let screen = hs.ends[2] - hs.centre;
         drag.moved = egui::vec2(screen.x, screen.y);
         let s = apply(&drag, &hs, GizmoMode::Move);
-        assert!((s.xyz[2] - (0.5 + hs.length as f64)).abs() < 1e-5, "{:?}", s.xyz);
+        assert!(
+            (s.xyz[2] - (0.5 + hs.length as f64)).abs() < 1e-5,
+            "{:?}",
+            s.xyz
+        );
         assert!((s.xyz[0] - 0.5).abs() < 1e-9 && s.xyz[1].abs() < 1e-9);
         // the knob is hit, the empty middle of the view is not
         let end = egui::pos2(hs.ends[2].x, hs.ends[2].y);

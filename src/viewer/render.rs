@@ -432,7 +432,13 @@ impl Renderer {
     }
 
     /// Draws `list` seen by `camera` into the image of `size` pixels.
-    pub fn render(&mut self, list: &DrawList, camera: &Camera, size: (u32, u32), cache: &MeshCache) {
+    pub fn render(
+        &mut self,
+        list: &DrawList,
+        camera: &Camera,
+        size: (u32, u32),
+        cache: &MeshCache,
+    ) {
         let size = (size.0.max(1), size.1.max(1));
         self.ensure_target(size);
         while self.meshes.len() < cache.meshes.len() {
@@ -520,7 +526,9 @@ impl Renderer {
         let Some(target) = &self.target else { return };
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
         {
             let bg = list.background;
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -598,8 +606,8 @@ impl Renderer {
         let t = self.target.as_ref().ok_or("nothing rendered yet")?;
         let (w, h) = t.size;
         let row = w * 4;
-        let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded =
+            row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: (padded * h) as u64,
@@ -608,7 +616,9 @@ impl Renderer {
         });
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("readback"),
+            });
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &t.resolve,

@@ -37,13 +37,17 @@ struct Handler {
 pub fn run(app: App) -> Result<(), String> {
     #[cfg(unix)]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
-        return Err("no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use `tapom render \
+        return Err(
+            "no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use `tapom render \
                     SCENE --out FILE.png` for images without a window, or run the app under \
                     a virtual display: xvfb-run -a tapom view SCENE"
-            .into());
+                .into(),
+        );
     }
     let event_loop = EventLoop::new().map_err(|e| {
-        format!("cannot open the window system ({e}); without a display use `tapom render` or xvfb-run")
+        format!(
+            "cannot open the window system ({e}); without a display use `tapom render` or xvfb-run"
+        )
     })?;
     let exit_after = std::env::var("TAPOM_VIEW_EXIT_AFTER")
         .ok()
@@ -75,11 +79,10 @@ impl Handler {
             el.create_window(attrs)
                 .map_err(|e| format!("cannot create a window: {e}"))?,
         );
-        let instance = wgpu::Instance::new(
-            wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(
-                el.owned_display_handle(),
-            )),
-        );
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
+                Box::new(el.owned_display_handle()),
+            ));
         let surface = instance
             .create_surface(window.clone())
             .map_err(|e| format!("cannot draw into the window: {e}"))?;
@@ -118,8 +121,11 @@ impl Handler {
             None,
             Some(device.limits().max_texture_dimension_2d as usize),
         );
-        let egui_renderer =
-            egui_wgpu::Renderer::new(&device, config.format, egui_wgpu::RendererOptions::default());
+        let egui_renderer = egui_wgpu::Renderer::new(
+            &device,
+            config.format,
+            egui_wgpu::RendererOptions::default(),
+        );
         Ok(Gfx {
             window,
             surface,
@@ -164,7 +170,9 @@ impl Handler {
             }
         }
 
-        let prims = self.ctx.tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
+        let prims = self
+            .ctx
+            .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
         // egui's texture changes are applied on every path (a skipped frame included) and the
         // delta cleared, as egui requires
         let mut textures = std::mem::take(&mut out.textures_delta);
@@ -180,7 +188,8 @@ impl Handler {
             textures.clear();
         };
         let frame = match g.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
             other => {
                 if matches!(
                     other,
@@ -200,8 +209,9 @@ impl Handler {
             size_in_pixels: [g.config.width, g.config.height],
             pixels_per_point: out.pixels_per_point,
         };
-        let mut encoder =
-            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("egui") });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("egui"),
+        });
         let cmds = g
             .egui_renderer
             .update_buffers(&device, &queue, &mut encoder, &prims, &screen);
@@ -233,7 +243,10 @@ impl Handler {
         self.frames += 1;
         if self.exit_after.is_some_and(|n| self.frames >= n) {
             self.app.quit = true;
-            eprintln!("drew {} frames, quitting (TAPOM_VIEW_EXIT_AFTER)", self.frames);
+            eprintln!(
+                "drew {} frames, quitting (TAPOM_VIEW_EXIT_AFTER)",
+                self.frames
+            );
         }
         if self.exit_after.is_some() {
             g.window.request_redraw();
