@@ -223,6 +223,70 @@ fn step_advances_one_event() {
     assert!(!h.state().is_planning());
 }
 
+fn press(h: &Harness<App>, pos: egui::Pos2, pressed: bool) {
+    h.event(egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    });
+}
+
+#[test]
+fn clicking_a_part_in_the_view_selects_it_and_the_gizmo_moves_it() {
+    let (_d, path) = copy_scene("window.toml");
+    let mut h = harness(&path);
+    h.run();
+    // click the middle of the left bar's front face (seen from the default camera)
+    let centre = glam::Vec3::new(0.55, 0.225, 0.45);
+    let at = h.state().screen_pos(centre).unwrap();
+    assert!(h.state().viewport_rect.contains(at));
+    h.hover_at(at);
+    h.run();
+    press(&h, at, true);
+    h.run();
+    press(&h, at, false);
+    h.run();
+    assert_eq!(h.state().selection, vec![2], "frame/left is part 2");
+    // clicking empty space clears the selection
+    let sky = h.state().viewport_rect.left_top() + egui::vec2(10.0, 10.0);
+    h.hover_at(sky);
+    press(&h, sky, true);
+    h.run();
+    press(&h, sky, false);
+    h.run();
+    assert!(h.state().selection.is_empty());
+    // select it again in the tree, then drag its z handle (move mode) by the handle's length
+    h.get_by_label("frame/left (box)").click();
+    h.run();
+    let len = h.state().camera.distance * 0.12;
+    let knob = h.state().screen_pos(centre + glam::Vec3::Z * len).unwrap();
+    let base = h.state().screen_pos(centre).unwrap();
+    h.hover_at(knob);
+    h.run();
+    press(&h, knob, true);
+    h.run();
+    let target = knob + (knob - base);
+    for k in 1..=10 {
+        h.hover_at(knob + (target - knob) * (k as f32 / 10.0));
+        h.run();
+    }
+    press(&h, target, false);
+    h.run();
+    let z = h.state().doc.scene().parts[2].pose.translation.z;
+    assert!(
+        (z - (0.45 + len as f64)).abs() < 0.01,
+        "z = {z}, expected {}",
+        0.45 + len
+    );
+    // the whole drag is one undo step, and Ctrl+Z takes it back
+    assert_eq!(h.state().doc.undo_label(), Some("move frame/left"));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert!((h.state().doc.scene().parts[2].pose.translation.z - 0.45).abs() < 1e-12);
+    assert!(h.state().doc.undo_label().is_none());
+}
+
 #[test]
 fn quitting_with_unsaved_changes_asks_first() {
     let (_d, path) = copy_scene("window.toml");

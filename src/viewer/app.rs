@@ -84,6 +84,8 @@ pub struct App {
     pub status: Option<(bool, String)>,
     /// Size in physical pixels the 3-D view wants; the window renders at this size.
     pub viewport_px: (u32, u32),
+    /// Where the 3-D view is on screen (points), for mapping clicks to rays.
+    pub viewport_rect: egui::Rect,
     /// The rendered 3-D image, registered with egui by the window.
     pub viewport_texture: Option<egui::TextureId>,
     confirm: Option<Confirm>,
@@ -130,6 +132,7 @@ impl App {
             checker: None,
             status: None,
             viewport_px: (800, 600),
+            viewport_rect: egui::Rect::NOTHING,
             viewport_texture: None,
             confirm: None,
             open_path,
@@ -1113,6 +1116,7 @@ impl App {
 
     fn viewport(&mut self, ui: &mut egui::Ui) {
         let rect = ui.available_rect_before_wrap();
+        self.viewport_rect = rect;
         let ppp = ui.ctx().pixels_per_point();
         self.viewport_px = (
             ((rect.width() * ppp).round() as u32).max(1),
@@ -1157,7 +1161,9 @@ impl App {
         }
         let pointer = response.interact_pointer_pos().or(response.hover_pos());
         if response.drag_started_by(egui::PointerButton::Primary) {
-            if let (Some(hs), Some(p), [one]) = (&handles, pointer, &self.selection[..]) {
+            // hit-test where the button went down: a drag starts only after a few pixels
+            let origin = ui.input(|i| i.pointer.press_origin()).or(pointer);
+            if let (Some(hs), Some(p), [one]) = (&handles, origin, &self.selection[..]) {
                 if let Some(axis) = gizmo::hit(hs, local(p)) {
                     if let Some(r) = self.doc.part_ref(*one) {
                         if let Some(spec) = self.doc.part(r).cloned() {
@@ -1165,6 +1171,8 @@ impl App {
                                 part: *one,
                                 axis,
                                 start: spec,
+                                origin: p,
+                                handles: hs.clone(),
                                 moved: egui::Vec2::ZERO,
                             });
                         }
@@ -1176,17 +1184,19 @@ impl App {
             let d = response.drag_delta();
             match &mut self.drag {
                 Some(g) if response.dragged_by(egui::PointerButton::Primary) => {
-                    g.moved += d;
-                    let g = g.clone();
-                    if let Some(hs) = &handles {
-                        let spec = gizmo::apply(&g, hs, self.gizmo_mode);
-                        let label = match self.gizmo_mode {
-                            GizmoMode::Move => "move",
-                            GizmoMode::Rotate => "rotate",
-                            GizmoMode::Scale => "resize",
-                        };
-                        self.set_part(g.part, label, spec);
+                    // measured from where the button went down, so the few pixels before
+                    // egui calls it a drag count too
+                    if let Some(p) = pointer {
+                        g.moved = p - g.origin;
                     }
+                    let g = g.clone();
+                    let spec = gizmo::apply(&g, self.gizmo_mode);
+                    let label = match self.gizmo_mode {
+                        GizmoMode::Move => "move",
+                        GizmoMode::Rotate => "rotate",
+                        GizmoMode::Scale => "resize",
+                    };
+                    self.set_part(g.part, label, spec);
                 }
                 _ => {
                     if response.dragged_by(egui::PointerButton::Primary) {
@@ -1235,6 +1245,13 @@ impl App {
                 }
             }
         }
+    }
+
+    /// Where a world point shows in the 3-D view (screen points), if in front of the camera.
+    pub fn screen_pos(&self, p: glam::Vec3) -> Option<egui::Pos2> {
+        let r = self.viewport_rect;
+        let v = self.camera.project(p, r.width(), r.height())?;
+        Some(r.min + egui::vec2(v.x, v.y))
     }
 
     /// The loop drawn nearest to a pixel (within 6 px) with its status and reason.

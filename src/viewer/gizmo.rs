@@ -22,6 +22,11 @@ pub struct GizmoDrag {
     pub part: usize,
     pub axis: usize,
     pub start: PartSpec,
+    /// Where the button went down (screen points).
+    pub origin: egui::Pos2,
+    /// The handles when the drag began: pixels map to metres with these, so the part follows
+    /// the pointer even as perspective changes the handles' length on screen.
+    pub handles: Handles,
     pub moved: egui::Vec2,
 }
 
@@ -110,7 +115,8 @@ pub fn hit(hs: &Handles, at: egui::Pos2) -> Option<usize> {
 }
 
 /// The part after a drag of `drag.moved` pixels on its handle.
-pub fn apply(drag: &GizmoDrag, hs: &Handles, mode: GizmoMode) -> PartSpec {
+pub fn apply(drag: &GizmoDrag, mode: GizmoMode) -> PartSpec {
+    let hs = &drag.handles;
     let k = drag.axis;
     let mut s = drag.start.clone();
     let screen = hs.ends[k] - hs.centre;
@@ -179,6 +185,8 @@ mod tests {
             part: 0,
             axis: 2,
             start: part(),
+            origin: egui::Pos2::ZERO,
+            handles: hs.clone(),
             moved: egui::Vec2::ZERO,
         };
         (hs, drag)
@@ -189,7 +197,7 @@ mod tests {
         let (hs, mut drag) = setup(GizmoMode::Move);
         let screen = hs.ends[2] - hs.centre;
         drag.moved = egui::vec2(screen.x, screen.y);
-        let s = apply(&drag, &hs, GizmoMode::Move);
+        let s = apply(&drag, GizmoMode::Move);
         assert!(
             (s.xyz[2] - (0.5 + hs.length as f64)).abs() < 1e-5,
             "{:?}",
@@ -207,14 +215,14 @@ mod tests {
         let (hs, mut drag) = setup(GizmoMode::Scale);
         let screen = hs.ends[2] - hs.centre;
         drag.moved = egui::vec2(-screen.x * 10.0, -screen.y * 10.0);
-        let s = apply(&drag, &hs, GizmoMode::Scale);
+        let s = apply(&drag, GizmoMode::Scale);
         // shrinking a lot stops at 1 mm instead of a zero or negative size
         assert_eq!(s.size.unwrap()[2], 1e-3);
         let (hs, mut drag) = setup(GizmoMode::Rotate);
         let screen = hs.ends[2] - hs.centre;
         let perp = egui::vec2(-screen.y, screen.x) / screen.length();
         drag.moved = perp * 100.0;
-        let s = apply(&drag, &hs, GizmoMode::Rotate);
+        let s = apply(&drag, GizmoMode::Rotate);
         assert!((s.rpy[2] - 1.0).abs() < 1e-6, "{:?}", s.rpy);
         assert!(s.rpy[0].abs() < 1e-9 && s.rpy[1].abs() < 1e-9);
     }
