@@ -1,31 +1,28 @@
 //! Termination conditions. A budget is a deadline, an iteration count, or both; the overall
 //! time limit is always a deadline, so it holds whatever the inner budgets say.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// Lets another thread stop a running planner (the viewer's Reset and Plan-again). Tokens are
-/// numbered in the order they are made; cancelling one cancels every older one too, which is
-/// what the viewer wants (only its newest run matters) and keeps the token `Copy` and the
-/// check one atomic load.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct CancelToken(u64);
-
-static NEXT_TOKEN: AtomicU64 = AtomicU64::new(1);
-static CANCELLED_UP_TO: AtomicU64 = AtomicU64::new(0);
+/// Lets another thread stop a running planner (the viewer's Reset). The flag is a leaked
+/// `'static` atomic, one byte per token that is never freed: that keeps `Budget` `Copy`
+/// (budgets are copied into every segment and tree), the check one atomic load, and tokens
+/// independent of each other, at a cost of a byte per stepped run.
+#[derive(Clone, Copy, Debug)]
+pub struct CancelToken(&'static AtomicBool);
 
 impl CancelToken {
     #[allow(clippy::new_without_default)]
     pub fn new() -> CancelToken {
-        CancelToken(NEXT_TOKEN.fetch_add(1, Ordering::Relaxed))
+        CancelToken(Box::leak(Box::new(AtomicBool::new(false))))
     }
 
     pub fn cancel(self) {
-        CANCELLED_UP_TO.fetch_max(self.0, Ordering::Relaxed);
+        self.0.store(true, Ordering::Relaxed);
     }
 
     pub fn is_cancelled(self) -> bool {
-        CANCELLED_UP_TO.load(Ordering::Relaxed) >= self.0
+        self.0.load(Ordering::Relaxed)
     }
 }
 
@@ -83,5 +80,22 @@ impl Budget {
     pub fn expired(&self) -> bool {
         self.deadline.is_some_and(|d| Instant::now() >= d)
             || self.cancel.is_some_and(|c| c.is_cancelled())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cancelled_token_ends_only_its_own_budgets() {
+        let (a, b) = (CancelToken::new(), CancelToken::new());
+        let outer = Budget::seconds(100.0).with_cancel(Some(a));
+        let inner = Budget::iterations(10).within(&outer);
+        let other = Budget::seconds(100.0).with_cancel(Some(b));
+        assert!(!inner.done(0) && !other.done(0));
+        a.cancel();
+        assert!(inner.done(0) && outer.expired());
+        assert!(!other.done(0), "b is not cancelled by a");
     }
 }
