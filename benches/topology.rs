@@ -1,6 +1,11 @@
 //! Time of the high level (`topology::analyze`) on every bundled scene and on generated
 //! scaffolds of 1000+ parts (`cargo bench --no-default-features --bench topology`). Prints
 //! the split per stage once per scene before criterion's timing.
+//!
+//! `edit_recompute` is what the desktop app does after each edit of a bundled scene: move a
+//! part by 1 mm, re-validate (`Scene::with_obstacles`), build the checker and rerun the
+//! analysis. It runs on a background thread, so it bounds how soon the view shows the new
+//! channels, not the frame rate.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::path::Path;
@@ -59,9 +64,40 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+fn edit_recompute(c: &mut Criterion) {
+    let mut g = c.benchmark_group("edit_recompute");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for path in tapom::scene::scene_files(&root.join("scenes")) {
+        let Ok(scene) = Scene::load(&path) else {
+            continue;
+        };
+        if scene.file.obstacles.iter().all(|o| o.parts.is_empty()) {
+            continue;
+        }
+        let mut step = 0u64;
+        g.bench_function(BenchmarkId::from_parameter(&scene.name), |b| {
+            b.iter(|| {
+                step += 1;
+                let mut obstacles = scene.file.obstacles.clone();
+                if let Some(p) = obstacles.iter_mut().find_map(|o| o.parts.first_mut()) {
+                    p.xyz[0] += if step % 2 == 0 { 1e-3 } else { -1e-3 };
+                }
+                let edited = scene
+                    .with_obstacles(&obstacles, &scene.file.query)
+                    .expect("a 1 mm move stays valid");
+                let checker = edited.checker();
+                topology::analyze(&edited, &checker, &edited.params, 0, &mut NullObserver)
+                    .channels
+                    .len()
+            })
+        });
+    }
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(10).measurement_time(std::time::Duration::from_secs(2));
-    targets = bench
+    targets = bench, edit_recompute
 }
 criterion_main!(benches);

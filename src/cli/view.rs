@@ -12,7 +12,28 @@ const NO_VIEWER: &str =
 /// The bundled default scene `tapom view` opens without an argument.
 pub const DEFAULT_SCENE: &str = "segment.toml";
 
+/// Mesa's and Wayland's client libraries complain loudly ("XDG_RUNTIME_DIR is invalid or not
+/// set") when there is no runtime folder, which reads like a failure though nothing fails;
+/// give them a private one. Called before any thread or graphics instance exists.
+fn ensure_runtime_dir() {
+    #[cfg(unix)]
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        // one folder per user, reused by later runs
+        let uid = std::fs::metadata("/proc/self")
+            .map(|m| m.uid())
+            .unwrap_or(0);
+        let dir = std::env::temp_dir().join(format!("tapom-runtime-{uid}"));
+        if std::fs::create_dir_all(&dir).is_ok()
+            && std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).is_ok()
+        {
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    }
+}
+
 pub fn view(scene: Option<&Path>) -> Result<i32, Error> {
+    ensure_runtime_dir();
     let path = match scene {
         Some(p) => p.to_path_buf(),
         None => default_scene(),
@@ -63,6 +84,7 @@ fn parse_size(s: &str) -> Option<(u32, u32)> {
 }
 
 pub fn render(scene: &Path, a: &RenderArgs) -> Result<i32, Error> {
+    ensure_runtime_dir();
     let cl = Path::new("<command line>");
     let layers = tapom::draw::Layers::parse(a.layers)
         .map_err(|r| Error::field(cl, "--layers", a.layers, r))?;

@@ -1091,6 +1091,13 @@ impl App {
                 let names = self.doc.scene().robot.joint_names();
                 let limits = self.doc.scene().robot.limits();
                 for (k, (name, (lo, hi))) in names.iter().zip(limits).enumerate() {
+                    // continuous joints have no finite limits: one turn either way
+                    let tau = std::f64::consts::TAU;
+                    let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo < hi {
+                        (lo, hi)
+                    } else {
+                        (-tau, tau)
+                    };
                     if let Some(v) = self.pose.get_mut(k) {
                         ui.add(egui::Slider::new(v, lo..=hi).text(name));
                     }
