@@ -43,31 +43,16 @@ fn object_centre(scene: &Scene, q: &[f64]) -> [f32; 3] {
     v3(&scene.object_pose(q).translation.vector)
 }
 
-/// A colour per index, spread around the hue circle.
+/// A colour per index: the viewer's palette (`draw::PALETTE_SRGB`).
 fn palette(i: usize) -> rerun::Color {
-    const C: [[u8; 3]; 8] = [
-        [78, 121, 167],
-        [242, 142, 43],
-        [225, 87, 89],
-        [118, 183, 178],
-        [89, 161, 79],
-        [237, 201, 72],
-        [176, 122, 161],
-        [156, 117, 95],
-    ];
-    let c = C[i % C.len()];
+    let c = crate::draw::PALETTE_SRGB[i % crate::draw::PALETTE_SRGB.len()];
     rerun::Color::from_rgb(c[0], c[1], c[2])
 }
 
+/// A loop's colour by status, as the viewer draws it.
 fn status_color(s: LoopStatus) -> rerun::Color {
-    match s {
-        LoopStatus::Channel => rerun::Color::from_rgb(40, 180, 80),
-        LoopStatus::Degenerate => rerun::Color::from_rgb(150, 150, 150),
-        LoopStatus::NonPlanar => rerun::Color::from_rgb(200, 120, 40),
-        LoopStatus::Blocked => rerun::Color::from_rgb(220, 60, 60),
-        LoopStatus::Composite => rerun::Color::from_rgb(120, 90, 200),
-        LoopStatus::Duplicate => rerun::Color::from_rgb(90, 160, 220),
-    }
+    let c = crate::draw::loop_color_srgb(s);
+    rerun::Color::from_rgb(c[0], c[1], c[2])
 }
 
 pub struct Recorder {

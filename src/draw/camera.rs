@@ -35,7 +35,7 @@ impl Camera {
         let radius = ((max - min).length() * 0.5).max(0.2);
         Camera {
             target: (min + max) * 0.5,
-            distance: radius / (c.fov_y * 0.5).sin() * 0.85,
+            distance: radius / (c.fov_y * 0.5).sin() * 0.75,
             ..c
         }
     }

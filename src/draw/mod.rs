@@ -211,31 +211,51 @@ pub struct Highlight {
 /// Linear RGB (the image is sRGB-encoded): a dark slate.
 pub const BACKGROUND: [f32; 4] = [0.012, 0.014, 0.02, 1.0];
 
-/// Tableau-like colours, one per obstacle.
+/// One colour per obstacle (and per keyframe in recordings), sRGB: the viewer and the rerun
+/// recorder use the same table, so an obstacle has one colour everywhere.
+pub const PALETTE_SRGB: [[u8; 3]; 8] = [
+    [78, 121, 167],
+    [242, 142, 43],
+    [225, 87, 89],
+    [118, 183, 178],
+    [89, 161, 79],
+    [237, 201, 72],
+    [176, 122, 161],
+    [156, 117, 95],
+];
+
+/// A loop's colour by status, sRGB: green channel, grey degenerate, orange non-planar, red
+/// blocked, purple composite, blue-grey duplicate.
+pub fn loop_color_srgb(s: LoopStatus) -> [u8; 3] {
+    match s {
+        LoopStatus::Channel => [40, 200, 80],
+        LoopStatus::Degenerate => [150, 150, 150],
+        LoopStatus::NonPlanar => [220, 130, 40],
+        LoopStatus::Blocked => [230, 60, 60],
+        LoopStatus::Composite => [140, 100, 220],
+        LoopStatus::Duplicate => [110, 140, 170],
+    }
+}
+
+/// sRGB bytes to the renderer's linear RGBA.
+pub fn linear(c: [u8; 3]) -> [f32; 4] {
+    let f = |u: u8| {
+        let x = u as f32 / 255.0;
+        if x <= 0.04045 {
+            x / 12.92
+        } else {
+            ((x + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    [f(c[0]), f(c[1]), f(c[2]), 1.0]
+}
+
 pub fn palette(i: usize) -> [f32; 4] {
-    const P: [[f32; 3]; 8] = [
-        [0.31, 0.47, 0.65],
-        [0.95, 0.56, 0.17],
-        [0.35, 0.63, 0.31],
-        [0.71, 0.47, 0.63],
-        [0.93, 0.79, 0.28],
-        [0.46, 0.72, 0.70],
-        [0.61, 0.46, 0.38],
-        [0.73, 0.69, 0.67],
-    ];
-    let c = P[i % P.len()];
-    [c[0], c[1], c[2], 1.0]
+    linear(PALETTE_SRGB[i % PALETTE_SRGB.len()])
 }
 
 pub fn loop_color(s: LoopStatus) -> [f32; 4] {
-    match s {
-        LoopStatus::Channel => [0.2, 0.85, 0.35, 1.0],
-        LoopStatus::Degenerate => [0.6, 0.6, 0.6, 1.0],
-        LoopStatus::NonPlanar => [0.9, 0.6, 0.1, 1.0],
-        LoopStatus::Blocked => [0.9, 0.2, 0.2, 1.0],
-        LoopStatus::Composite => [0.6, 0.4, 0.9, 1.0],
-        LoopStatus::Duplicate => [0.45, 0.45, 0.55, 1.0],
-    }
+    linear(loop_color_srgb(s))
 }
 
 fn v(p: [f64; 3]) -> Vec3 {
@@ -455,7 +475,8 @@ impl DrawList {
         if layers.contacts {
             for (a, b, p) in &trace.contacts {
                 let p = v(*p);
-                self.sphere(p, 0.012, [0.95, 0.25, 0.25, 1.0]);
+                // contact points lie on or inside the parts' surfaces: big enough to show
+                self.sphere(p, 0.035, [0.95, 0.25, 0.25, 1.0]);
                 for c in [centre(a), centre(b)].into_iter().flatten() {
                     self.line(c, p, [0.95, 0.45, 0.45, 1.0], 1.5);
                 }

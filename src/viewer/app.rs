@@ -946,12 +946,8 @@ impl App {
                 }
                 let mut hover = None;
                 for (i, l) in self.trace().loops.iter().enumerate().take(300) {
-                    let c = crate::draw::loop_color(l.status);
-                    let color = Color32::from_rgb(
-                        (c[0] * 255.0) as u8,
-                        (c[1] * 255.0) as u8,
-                        (c[2] * 255.0) as u8,
-                    );
+                    let [r, g, b] = crate::draw::loop_color_srgb(l.status);
+                    let color = Color32::from_rgb(r, g, b);
                     let r = ui
                         .colored_label(
                             color,
