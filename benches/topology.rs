@@ -80,7 +80,7 @@ fn edit_recompute(c: &mut Criterion) {
                 step += 1;
                 let mut obstacles = scene.file.obstacles.clone();
                 if let Some(p) = obstacles.iter_mut().find_map(|o| o.parts.first_mut()) {
-                    p.xyz[0] += if step % 2 == 0 { 1e-3 } else { -1e-3 };
+                    p.xyz[0] += if step.is_multiple_of(2) { 1e-3 } else { -1e-3 };
                 }
                 let edited = scene
                     .with_obstacles(&obstacles, &scene.file.query)
