@@ -331,6 +331,30 @@ impl Recorder {
     }
 
     fn log_scene(&self) {
+        // raw (unsegmented) obstacle meshes, translucent, as the viewer shows them
+        for (oi, o) in self.scene.obstacles.iter().enumerate() {
+            let Some(mesh) = o
+                .mesh
+                .as_ref()
+                .and_then(|m| crate::mesh::load_triangles(m).ok())
+            else {
+                continue;
+            };
+            let c = crate::draw::PALETTE_SRGB[oi % crate::draw::PALETTE_SRGB.len()];
+            let tris: Vec<[u32; 3]> = mesh
+                .indices
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect();
+            let _ = self.rec.log_static(
+                format!("scene/obstacles/{}/mesh", o.name),
+                &rerun::Mesh3D::new(mesh.positions)
+                    .with_triangle_indices(tris)
+                    .with_albedo_factor(rerun::datatypes::Rgba32::from_unmultiplied_rgba(
+                        c[0], c[1], c[2], 90,
+                    )),
+            );
+        }
         for (oi, o) in self.scene.obstacles.iter().enumerate() {
             let items: Vec<(Pose, &Primitive)> = o
                 .parts

@@ -315,6 +315,43 @@ fn quitting_with_unsaved_changes_asks_first() {
 }
 
 #[test]
+fn renaming_a_part_and_grouping_parts() {
+    let (_d, path) = copy_scene("window.toml");
+    let mut h = harness(&path);
+    h.run();
+    h.get_by_label("frame/top (box)").click();
+    h.run();
+    h.get_by_label("part name").focus();
+    h.run();
+    h.key_combination_modifiers(egui::Modifiers::COMMAND, &[egui::Key::A]);
+    h.run();
+    h.get_by_label("part name").type_text("lintel");
+    h.run();
+    h.key_press(egui::Key::Enter);
+    h.run();
+    assert_eq!(h.state().doc.scene().parts[0].name, "frame/lintel");
+    assert_eq!(h.state().doc.undo_label(), Some("rename frame/top"));
+    // shift-click adds the bottom bar to the selection; Group makes them one new obstacle
+    h.get_by_label("frame/bottom (box)")
+        .click_modifiers(egui::Modifiers::SHIFT);
+    h.run();
+    assert_eq!(h.state().selection, vec![0, 1]);
+    h.get_by_label("Group").click();
+    h.run();
+    let obstacles: Vec<&str> = h
+        .state()
+        .doc
+        .obstacles()
+        .iter()
+        .map(|o| o.name.as_str())
+        .collect();
+    assert_eq!(obstacles, ["frame", "group1"]);
+    assert_eq!(h.state().doc.obstacles()[1].parts.len(), 2);
+    // the window still has its channel: grouping changes names, not geometry
+    assert_eq!(channel_areas(h.state()).len(), 1);
+}
+
+#[test]
 fn an_invalid_edit_is_refused_with_the_reason() {
     let (_d, path) = copy_scene("window.toml");
     let mut h = harness(&path);

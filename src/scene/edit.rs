@@ -446,6 +446,45 @@ impl SceneDoc {
         Ok(d as f64 + overlap)
     }
 
+    /// Renames a part (`obstacles[i].parts[j].name`); the loader's rules apply (unique in its
+    /// obstacle, no '/', not empty).
+    pub fn rename_part(&mut self, r: PartRef, name: &str) -> Result<()> {
+        let label = format!("rename {}", self.label_of(r));
+        self.edit(&label, |obs, _| {
+            let p = obs
+                .get_mut(r.obstacle)
+                .and_then(|o| o.parts.get_mut(r.part))
+                .ok_or_else(|| missing(r))?;
+            p.name = Some(name.to_string());
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(())
+    }
+
+    /// Renames an obstacle (unique among obstacles, no '/', not empty).
+    pub fn rename_obstacle(&mut self, obstacle: usize, name: &str) -> Result<()> {
+        let old = self
+            .obstacles()
+            .get(obstacle)
+            .map(|o| o.name.clone())
+            .unwrap_or_default();
+        self.edit(&format!("rename {old}"), |obs, _| {
+            let o = obs.get_mut(obstacle).ok_or_else(|| {
+                Error::field(
+                    Path::new("<editor>"),
+                    "obstacle",
+                    obstacle,
+                    "no such obstacle",
+                )
+            })?;
+            o.name = name.to_string();
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(())
+    }
+
     /// Sets the query's start or goal.
     pub fn set_query(&mut self, start: Option<Vec<f64>>, goal: Option<Vec<f64>>) -> Result<()> {
         let label = match (&start, &goal) {
@@ -845,6 +884,25 @@ mod tests {
         let obs: Vec<&str> = doc.obstacles().iter().map(|o| o.name.as_str()).collect();
         assert_eq!(obs, ["rails", "posts"]);
         assert!(doc.group(&[], "none").is_err());
+    }
+
+    #[test]
+    fn renames_follow_the_loader_rules() {
+        let (_d, path) = window_copy();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        let top = PartRef {
+            obstacle: 0,
+            part: 0,
+        };
+        doc.rename_part(top, "lintel").unwrap();
+        doc.rename_obstacle(0, "gate").unwrap();
+        assert_eq!(doc.scene().parts[0].name, "gate/lintel");
+        let e = doc.rename_part(top, "bottom").unwrap_err().to_string();
+        assert!(e.contains("share this name"), "{e}");
+        let e = doc.rename_obstacle(0, "a/b").unwrap_err().to_string();
+        assert!(e.contains("obstacles[0].name"), "{e}");
+        assert_eq!(doc.undo().as_deref(), Some("rename frame"));
+        assert_eq!(doc.scene().parts[0].name, "frame/lintel");
     }
 
     #[test]

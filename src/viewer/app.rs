@@ -77,6 +77,8 @@ pub struct App {
     drag: Option<GizmoDrag>,
     /// Where "Add" puts new parts: an obstacle index, or `None` for a new obstacle.
     pub add_to: Option<usize>,
+    /// The name fields being typed (part, obstacle) and the part they belong to.
+    names: Option<(usize, String, String)>,
     pub pose: Vec<f64>,
     pub pose_target: PoseTarget,
     checker: Option<(u64, Checker)>,
@@ -127,6 +129,7 @@ impl App {
             gizmo_mode: GizmoMode::Move,
             drag: None,
             add_to: None,
+            names: None,
             pose,
             pose_target: PoseTarget::Start,
             checker: None,
@@ -821,6 +824,7 @@ impl App {
             return;
         };
         ui.strong(self.doc.label_of(r));
+        self.name_fields(ui, index, r);
         let mut s = spec.clone();
         let field = |ui: &mut egui::Ui, name: &str, v: &mut f64, speed: f64| {
             ui.horizontal(|ui| {
@@ -856,6 +860,49 @@ impl App {
             });
         if s != spec {
             self.set_part(index, "edit", s);
+        }
+    }
+
+    /// Text fields for the part's and its obstacle's names, applied on Enter or when the
+    /// field loses focus (a rename is one undo step).
+    fn name_fields(&mut self, ui: &mut egui::Ui, index: usize, r: PartRef) {
+        let part_name = self
+            .doc
+            .part(r)
+            .and_then(|p| p.name.clone())
+            .unwrap_or_else(|| r.part.to_string());
+        let obstacle_name = self.doc.obstacles()[r.obstacle].name.clone();
+        if self.names.as_ref().is_none_or(|(i, _, _)| *i != index) {
+            self.names = Some((index, part_name.clone(), obstacle_name.clone()));
+        }
+        let Some((_, mut pn, mut on)) = self.names.clone() else {
+            return;
+        };
+        let (mut rename_part, mut rename_obstacle) = (false, false);
+        ui.horizontal(|ui| {
+            let l = ui.label("part name");
+            let resp = ui
+                .add(egui::TextEdit::singleline(&mut pn).desired_width(120.0))
+                .labelled_by(l.id);
+            rename_part = resp.lost_focus() && pn != part_name;
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("obstacle name");
+            let resp = ui
+                .add(egui::TextEdit::singleline(&mut on).desired_width(120.0))
+                .labelled_by(l.id);
+            rename_obstacle = resp.lost_focus() && on != obstacle_name;
+        });
+        self.names = Some((index, pn.clone(), on.clone()));
+        if rename_part {
+            let res = self.doc.rename_part(r, pn.trim());
+            self.names = None;
+            self.after_edit(res);
+        }
+        if rename_obstacle {
+            let res = self.doc.rename_obstacle(r.obstacle, on.trim());
+            self.names = None;
+            self.after_edit(res);
         }
     }
 
