@@ -628,20 +628,7 @@ impl App {
                     }
                 });
                 ui.menu_button("Edit", |ui| {
-                    let u = self.doc.undo_label().map(|l| format!("Undo {l}"));
-                    if ui
-                        .add_enabled(u.is_some(), egui::Button::new(u.unwrap_or("Undo".into())))
-                        .clicked()
-                    {
-                        self.undo();
-                        ui.close();
-                    }
-                    let r = self.doc.redo_label().map(|l| format!("Redo {l}"));
-                    if ui
-                        .add_enabled(r.is_some(), egui::Button::new(r.unwrap_or("Redo".into())))
-                        .clicked()
-                    {
-                        self.redo();
+                    if self.undo_redo_buttons(ui, true) {
                         ui.close();
                     }
                 });
@@ -653,23 +640,44 @@ impl App {
                 );
                 ui.label(RichText::new(title).strong());
                 ui.separator();
-                if ui
-                    .add_enabled(self.doc.undo_label().is_some(), egui::Button::new("Undo"))
-                    .clicked()
-                {
-                    self.undo();
-                }
-                if ui
-                    .add_enabled(self.doc.redo_label().is_some(), egui::Button::new("Redo"))
-                    .clicked()
-                {
-                    self.redo();
-                }
+                self.undo_redo_buttons(ui, false);
                 if ui.button("Save").clicked() {
                     self.save();
                 }
             });
         });
+    }
+
+    /// Undo and Redo buttons. `named` puts the edit into the label (the Edit menu); otherwise
+    /// it is the tooltip (the tool bar). True when one was clicked.
+    fn undo_redo_buttons(&mut self, ui: &mut egui::Ui, named: bool) -> bool {
+        let mut clicked = false;
+        for redo in [false, true] {
+            let verb = if redo { "Redo" } else { "Undo" };
+            let label = if redo {
+                self.doc.redo_label()
+            } else {
+                self.doc.undo_label()
+            }
+            .map(|l| format!("{verb} {l}"));
+            let text = match (&label, named) {
+                (Some(l), true) => l.clone(),
+                _ => verb.to_string(),
+            };
+            let mut r = ui.add_enabled(label.is_some(), egui::Button::new(text));
+            if let Some(l) = &label {
+                r = r.on_hover_text(l);
+            }
+            if r.clicked() {
+                if redo {
+                    self.redo();
+                } else {
+                    self.undo();
+                }
+                clicked = true;
+            }
+        }
+        clicked
     }
 
     fn status_line(&mut self, ui: &mut egui::Ui) {
