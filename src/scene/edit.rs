@@ -72,7 +72,7 @@ fn part_label(p: &PartSpec, index: usize) -> String {
 }
 
 /// `stem` followed by the first number that no name in `taken` uses.
-fn fresh_name(stem: &str, taken: &[String]) -> String {
+pub fn fresh_name(stem: &str, taken: &[String]) -> String {
     (1..)
         .map(|i| format!("{stem}{i}"))
         .find(|n| !taken.contains(n))

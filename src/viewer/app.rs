@@ -308,10 +308,7 @@ impl App {
             .iter()
             .map(|o| o.name.clone())
             .collect();
-        let name = (1..)
-            .map(|i| format!("group{i}"))
-            .find(|n| !names.contains(n))
-            .unwrap_or_default();
+        let name = crate::scene::edit::fresh_name("group", &names);
         match self.doc.group(&refs, &name) {
             Ok(oi) => {
                 self.selection = self.doc.scene().obstacles[oi].parts.clone();
