@@ -70,6 +70,16 @@ impl Primitive {
         })
     }
 
+    /// The parry shape placed at `pose` (the primitive's frame in some parent frame): the
+    /// parry pose to use with it, which includes the cylinder axis turn of [`Primitive::to_shape`].
+    pub fn placed_shape(
+        &self,
+        pose: &crate::math::Pose,
+    ) -> Option<(parry3d::math::Pose, SharedShape)> {
+        let (inner, shape) = self.to_shape()?;
+        Some((crate::math::to_parry(pose) * inner, shape))
+    }
+
     /// Radius of a ball around the frame origin that contains the shape; used by the
     /// certified motion check to bound how far a point of the shape can travel.
     pub fn bounding_radius(&self) -> f64 {

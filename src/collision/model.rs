@@ -3,7 +3,7 @@
 //! bounds the certified edge check needs.
 
 use crate::geometry::Primitive;
-use crate::math::{to_parry, Pose};
+use crate::math::Pose;
 use crate::robot::{JointKind, Robot};
 use parry3d::bounding_volume::Aabb;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy};
@@ -68,11 +68,8 @@ fn shapes_of(geoms: &[(Pose, Primitive)]) -> Vec<BodyShape> {
     geoms
         .iter()
         .filter_map(|(p, prim)| {
-            let (inner, shape) = prim.to_shape()?;
-            Some(BodyShape {
-                local: to_parry(p) * inner,
-                shape,
-            })
+            let (local, shape) = prim.placed_shape(p)?;
+            Some(BodyShape { local, shape })
         })
         .collect()
 }
@@ -180,12 +177,8 @@ impl CollisionModel {
         }
         let mut obstacles = Vec::new();
         for (name, pose, prim) in spec.obstacles {
-            if let Some((inner, shape)) = prim.to_shape() {
-                obstacles.push(ObstacleShape {
-                    name,
-                    pose: to_parry(&pose) * inner,
-                    shape,
-                });
+            if let Some((pose, shape)) = prim.placed_shape(&pose) {
+                obstacles.push(ObstacleShape { name, pose, shape });
             }
         }
         let aabbs: Vec<Aabb> = obstacles

@@ -9,7 +9,6 @@
 use super::file::{ObstacleSpec, PartSpec, QuerySpec};
 use super::Scene;
 use crate::error::{Error, Result};
-use crate::math::to_parry;
 use std::path::{Path, PathBuf};
 
 /// A part of the scene file: `obstacles[obstacle].parts[part]`.
@@ -399,12 +398,7 @@ impl SceneDoc {
     pub fn snap(&mut self, r: PartRef, overlap: f64) -> Result<f64> {
         let index = self.part_index(r).ok_or_else(|| missing(r))?;
         let parts = &self.scene.parts;
-        let shape_of = |i: usize| {
-            let p = &parts[i];
-            p.primitive
-                .to_shape()
-                .map(|(local, s)| (to_parry(&p.pose) * local, s))
-        };
+        let shape_of = |i: usize| parts[i].primitive.placed_shape(&parts[i].pose);
         let Some((pose, shape)) = shape_of(index) else {
             return Ok(0.0);
         };
@@ -684,8 +678,7 @@ pub fn pick(scene: &Scene, origin: [f64; 3], dir: [f64; 3]) -> Option<(usize, f6
         .iter()
         .enumerate()
         .filter_map(|(i, p)| {
-            let (local, shape) = p.primitive.to_shape()?;
-            let pose = to_parry(&p.pose) * local;
+            let (pose, shape) = p.primitive.placed_shape(&p.pose)?;
             let t = shape.cast_ray(&pose, &ray, f32::MAX, true)?;
             Some((i, t as f64))
         })
