@@ -105,7 +105,7 @@ impl Scene {
             object_ignore.push(link(format!("robot.object_ignore[{i}]"), n)?);
         }
         let object = object_of(path, &file.object)?;
-        let (obstacles, parts) = obstacles_of(path, dir, &file.obstacles)?;
+        let (obstacles, parts) = obstacles_of(path, dir, &file.obstacles, &[])?;
         query_of(path, &robot, &file.query)?;
         file.planner
             .validate()
@@ -137,7 +137,14 @@ impl Scene {
         query: &super::file::QuerySpec,
     ) -> Result<Scene> {
         let dir = self.path.parent().unwrap_or(Path::new("."));
-        let (obs, parts) = obstacles_of(&self.path, dir, obstacles)?;
+        // meshes this scene already read are not parsed again on every edit (a drag edits
+        // each frame, and a scan can be large)
+        let known: Vec<PathBuf> = self
+            .obstacles
+            .iter()
+            .filter_map(|o| o.mesh.clone())
+            .collect();
+        let (obs, parts) = obstacles_of(&self.path, dir, obstacles, &known)?;
         let mut file = self.file.clone();
         file.obstacles = obstacles.to_vec();
         file.query = query.clone();
@@ -194,10 +201,12 @@ fn query_of(path: &Path, robot: &Robot, query: &super::file::QuerySpec) -> Resul
 }
 
 /// Validates the obstacles of a scene file: names, meshes (relative to `dir`) and every part.
+/// Meshes in `known` (resolved paths) were read before and are only checked to exist.
 fn obstacles_of(
     path: &Path,
     dir: &Path,
     specs: &[super::file::ObstacleSpec],
+    known: &[PathBuf],
 ) -> Result<(Vec<Obstacle>, Vec<Part>)> {
     let mut obstacles = Vec::new();
     let mut parts = Vec::new();
@@ -230,8 +239,10 @@ fn obstacles_of(
                         format!("file {} does not exist", p.display()),
                     ));
                 }
-                if let Err(e) = crate::mesh::load_points(&p) {
-                    return Err(Error::field(path, format!("obstacles[{oi}].mesh"), m, e));
+                if !known.contains(&p) {
+                    if let Err(e) = crate::mesh::load_points(&p) {
+                        return Err(Error::field(path, format!("obstacles[{oi}].mesh"), m, e));
+                    }
                 }
                 Some(p)
             }
