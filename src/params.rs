@@ -113,6 +113,20 @@ impl Default for PlannerParams {
 }
 
 impl PlannerParams {
+    /// The first segment budget, in iterations, for runs that must not depend on wall time
+    /// when the scene counts in seconds (`b_min_iters` = 0): stepped runs in the app and
+    /// `tapom render`'s pictures.
+    pub const REPRODUCIBLE_B_MIN_ITERS: usize = 300;
+
+    /// These parameters with segment budgets counted in iterations: the scene's
+    /// `b_min_iters` when it sets one, else [`PlannerParams::REPRODUCIBLE_B_MIN_ITERS`].
+    pub fn with_iteration_budgets(mut self) -> PlannerParams {
+        if self.b_min_iters == 0 {
+            self.b_min_iters = Self::REPRODUCIBLE_B_MIN_ITERS;
+        }
+        self
+    }
+
     /// Checks ranges; returns (field, value, reason) of the first bad one.
     pub fn validate(&self) -> Result<(), (&'static str, f64, &'static str)> {
         let pos = [

@@ -209,6 +209,24 @@ pub struct Highlight {
 }
 
 /// Linear RGB (the image is sRGB-encoded): a dark slate.
+/// The robot at a pose the user looks at (start, a slider pose, the trajectory).
+pub const ROBOT_COLOR: [f32; 4] = [0.75, 0.78, 0.85, 1.0];
+
+/// Everything one picture shows: the app's view and `tapom render` both compose from this,
+/// so they draw the same layers in the same order.
+pub struct View<'a> {
+    pub scene: &'a Scene,
+    /// What the last run reported (the live topology, or a planner's events).
+    pub trace: &'a Trace,
+    pub layers: &'a Layers,
+    pub highlight: &'a Highlight,
+    /// Waypoints and the fractional waypoint index the robot is drawn at; when present (and
+    /// the trajectory layer is on) the robot is drawn there instead of at `pose`.
+    pub trajectory: Option<(&'a [Vec<f64>], f64)>,
+    pub pose: &'a [f64],
+    pub pose_color: [f32; 4],
+}
+
 pub const BACKGROUND: [f32; 4] = [0.012, 0.014, 0.02, 1.0];
 
 /// One colour per obstacle (and per keyframe in recordings), sRGB: the viewer and the rerun
@@ -308,6 +326,29 @@ impl DrawList {
             background: BACKGROUND,
             ..Default::default()
         }
+    }
+
+    /// Every layer of a view: grid, obstacles, topology, planner state, then the robot on the
+    /// trajectory or at the view's pose.
+    pub fn compose(v: &View, cache: &mut MeshCache) -> DrawList {
+        let mut list = DrawList::new();
+        if v.layers.grid {
+            list.grid();
+        }
+        list.obstacles(v.scene, v.layers, v.highlight, cache);
+        list.topology(v.scene, v.trace, v.layers, v.highlight);
+        list.planner(v.scene, v.trace, v.layers, cache);
+        match v.trajectory {
+            Some((points, at)) if v.layers.trajectory => {
+                list.trajectory(v.scene, points, at, cache);
+            }
+            _ => {
+                if v.layers.robot {
+                    list.robot(v.scene, v.pose, v.pose_color, cache);
+                }
+            }
+        }
+        list
     }
 
     pub fn line(&mut self, a: Vec3, b: Vec3, color: [f32; 4], width: f32) {

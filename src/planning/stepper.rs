@@ -99,14 +99,8 @@ impl Stepper {
     /// scene sets it) and has no overall time limit: the time a user spends looking at a
     /// paused step would otherwise use up second-based budgets, and the run would depend on
     /// how fast they click.
-    pub fn spawn(
-        scene: Scene,
-        mut params: PlannerParams,
-        mut opts: PlanOptions,
-    ) -> Result<Stepper> {
-        if params.b_min_iters == 0 {
-            params.b_min_iters = 300;
-        }
+    pub fn spawn(scene: Scene, params: PlannerParams, mut opts: PlanOptions) -> Result<Stepper> {
+        let mut params = params.with_iteration_budgets();
         params.time_limit = UNLIMITED_S;
         params
             .validate()

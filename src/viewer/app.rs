@@ -302,12 +302,7 @@ impl App {
 
     pub fn group_selected(&mut self) {
         let refs = self.selected_refs();
-        let names: Vec<String> = self
-            .doc
-            .obstacles()
-            .iter()
-            .map(|o| o.name.clone())
-            .collect();
+        let names = self.doc.obstacle_names();
         let name = crate::scene::edit::fresh_name("group", &names);
         match self.doc.group(&refs, &name) {
             Ok(oi) => {
@@ -473,42 +468,36 @@ impl App {
 
     /// The scene as the 3-D view shows it now.
     pub fn draw_list(&mut self) -> DrawList {
-        let mut list = DrawList::new();
-        let hl = Highlight {
+        let pose_color = if self.pose_status().is_valid() {
+            crate::draw::ROBOT_COLOR
+        } else {
+            [0.95, 0.35, 0.35, 1.0]
+        };
+        let highlight = Highlight {
             parts: self.selection.clone(),
             path: self.path_highlight,
             channel: self.channel_highlight,
             loop_index: self.loop_hover,
         };
-        let pose_valid = self.pose_status().is_valid();
-        let scene = self.doc.scene();
-        if self.layers.grid {
-            list.grid();
-        }
-        list.obstacles(scene, &self.layers, &hl, &mut self.mesh_cache);
+        // `self.trace()` would borrow all of self; the mesh cache is borrowed mutably beside it
         let trace = match &self.plan {
             Some(p) => &p.trace,
             None => &self.topology,
         };
-        list.topology(scene, trace, &self.layers, &hl);
-        list.planner(scene, trace, &self.layers, &mut self.mesh_cache);
-        let traj = self.plan.as_ref().and_then(|p| p.trajectory.as_ref());
-        match traj {
-            Some(points) if self.layers.trajectory => {
-                list.trajectory(scene, points, self.scrub, &mut self.mesh_cache);
-            }
-            _ => {
-                if self.layers.robot {
-                    let c = if pose_valid {
-                        [0.75, 0.78, 0.85, 1.0]
-                    } else {
-                        [0.95, 0.35, 0.35, 1.0]
-                    };
-                    list.robot(scene, &self.pose, c, &mut self.mesh_cache);
-                }
-            }
-        }
-        list
+        let view = crate::draw::View {
+            scene: self.doc.scene(),
+            trace,
+            layers: &self.layers,
+            highlight: &highlight,
+            trajectory: self
+                .plan
+                .as_ref()
+                .and_then(|p| p.trajectory.as_deref())
+                .map(|t| (t, self.scrub)),
+            pose: &self.pose,
+            pose_color,
+        };
+        DrawList::compose(&view, &mut self.mesh_cache)
     }
 
     /// One frame of UI, drawn into the root `ui` of the window (or of a test harness).
@@ -709,12 +698,7 @@ impl App {
 
     fn scene_panel(&mut self, ui: &mut egui::Ui) {
         ui.heading("Segmentation");
-        let names: Vec<String> = self
-            .doc
-            .obstacles()
-            .iter()
-            .map(|o| o.name.clone())
-            .collect();
+        let names = self.doc.obstacle_names();
         ui.horizontal(|ui| {
             let current = match self.add_to {
                 Some(i) if i < names.len() => names[i].clone(),

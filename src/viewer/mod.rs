@@ -11,7 +11,7 @@ pub mod gizmo;
 pub mod render;
 pub mod window;
 
-use crate::draw::{Camera, DrawList, Highlight, Layers, MeshCache};
+use crate::draw::{Camera, DrawList, Highlight, Layers, MeshCache, View, ROBOT_COLOR};
 use crate::planning::{PlanOptions, PlannerKind};
 use crate::trace::Trace;
 use crate::Scene;
@@ -57,10 +57,7 @@ pub fn scene_draw_list(
         match scene.validate_query(&checker) {
             Ok(()) => {
                 // iteration budgets, so the same seed draws the same picture on any machine
-                let mut params = scene.params.clone();
-                if params.b_min_iters == 0 {
-                    params.b_min_iters = 300;
-                }
+                let params = scene.params.clone().with_iteration_budgets();
                 let report = crate::planning::plan(scene, &checker, &params, &opts, &mut trace);
                 if !report.success {
                     note = Some(format!(
@@ -75,25 +72,19 @@ pub fn scene_draw_list(
     } else {
         crate::topology::analyze(scene, &checker, &scene.params, 0, &mut trace);
     }
-    let mut list = DrawList::new();
-    if spec.layers.grid {
-        list.grid();
-    }
-    let hl = Highlight::default();
-    list.obstacles(scene, &spec.layers, &hl, cache);
-    list.topology(scene, &trace, &spec.layers, &hl);
-    list.planner(scene, &trace, &spec.layers, cache);
-    match &trajectory {
-        Some(points) if spec.layers.trajectory => {
-            let at = spec.at.clamp(0.0, 1.0) * (points.len().max(1) - 1) as f64;
-            list.trajectory(scene, points, at, cache);
-        }
-        _ => {
-            if spec.layers.robot {
-                list.robot(scene, &scene.start, [0.75, 0.78, 0.85, 1.0], cache);
-            }
-        }
-    }
+    let at = |points: &Vec<Vec<f64>>| spec.at.clamp(0.0, 1.0) * (points.len().max(1) - 1) as f64;
+    let list = DrawList::compose(
+        &View {
+            scene,
+            trace: &trace,
+            layers: &spec.layers,
+            highlight: &Highlight::default(),
+            trajectory: trajectory.as_ref().map(|p| (p.as_slice(), at(p))),
+            pose: &scene.start,
+            pose_color: ROBOT_COLOR,
+        },
+        cache,
+    );
     (list, note)
 }
 
