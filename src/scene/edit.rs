@@ -112,6 +112,10 @@ impl SceneDoc {
         &self.scene.file.obstacles
     }
 
+    pub fn obstacle_names(&self) -> Vec<String> {
+        self.obstacles().iter().map(|o| o.name.clone()).collect()
+    }
+
     pub fn part(&self, r: PartRef) -> Option<&PartSpec> {
         self.obstacles().get(r.obstacle)?.parts.get(r.part)
     }
@@ -201,24 +205,38 @@ impl SceneDoc {
 
     /// Undoes the last edit; returns its label.
     pub fn undo(&mut self) -> Option<String> {
-        let prev = self.undo.pop()?;
-        let mut now = self.current();
-        now.label = prev.label.clone();
-        // a state on the stack was valid when it was pushed and the robot has not changed
-        self.restore(&prev).ok()?;
-        self.redo.push(now);
-        self.open_group = None;
-        Some(prev.label)
+        self.travel(true)
     }
 
     pub fn redo(&mut self) -> Option<String> {
-        let next = self.redo.pop()?;
+        self.travel(false)
+    }
+
+    /// One step back (undo) or forward (redo): the state on top of that stack becomes the
+    /// document and the current state goes onto the other stack, under the same label.
+    fn travel(&mut self, back: bool) -> Option<String> {
+        // undo takes from the undo stack and keeps the present on the redo stack; redo the reverse
+        let target = self.history(back).pop()?;
         let mut now = self.current();
-        now.label = next.label.clone();
-        self.restore(&next).ok()?;
-        self.undo.push(now);
+        now.label = target.label.clone();
+        // a state on the stack was valid when it was pushed and the robot has not changed;
+        // should it fail anyway, it stays where it was
+        if self.restore(&target).is_err() {
+            self.history(back).push(target);
+            return None;
+        }
+        self.history(!back).push(now);
         self.open_group = None;
-        Some(next.label)
+        Some(target.label)
+    }
+
+    /// The undo stack (`true`) or the redo stack.
+    fn history(&mut self, undo: bool) -> &mut Vec<Snapshot> {
+        if undo {
+            &mut self.undo
+        } else {
+            &mut self.redo
+        }
     }
 
     /// Adds a new part of `shape` at `xyz` to obstacle `obstacle`, or to a new obstacle when
