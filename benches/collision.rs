@@ -1,81 +1,153 @@
-//! State and edge checks per second on every bundled scene (`cargo bench --no-default-features
-//! --bench collision`). Compare with the anchor: a vectorised sphere checker reaches about
-//! 1.2-1.7 million single-state checks per second per core for a UR5.
+//! Checks per second of the fast checker beside the parry reference, on every bundled scene
+//! (`cargo bench --no-default-features --bench collision`), one thread:
+//!
+//! - state checks on uniform states and on states near contact (a planner's states in a
+//!   narrow passage);
+//! - certified edges of up to 0.1 rad from free states, and discrete edges at 5e-3 rad.
+//!
+//! `-- --soundness N` instead runs the property checks at scale: N uniform plus N
+//! near-contact states per scene against the reference, and N certified 0.1 rad edges per
+//! scene against the dense re-check at 1e-4 rad (`tests/fast_checker.rs` is the CI-sized
+//! run). A plain `main`, not criterion: the inputs are fixed per scene and timed whole.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use rand::{Rng, SeedableRng};
-use std::hint::black_box;
-use tapom::collision::MotionCheck;
+use std::time::Instant;
+use tapom::collision::samples::{near_contact_states, random_states, short_edges};
+use tapom::collision::{Checker, MotionCheck};
+use tapom::trajectory::dense_check;
 use tapom::Scene;
 
 fn scenes() -> Vec<Scene> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let paths = tapom::scene::scene_files(&dir);
-    paths
+    tapom::scene::scene_files(&dir)
         .into_iter()
         .filter_map(|p| Scene::load(&p).ok())
         .collect()
 }
 
-fn samples(scene: &Scene, n: usize, seed: u64) -> Vec<Vec<f64>> {
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-    let limits = scene.robot.limits();
-    (0..n)
-        .map(|_| {
-            limits
-                .iter()
-                .map(|&(lo, hi)| rng.random_range(lo.max(-3.2)..hi.min(3.2)))
-                .collect()
-        })
-        .collect()
+/// Items per second: the best of three timed passes over `items` (the machine is shared).
+fn rate<T>(items: &[T], mut f: impl FnMut(&T) -> bool) -> f64 {
+    let mut best = f64::INFINITY;
+    let mut sink = 0usize;
+    for _ in 0..3 {
+        let t = Instant::now();
+        for x in items {
+            sink += f(std::hint::black_box(x)) as usize;
+        }
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(sink);
+    items.len() as f64 / best.max(1e-12)
 }
 
-fn bench(c: &mut Criterion) {
-    for scene in scenes() {
-        let checker = scene.checker();
-        let qs = samples(&scene, 1000, 1);
-        let mut g = c.benchmark_group(format!("state_check/{}", scene.name));
-        g.throughput(Throughput::Elements(qs.len() as u64));
-        g.bench_function(BenchmarkId::from_parameter("random"), |b| {
-            b.iter(|| qs.iter().filter(|q| checker.is_valid(black_box(q))).count())
-        });
-        g.finish();
-
-        // short edges from valid states, like a planner's extend steps (0.1 rad max-norm)
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(2);
-        let mut edges = Vec::new();
-        for q in samples(&scene, 20_000, 3) {
-            if edges.len() == 200 {
-                break;
-            }
-            if !checker.is_valid(&q) {
-                continue;
-            }
-            let r: Vec<f64> = q.iter().map(|v| v + rng.random_range(-0.1..0.1)).collect();
-            edges.push((q, r));
-        }
-        let mut g = c.benchmark_group(format!("edge_check/{}", scene.name));
-        g.throughput(Throughput::Elements(edges.len() as u64));
-        for (label, mode) in [
-            ("discrete_5e-3", MotionCheck::Discrete { resolution: 5e-3 }),
-            ("certified", MotionCheck::CERTIFIED),
-        ] {
-            g.bench_function(BenchmarkId::from_parameter(label), |b| {
-                b.iter(|| {
-                    edges
-                        .iter()
-                        .filter(|(a, e)| checker.motion_valid(a, e, mode))
-                        .count()
-                })
-            });
-        }
-        g.finish();
+fn m(x: f64) -> String {
+    if x >= 1e6 {
+        format!("{:.2} M", x / 1e6)
+    } else {
+        format!("{:.1} k", x / 1e3)
     }
 }
 
-criterion_group! {
-    name = benches;
-    config = Criterion::default().sample_size(10).measurement_time(std::time::Duration::from_secs(3));
-    targets = bench
+fn throughput(scenes: &[Scene]) {
+    println!(
+        "{:<12} | {:>22} | {:>22} | {:>22} | {:>22}",
+        "states/s",
+        "random: fast / parry",
+        "near: fast / parry",
+        "certified 0.1 rad",
+        "discrete 5e-3 rad"
+    );
+    let cert = MotionCheck::CERTIFIED;
+    let disc = MotionCheck::Discrete { resolution: 5e-3 };
+    for scene in scenes {
+        let c: Checker = scene.checker();
+        let r = c.reference();
+        let random = random_states(&c, 20_000, 1);
+        let near = near_contact_states(&c, 20_000, 2);
+        let edges = short_edges(&c, 2_000, 0.1, 3);
+        let (fr, rr) = (
+            rate(&random, |q| c.is_valid(q)),
+            rate(&random[..4000], |q| r.is_valid(q)),
+        );
+        let (fne, rne) = (
+            rate(&near, |q| c.is_valid(q)),
+            rate(&near[..4000.min(near.len())], |q| r.is_valid(q)),
+        );
+        let fc = rate(&edges, |(a, b)| c.motion_valid(a, b, cert));
+        let rc = rate(&edges[..200], |(a, b)| r.motion_valid(a, b, cert));
+        let fd = rate(&edges, |(a, b)| c.motion_valid(a, b, disc));
+        let rd = rate(&edges[..200], |(a, b)| r.motion_valid(a, b, disc));
+        println!(
+            "{:<12} | {:>9} / {:>7} {:>4.0}x | {:>9} / {:>7} {:>4.0}x | {:>9} / {:>7} {:>4.0}x | {:>9} / {:>7} {:>4.0}x",
+            scene.name,
+            m(fr),
+            m(rr),
+            fr / rr,
+            m(fne),
+            m(rne),
+            fne / rne,
+            m(fc),
+            m(rc),
+            fc / rc,
+            m(fd),
+            m(rd),
+            fd / rd
+        );
+    }
 }
-criterion_main!(benches);
+
+fn soundness(scenes: &[Scene], n: usize) {
+    let (mut states, mut disagree, mut edges, mut accepted, mut refused) = (0, 0, 0, 0, 0);
+    for scene in scenes {
+        let c = scene.checker();
+        let r = c.reference();
+        let mut qs = random_states(&c, n, 11);
+        qs.extend(near_contact_states(&c, n, 12));
+        let d = qs.iter().filter(|q| c.is_valid(q) != r.is_valid(q)).count();
+        let es = short_edges(&c, n, 0.1, 13);
+        let mut acc = 0;
+        let mut bad = 0;
+        for (a, b) in &es {
+            if c.motion_valid(a, b, MotionCheck::CERTIFIED) {
+                acc += 1;
+                if !dense_check(&c, &[a.clone(), b.clone()], 1e-4).valid {
+                    bad += 1;
+                    println!(
+                        "  {}: certified edge refused densely: {a:?} -> {b:?}",
+                        scene.name
+                    );
+                }
+            }
+        }
+        println!(
+            "{:<12} {} states, {} answered differently by parry; {} edges, {} certified, {} refused by the dense re-check",
+            scene.name,
+            qs.len(),
+            d,
+            es.len(),
+            acc,
+            bad
+        );
+        states += qs.len();
+        disagree += d;
+        edges += es.len();
+        accepted += acc;
+        refused += bad;
+    }
+    println!(
+        "all scenes: {states} states, {disagree} answered differently by parry (near contact, where parry's GJK is off: see tests/fast_checker.rs); {edges} edges, {accepted} certified, {refused} refused by the dense re-check at 1e-4 rad"
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let scenes = scenes();
+    if let Some(i) = args.iter().position(|a| a == "--soundness") {
+        let n = args
+            .get(i + 1)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(70_000);
+        soundness(&scenes, n);
+    } else if !args.iter().any(|a| a == "--list") {
+        throughput(&scenes);
+    }
+}

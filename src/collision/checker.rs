@@ -1,10 +1,13 @@
 //! State and motion validity on one collision model, shared by every planner and by the
-//! topology stage, with counters so benchmarks can report checks per second.
+//! topology stage, with counters so benchmarks can report checks per second. States and
+//! edges run on the compiled fast path (`compiled.rs`); `reference()` gives the plain parry
+//! path on the same model, which tests and benches hold the fast one to.
 
+use super::compiled::{with_workspace, Compiled, Hit};
 use super::model::CollisionModel;
+use super::reference::Reference;
 use crate::math::{to_parry, Pose};
 use crate::robot::Robot;
-use parry3d::bounding_volume::BoundingVolume;
 use parry3d::query;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -118,25 +121,68 @@ pub struct CounterSnapshot {
 pub struct Checker {
     pub robot: Robot,
     pub model: CollisionModel,
+    /// The model compiled for the fast path (spheres, lanes, bounds, pruned pairs).
+    pub compiled: Compiled,
     pub counters: Counters,
     /// Object frame in the tip frame (to place the object alone at a task-space pose).
     pub object_grasp: Pose,
 }
 
-/// World poses of each body shape for one configuration.
-struct Posed {
-    /// Per body, per shape.
-    shapes: Vec<Vec<parry3d::math::Pose>>,
+/// States at most `resolution` apart (max-norm) on the edge a -> b, the end state first and
+/// then the interior in bisection order, so collisions in the middle are found after few
+/// checks. The parameter of the first invalid state found.
+pub(crate) fn discrete_edge(
+    a: &[f64],
+    b: &[f64],
+    resolution: f64,
+    mut valid: impl FnMut(&[f64]) -> bool,
+) -> Option<f64> {
+    let span = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (y - x).abs())
+        .fold(0.0, f64::max);
+    let n = ((span / resolution.max(1e-12)).ceil() as usize).max(1);
+    if !valid(b) {
+        return Some(1.0);
+    }
+    let mut q = vec![0.0; a.len()];
+    let mut step = n.next_power_of_two();
+    while step > 1 {
+        let half = step / 2;
+        let mut k = half;
+        while k < n {
+            if !k.is_multiple_of(step) {
+                let s = k as f64 / n as f64;
+                for i in 0..a.len() {
+                    q[i] = a[i] + (b[i] - a[i]) * s;
+                }
+                if !valid(&q) {
+                    return Some(s);
+                }
+            }
+            k += half;
+        }
+        step = half;
+    }
+    None
 }
 
 impl Checker {
     pub fn new(robot: Robot, model: CollisionModel, object_grasp: Pose) -> Checker {
+        let compiled = Compiled::new(&model, &robot);
         Checker {
             robot,
             model,
+            compiled,
             counters: Counters::default(),
             object_grasp,
         }
+    }
+
+    /// The plain parry checker on the same model, for tests and benchmarks.
+    pub fn reference(&self) -> Reference<'_> {
+        Reference { c: self }
     }
 
     pub fn counters(&self) -> CounterSnapshot {
@@ -162,21 +208,7 @@ impl Checker {
         frames
     }
 
-    fn pose_bodies(&self, q: &[f64]) -> Posed {
-        let frames = self.link_poses(q);
-        let shapes = self
-            .model
-            .bodies
-            .iter()
-            .map(|b| {
-                let bp = to_parry(&(frames[b.link] * b.offset));
-                b.shapes.iter().map(|s| bp * s.local).collect()
-            })
-            .collect();
-        Posed { shapes }
-    }
-
-    fn who(&self, body: usize) -> Who {
+    pub(crate) fn who(&self, body: usize) -> Who {
         let b = &self.model.bodies[body];
         if b.is_object {
             Who::Object
@@ -185,7 +217,14 @@ impl Checker {
         }
     }
 
-    fn limits_status(&self, q: &[f64]) -> StateStatus {
+    /// Length, finiteness and joint limits of `q`.
+    pub(crate) fn limits_status(&self, q: &[f64]) -> StateStatus {
+        if q.len() != self.robot.dof() {
+            return StateStatus::WrongLength {
+                expected: self.robot.dof(),
+                got: q.len(),
+            };
+        }
         for (i, &j) in self.robot.active.iter().enumerate() {
             let joint = &self.robot.joints[j];
             let v = q[i];
@@ -209,81 +248,55 @@ impl Checker {
         StateStatus::Valid
     }
 
-    fn body_vs_obstacles(&self, posed: &Posed, body: usize) -> Option<usize> {
-        let b = &self.model.bodies[body];
-        for (s, pose) in b.shapes.iter().zip(&posed.shapes[body]) {
-            let aabb = s.shape.compute_aabb(pose);
-            for leaf in self.model.bvh.intersect_aabb(&aabb) {
-                let o = &self.model.obstacles[leaf as usize];
-                if query::intersection_test(pose, s.shape.as_ref(), &o.pose, o.shape.as_ref())
-                    .map(|r| r.intersecting)
-                    .unwrap_or(true)
-                {
-                    return Some(leaf as usize);
-                }
-            }
+    /// Within limits, without building a status (the hot path).
+    #[inline]
+    fn within_limits(&self, q: &[f64]) -> bool {
+        if q.len() != self.robot.dof() {
+            return false;
         }
-        None
+        self.robot.active.iter().zip(q).all(|(&j, &v)| {
+            let joint = &self.robot.joints[j];
+            v.is_finite()
+                && (joint.kind == crate::robot::JointKind::Continuous
+                    || (v >= joint.limits.0 - 1e-12 && v <= joint.limits.1 + 1e-12))
+        })
     }
 
-    fn pair_collides(&self, posed: &Posed, a: usize, b: usize) -> bool {
-        let (ba, bb) = (&self.model.bodies[a], &self.model.bodies[b]);
-        for (sa, pa) in ba.shapes.iter().zip(&posed.shapes[a]) {
-            let aabb_a = sa.shape.compute_aabb(pa);
-            for (sb, pb) in bb.shapes.iter().zip(&posed.shapes[b]) {
-                if !aabb_a.intersects(&sb.shape.compute_aabb(pb)) {
-                    continue;
-                }
-                if query::intersection_test(pa, sa.shape.as_ref(), pb, sb.shape.as_ref())
-                    .map(|r| r.intersecting)
-                    .unwrap_or(true)
-                {
-                    return true;
-                }
-            }
-        }
-        false
+    fn first_hit(&self, q: &[f64]) -> Option<Hit> {
+        with_workspace(|ws| {
+            self.compiled.pose(ws, q);
+            self.compiled.first_hit(ws)
+        })
     }
 
     /// Full diagnosis of one state: limits, then obstacles, then self-collision.
     pub fn check_state(&self, q: &[f64]) -> StateStatus {
         self.counters.states.fetch_add(1, Ordering::Relaxed);
-        if q.len() != self.robot.dof() {
-            return StateStatus::WrongLength {
-                expected: self.robot.dof(),
-                got: q.len(),
-            };
-        }
         let lim = self.limits_status(q);
         if !lim.is_valid() {
             return lim;
         }
-        let posed = self.pose_bodies(q);
-        for body in 0..self.model.bodies.len() {
-            if let Some(o) = self.body_vs_obstacles(&posed, body) {
-                return StateStatus::Collision {
-                    a: self.who(body),
-                    b: Who::Obstacle(self.model.obstacles[o].name.clone()),
-                };
-            }
+        match self.first_hit(q) {
+            None => StateStatus::Valid,
+            Some(Hit::Obstacle { body, obstacle }) => StateStatus::Collision {
+                a: self.who(body),
+                b: Who::Obstacle(self.model.obstacles[obstacle].name.clone()),
+            },
+            Some(Hit::SelfPair { a, b }) => StateStatus::Collision {
+                a: self.who(a),
+                b: self.who(b),
+            },
         }
-        for &(a, b) in &self.model.self_pairs {
-            if self.pair_collides(&posed, a, b) {
-                return StateStatus::Collision {
-                    a: self.who(a),
-                    b: self.who(b),
-                };
-            }
-        }
-        StateStatus::Valid
     }
 
     /// Is `q` within limits and collision-free?
     pub fn is_valid(&self, q: &[f64]) -> bool {
-        self.check_state(q).is_valid()
+        self.counters.states.fetch_add(1, Ordering::Relaxed);
+        self.within_limits(q) && self.first_hit(q).is_none()
     }
 
-    /// Is the straight joint-space edge a -> b valid? `a` is assumed already checked.
+    /// Is the straight joint-space edge a -> b valid? `a` is assumed already checked; `b`,
+    /// the end state, is checked here (callers need not check it again).
     pub fn motion_valid(&self, a: &[f64], b: &[f64], mode: MotionCheck) -> bool {
         self.first_invalid_on_edge(a, b, mode).is_none()
     }
@@ -293,165 +306,30 @@ impl Checker {
     pub fn first_invalid_on_edge(&self, a: &[f64], b: &[f64], mode: MotionCheck) -> Option<f64> {
         self.counters.motions.fetch_add(1, Ordering::Relaxed);
         match mode {
-            MotionCheck::Discrete { resolution } => self.discrete(a, b, resolution),
+            MotionCheck::Discrete { resolution } => {
+                discrete_edge(a, b, resolution, |q| self.is_valid(q))
+            }
             MotionCheck::Certified {
                 min_clearance,
                 max_steps,
-            } => self.certified(a, b, min_clearance, max_steps),
-        }
-    }
-
-    fn discrete(&self, a: &[f64], b: &[f64], resolution: f64) -> Option<f64> {
-        let span = a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| (y - x).abs())
-            .fold(0.0, f64::max);
-        let n = ((span / resolution.max(1e-12)).ceil() as usize).max(1);
-        let mut q = vec![0.0; a.len()];
-        let at = |s: f64, q: &mut Vec<f64>| {
-            for i in 0..a.len() {
-                q[i] = a[i] + (b[i] - a[i]) * s;
-            }
-        };
-        // end state first, then the interior in bisection order so collisions in the middle
-        // are found after few checks
-        if !self.is_valid(b) {
-            return Some(1.0);
-        }
-        let mut step = n.next_power_of_two();
-        while step > 1 {
-            let half = step / 2;
-            let mut k = half;
-            while k < n {
-                if !k.is_multiple_of(step) {
-                    let s = k as f64 / n as f64;
-                    at(s, &mut q);
-                    if !self.is_valid(&q) {
-                        return Some(s);
-                    }
+            } => {
+                self.counters.states.fetch_add(1, Ordering::Relaxed);
+                if !self.within_limits(b) || !self.within_limits(a) {
+                    return Some(1.0);
                 }
-                k += half;
-            }
-            step = half;
-        }
-        None
-    }
-
-    /// Smallest distance from `body` to any obstacle within `horizon` metres (None: nothing
-    /// that close).
-    fn body_clearance(&self, posed: &Posed, body: usize, horizon: f64) -> Option<f64> {
-        let b = &self.model.bodies[body];
-        let mut best: Option<f64> = None;
-        for (s, pose) in b.shapes.iter().zip(&posed.shapes[body]) {
-            let aabb = s.shape.compute_aabb(pose).loosened(horizon as f32);
-            for leaf in self.model.bvh.intersect_aabb(&aabb) {
-                let o = &self.model.obstacles[leaf as usize];
-                self.counters
-                    .distance_queries
-                    .fetch_add(1, Ordering::Relaxed);
-                let d = query::distance(pose, s.shape.as_ref(), &o.pose, o.shape.as_ref())
-                    .map(|r| r.distance as f64)
-                    .unwrap_or(0.0);
-                best = Some(best.map_or(d, |x: f64| x.min(d)));
+                let (res, steps) = with_workspace(|ws| {
+                    self.compiled.certified(ws, a, b, min_clearance, max_steps)
+                });
+                self.counters.states.fetch_add(steps - 1, Ordering::Relaxed);
+                res
             }
         }
-        best
-    }
-
-    fn pair_clearance(&self, posed: &Posed, a: usize, b: usize, horizon: f64) -> Option<f64> {
-        let (ba, bb) = (&self.model.bodies[a], &self.model.bodies[b]);
-        let mut best: Option<f64> = None;
-        for (sa, pa) in ba.shapes.iter().zip(&posed.shapes[a]) {
-            let aabb_a = sa.shape.compute_aabb(pa).loosened(horizon as f32);
-            for (sb, pb) in bb.shapes.iter().zip(&posed.shapes[b]) {
-                if !aabb_a.intersects(&sb.shape.compute_aabb(pb)) {
-                    continue;
-                }
-                self.counters
-                    .distance_queries
-                    .fetch_add(1, Ordering::Relaxed);
-                let d = query::distance(pa, sa.shape.as_ref(), pb, sb.shape.as_ref())
-                    .map(|r| r.distance as f64)
-                    .unwrap_or(0.0);
-                best = Some(best.map_or(d, |x: f64| x.min(d)));
-            }
-        }
-        best
     }
 
     /// Smallest distance between the robot (with object) and obstacles or between checked
-    /// pairs, in metres; 0 when in collision. Used for clearance profiles.
+    /// pairs, in metres; 0 when in collision. Used for clearance profiles (parry distances).
     pub fn clearance(&self, q: &[f64]) -> f64 {
-        let posed = self.pose_bodies(q);
-        let mut best = f64::INFINITY;
-        for body in 0..self.model.bodies.len() {
-            if let Some(d) = self.body_clearance(&posed, body, 1e3) {
-                best = best.min(d);
-            }
-        }
-        for &(a, b) in &self.model.self_pairs {
-            if let Some(d) = self.pair_clearance(&posed, a, b, 1e3) {
-                best = best.min(d);
-            }
-        }
-        best
-    }
-
-    fn certified(&self, a: &[f64], b: &[f64], min_clearance: f64, max_steps: usize) -> Option<f64> {
-        let delta: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
-        // how far each body can move over the whole edge
-        let travel: Vec<f64> = self
-            .model
-            .bodies
-            .iter()
-            .map(|body| {
-                body.motion_bound
-                    .iter()
-                    .zip(&delta)
-                    .map(|(c, d)| c * d.abs())
-                    .sum()
-            })
-            .collect();
-        let mut s = 0.0f64;
-        let mut q = a.to_vec();
-        for _ in 0..max_steps {
-            for i in 0..q.len() {
-                q[i] = a[i] + delta[i] * s;
-            }
-            let posed = self.pose_bodies(&q);
-            self.counters.states.fetch_add(1, Ordering::Relaxed);
-            let left = 1.0 - s;
-            let mut step = f64::INFINITY;
-            for (body, &t) in travel.iter().enumerate() {
-                if t <= 0.0 {
-                    continue;
-                }
-                if let Some(d) = self.body_clearance(&posed, body, t * left + min_clearance) {
-                    if d <= min_clearance {
-                        return Some(s.max(f64::MIN_POSITIVE));
-                    }
-                    step = step.min((d - min_clearance) / t);
-                }
-            }
-            for &(x, y) in &self.model.self_pairs {
-                let t = travel[x] + travel[y];
-                if t <= 0.0 {
-                    continue;
-                }
-                if let Some(d) = self.pair_clearance(&posed, x, y, t * left + min_clearance) {
-                    if d <= min_clearance {
-                        return Some(s.max(f64::MIN_POSITIVE));
-                    }
-                    step = step.min((d - min_clearance) / t);
-                }
-            }
-            s += step;
-            if s >= 1.0 {
-                return if self.is_valid(b) { None } else { Some(1.0) };
-            }
-        }
-        Some(s.max(f64::MIN_POSITIVE))
+        self.reference().clearance(q)
     }
 
     // --- task-space queries for the topology stage (same obstacles, same counters) ---

@@ -1,0 +1,385 @@
+//! Closed-form distances between the "cores" the fast checker reduces every shape to: a
+//! point (ball), a segment (capsule, and the axis of a cylinder) or a box, each swept by a
+//! radius. These are the kernels of the narrow phase: short, branch-light f32 code with no
+//! iteration, so a state check near obstacles costs tens of nanoseconds per pair instead of
+//! a GJK run.
+//!
+//! Every function returns an exact distance (up to rounding) except [`box_box`], whose
+//! positive values are a lower bound (the best of the 15 separating axes) and whose negative
+//! values prove overlap. That is all the checker needs: a positive value proves freedom, a
+//! negative one proves contact, and certification only ever needs lower bounds.
+
+use glam::{Mat3A, Vec3A};
+
+/// A box: centre, orientation (columns are its local axes in the world) and half extents.
+#[derive(Clone, Copy, Debug)]
+pub struct Obb {
+    pub c: Vec3A,
+    pub axes: Mat3A,
+    pub half: Vec3A,
+}
+
+impl Obb {
+    /// A world point in the box frame.
+    #[inline]
+    pub fn to_local(&self, p: Vec3A) -> Vec3A {
+        self.axes.transpose() * (p - self.c)
+    }
+}
+
+/// The core of a shape; the shape is the core swept by a radius.
+#[derive(Clone, Copy, Debug)]
+pub enum Core {
+    Point(Vec3A),
+    Segment(Vec3A, Vec3A),
+    Box(Obb),
+}
+
+/// Distance from a point (in the box frame) to a box of half extents `h` centred at the
+/// origin; 0 inside.
+#[inline]
+pub fn point_box_local(p: Vec3A, h: Vec3A) -> f32 {
+    (p.abs() - h).max(Vec3A::ZERO).length()
+}
+
+#[inline]
+pub fn point_segment(p: Vec3A, a: Vec3A, b: Vec3A) -> f32 {
+    let d = b - a;
+    let len2 = d.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(d) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + d * t)).length()
+}
+
+/// Distance between segments p0-p1 and q0-q1 (closest points of two segments, clamped;
+/// Ericson, Real-Time Collision Detection 5.1.9).
+pub fn segment_segment(p0: Vec3A, p1: Vec3A, q0: Vec3A, q1: Vec3A) -> f32 {
+    let d1 = p1 - p0;
+    let d2 = q1 - q0;
+    let r = p0 - q0;
+    let a = d1.length_squared();
+    let e = d2.length_squared();
+    let f = d2.dot(r);
+    const TINY: f32 = 1e-12;
+    let (s, t);
+    if a <= TINY && e <= TINY {
+        return r.length();
+    }
+    if a <= TINY {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(r);
+        if e <= TINY {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > TINY * a * e {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    ((p0 + d1 * s) - (q0 + d2 * t)).length()
+}
+
+/// Exact distance from the segment a-b (in the box frame) to the box of half extents `h`:
+/// the squared distance along the segment is convex and piecewise quadratic, with a break
+/// wherever a coordinate crosses a face plane, so it is minimised piece by piece.
+pub fn segment_box_local(a: Vec3A, b: Vec3A, h: Vec3A) -> f32 {
+    let d = b - a;
+    let (aa, dd, hh) = (a.to_array(), d.to_array(), h.to_array());
+    let mut breaks = [0.0f32; 8];
+    let mut n = 1;
+    for k in 0..3 {
+        if dd[k] != 0.0 {
+            for plane in [-hh[k], hh[k]] {
+                let t = (plane - aa[k]) / dd[k];
+                if t > 0.0 && t < 1.0 {
+                    breaks[n] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    breaks[n] = 1.0;
+    n += 1;
+    // insertion sort of at most 8 values
+    for i in 1..n {
+        let mut j = i;
+        while j > 0 && breaks[j - 1] > breaks[j] {
+            breaks.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+    let f = |t: f32| -> f32 {
+        let mut s = 0.0;
+        for k in 0..3 {
+            let x = aa[k] + t * dd[k];
+            let over = x.abs() - hh[k];
+            if over > 0.0 {
+                s += over * over;
+            }
+        }
+        s
+    };
+    let mut best = f(0.0).min(f(1.0));
+    for w in breaks[..n].windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        if t1 <= t0 {
+            continue;
+        }
+        // on this piece each coordinate is beyond the same face (or inside) throughout
+        let tm = 0.5 * (t0 + t1);
+        let (mut qa, mut qb) = (0.0f32, 0.0f32);
+        for k in 0..3 {
+            let x = aa[k] + tm * dd[k];
+            let off = if x > hh[k] {
+                aa[k] - hh[k]
+            } else if x < -hh[k] {
+                aa[k] + hh[k]
+            } else {
+                continue;
+            };
+            // (off + t d)^2 = d^2 t^2 + 2 off d t + off^2
+            qa += dd[k] * dd[k];
+            qb += 2.0 * off * dd[k];
+        }
+        if qa > 0.0 {
+            let t = (-qb / (2.0 * qa)).clamp(t0, t1);
+            best = best.min(f(t));
+        }
+    }
+    best.sqrt()
+}
+
+/// Separation of two boxes: the largest gap over the 15 separating axes. Positive: the boxes
+/// are apart by at least this much (a lower bound on their distance). Zero or negative: no
+/// axis separates them, so they overlap (the separating axis theorem is complete for boxes).
+pub fn box_box(a: &Obb, b: &Obb) -> f32 {
+    // rotation of b in a's frame, with a small term against parallel edges
+    let at = a.axes.transpose();
+    let r = at * b.axes;
+    let t = at * (b.c - a.c);
+    let rr = [
+        r.x_axis.to_array(),
+        r.y_axis.to_array(),
+        r.z_axis.to_array(),
+    ];
+    // m[i][j] = a_i . b_j = r.col(j)[i]
+    let m = |i: usize, j: usize| rr[j][i];
+    const PAR: f32 = 1e-6;
+    let mut abs = [[0.0f32; 3]; 3];
+    for (i, row) in abs.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = m(i, j).abs() + PAR;
+        }
+    }
+    let ha = a.half.to_array();
+    let hb = b.half.to_array();
+    let tt = t.to_array();
+    let mut best = f32::NEG_INFINITY;
+    for i in 0..3 {
+        let rb = hb[0] * abs[i][0] + hb[1] * abs[i][1] + hb[2] * abs[i][2];
+        best = best.max(tt[i].abs() - ha[i] - rb);
+    }
+    for j in 0..3 {
+        let ra = ha[0] * abs[0][j] + ha[1] * abs[1][j] + ha[2] * abs[2][j];
+        let tj = tt[0] * m(0, j) + tt[1] * m(1, j) + tt[2] * m(2, j);
+        best = best.max(tj.abs() - ra - hb[j]);
+    }
+    for i in 0..3 {
+        let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
+        for j in 0..3 {
+            let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+            let len2 = 1.0 - m(i, j) * m(i, j);
+            if len2 < 1e-6 {
+                continue; // parallel edges: the face axes decide
+            }
+            let tl = tt[i2] * m(i1, j) - tt[i1] * m(i2, j);
+            let ra = ha[i1] * abs[i2][j] + ha[i2] * abs[i1][j];
+            let rb = hb[j1] * abs[i][j2] + hb[j2] * abs[i][j1];
+            best = best.max((tl.abs() - ra - rb) / len2.sqrt());
+        }
+    }
+    best
+}
+
+/// Distance between two cores: exact for every pair but box-box (see [`box_box`]).
+pub fn core_distance(a: &Core, b: &Core) -> f32 {
+    match (a, b) {
+        (Core::Point(p), Core::Point(q)) => (*p - *q).length(),
+        (Core::Point(p), Core::Segment(s0, s1)) | (Core::Segment(s0, s1), Core::Point(p)) => {
+            point_segment(*p, *s0, *s1)
+        }
+        (Core::Segment(p0, p1), Core::Segment(q0, q1)) => segment_segment(*p0, *p1, *q0, *q1),
+        (Core::Point(p), Core::Box(o)) | (Core::Box(o), Core::Point(p)) => {
+            point_box_local(o.to_local(*p), o.half)
+        }
+        (Core::Segment(s0, s1), Core::Box(o)) | (Core::Box(o), Core::Segment(s0, s1)) => {
+            segment_box_local(o.to_local(*s0), o.to_local(*s1), o.half)
+        }
+        (Core::Box(a), Core::Box(b)) => box_box(a, b),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn v(x: f32, y: f32, z: f32) -> Vec3A {
+        Vec3A::new(x, y, z)
+    }
+
+    /// Brute-force distance between two sampled point sets: an upper bound that tends to the
+    /// true distance as the sampling gets dense.
+    fn sampled_segment_box(a: Vec3A, b: Vec3A, h: Vec3A) -> f32 {
+        (0..=20_000)
+            .map(|i| point_box_local(a + (b - a) * (i as f32 / 20_000.0), h))
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    #[test]
+    fn segment_box_matches_dense_sampling() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
+        let h = v(0.3, 0.1, 0.05);
+        for _ in 0..300 {
+            let mut p = || {
+                v(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+            };
+            let (a, b) = (p(), p());
+            let exact = segment_box_local(a, b, h);
+            let sampled = sampled_segment_box(a, b, h);
+            assert!(exact <= sampled + 1e-6, "{exact} > sampled {sampled}");
+            assert!(
+                sampled - exact < 2e-4,
+                "{exact} vs sampled {sampled} for {a} {b}"
+            );
+        }
+        // through the box: 0; parallel to a face 0.2 above it: 0.2
+        assert_eq!(
+            segment_box_local(v(-1.0, 0.0, 0.0), v(1.0, 0.0, 0.0), h),
+            0.0
+        );
+        let d = segment_box_local(v(-1.0, 0.3, 0.0), v(1.0, 0.3, 0.0), h);
+        assert!((d - 0.2).abs() < 1e-6, "{d}");
+        // past a corner: the segment from (0.5, 0.3, 0) to (0.5, 0.3, 1) is sqrt(0.2^2+0.2^2) away
+        let d = segment_box_local(v(0.5, 0.3, 0.0), v(0.5, 0.3, 1.0), h);
+        assert!((d - 0.08f32.sqrt()).abs() < 1e-6, "{d}");
+    }
+
+    #[test]
+    fn segment_segment_known_answers() {
+        // skew perpendicular segments 1 apart
+        let d = segment_segment(
+            v(-1.0, 0.0, 0.0),
+            v(1.0, 0.0, 0.0),
+            v(0.0, -1.0, 1.0),
+            v(0.0, 1.0, 1.0),
+        );
+        assert!((d - 1.0).abs() < 1e-6);
+        // parallel, overlapping in projection, 0.5 apart
+        let d = segment_segment(
+            v(0.0, 0.0, 0.0),
+            v(1.0, 0.0, 0.0),
+            v(0.5, 0.5, 0.0),
+            v(2.0, 0.5, 0.0),
+        );
+        assert!((d - 0.5).abs() < 1e-6);
+        // collinear, end to end with a gap of 0.25
+        let d = segment_segment(
+            v(0.0, 0.0, 0.0),
+            v(1.0, 0.0, 0.0),
+            v(1.25, 0.0, 0.0),
+            v(2.0, 0.0, 0.0),
+        );
+        assert!((d - 0.25).abs() < 1e-6);
+        // degenerate segments are points
+        let d = segment_segment(
+            v(0.0, 0.0, 0.0),
+            v(0.0, 0.0, 0.0),
+            v(0.0, 3.0, 4.0),
+            v(0.0, 3.0, 4.0),
+        );
+        assert!((d - 5.0).abs() < 1e-6);
+    }
+
+    fn rot(axis: Vec3A, angle: f32) -> Mat3A {
+        Mat3A::from_axis_angle(axis.normalize().into(), angle)
+    }
+
+    #[test]
+    fn box_box_separation_is_a_lower_bound_and_exact_on_faces() {
+        let a = Obb {
+            c: Vec3A::ZERO,
+            axes: Mat3A::IDENTITY,
+            half: v(0.5, 0.5, 0.5),
+        };
+        // face to face, 0.3 apart
+        let b = Obb {
+            c: v(1.3, 0.2, 0.0),
+            axes: Mat3A::IDENTITY,
+            half: v(0.5, 0.5, 0.5),
+        };
+        assert!((box_box(&a, &b) - 0.3).abs() < 1e-5);
+        // overlapping by 0.1
+        let b = Obb {
+            c: v(0.9, 0.0, 0.0),
+            ..b
+        };
+        assert!(box_box(&a, &b) < 0.0);
+        // against parry's exact GJK distance for random poses: never above it, and it says
+        // "overlap" exactly when parry's intersection test does
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
+        let mut agree = 0;
+        for _ in 0..2000 {
+            let mut r = || rng.random_range(-1.0f32..1.0);
+            let axes = rot(v(r(), r(), r()) + v(0.0, 0.0, 1e-3), 3.0 * r());
+            let b = Obb {
+                c: v(1.5 * r(), 1.5 * r(), 1.5 * r()),
+                axes,
+                half: v(0.6 * r().abs() + 0.05, 0.2, 0.1),
+            };
+            let sep = box_box(&a, &b);
+            let pa = parry3d::math::Pose::IDENTITY;
+            let pb = parry3d::math::Pose::from_parts(b.c.into(), glam::Quat::from_mat3a(&b.axes));
+            let ca = parry3d::shape::Cuboid::new(a.half.into());
+            let cb = parry3d::shape::Cuboid::new(b.half.into());
+            let hit = parry3d::query::intersection_test(&pa, &ca, &pb, &cb)
+                .unwrap()
+                .intersecting;
+            let pos12 = pa.inv_mul(&pb);
+            let exact = parry3d::query::details::distance_support_map_support_map(&pos12, &ca, &cb);
+            if sep > 1e-5 {
+                assert!(!hit);
+                assert!(sep <= exact + 1e-5, "lower bound {sep} above GJK {exact}");
+            }
+            if sep < -1e-5 {
+                assert!(hit, "sep {sep} but parry sees no contact");
+            }
+            agree += ((sep <= 0.0) == hit) as usize;
+        }
+        assert!(agree >= 1998, "sign agrees with parry on {agree} of 2000");
+    }
+}

@@ -1,0 +1,339 @@
+//! The exact test of one pair of shapes, and lower bounds on their distance.
+//!
+//! Each parry shape is reduced once, at load, to a [`ShapeKind`]; per state it is placed in
+//! the world as a [`Placed`]: a core (point, segment or box) swept by a radius. Balls,
+//! capsules and boxes are their own cores, so their distance is exact. A cylinder is held
+//! between two capsules, the one around it (a lower bound on its distance) and the one
+//! inside it (a proof of contact); hulls have no core and always go to parry.
+//!
+//! [`decide`] answers a pair only where its kernels are sure by more than [`BAND`]; in that
+//! thin band, and for hulls, parry's own intersection test decides. So the fast checker and
+//! the parry reference give the same answer on every state, and the kernels answer nearly
+//! all of them.
+
+use super::kernels::{core_distance, Core, Obb};
+use glam::{Mat3A, Vec3A};
+use parry3d::shape::SharedShape;
+
+/// Width of the band around contact in which the kernels' answer is not trusted and parry
+/// decides (metres): a few times the kernels' f32 rounding at a few metres from the origin.
+/// The certified edge check keeps a larger clearance (1e-5 m by default), so every state of
+/// a certified edge is one the kernels decide.
+pub const BAND: f32 = 5e-6;
+
+/// A shape as the kernels see it, in the shape's own frame (parry's conventions: capsule
+/// segment as given, cylinder axis local y).
+#[derive(Clone, Copy, Debug)]
+pub enum ShapeKind {
+    Ball {
+        r: f32,
+    },
+    Capsule {
+        a: Vec3A,
+        b: Vec3A,
+        r: f32,
+    },
+    Cuboid {
+        half: Vec3A,
+    },
+    Cylinder {
+        half_height: f32,
+        r: f32,
+    },
+    /// Convex hulls and anything else: parry only.
+    Other,
+}
+
+impl ShapeKind {
+    pub fn of(shape: &SharedShape) -> ShapeKind {
+        if let Some(b) = shape.as_ball() {
+            ShapeKind::Ball { r: b.radius }
+        } else if let Some(c) = shape.as_capsule() {
+            ShapeKind::Capsule {
+                a: c.segment.a.into(),
+                b: c.segment.b.into(),
+                r: c.radius,
+            }
+        } else if let Some(c) = shape.as_cuboid() {
+            ShapeKind::Cuboid {
+                half: c.half_extents.into(),
+            }
+        } else if let Some(c) = shape.as_cylinder() {
+            ShapeKind::Cylinder {
+                half_height: c.half_height,
+                r: c.radius,
+            }
+        } else {
+            ShapeKind::Other
+        }
+    }
+}
+
+/// A shape placed in the world for one state.
+#[derive(Clone, Copy, Debug)]
+pub struct Placed {
+    /// Core of a shape that contains this one (the shape itself unless a cylinder).
+    pub outer: Core,
+    /// Core of a shape inside this one (the same as `outer` unless a cylinder); `None` when
+    /// there is none worth testing (hulls, flat cylinders).
+    pub inner: Option<Core>,
+    pub radius: f32,
+    /// The outer shape is the shape itself, so a negative distance proves contact.
+    pub exact: bool,
+    /// No kernel at all (hulls).
+    pub opaque: bool,
+}
+
+impl Placed {
+    pub fn new(kind: &ShapeKind, pose: &parry3d::math::Pose) -> Placed {
+        Placed::at(
+            kind,
+            Mat3A::from_quat(pose.rotation),
+            pose.translation.into(),
+        )
+    }
+
+    /// The shape with its frame at rotation `m` and position `t` in the world.
+    #[inline]
+    pub fn at(kind: &ShapeKind, m: Mat3A, t: Vec3A) -> Placed {
+        let exact = |outer: Core, radius: f32| Placed {
+            outer,
+            inner: Some(outer),
+            radius,
+            exact: true,
+            opaque: false,
+        };
+        match *kind {
+            ShapeKind::Ball { r } => exact(Core::Point(t), r),
+            ShapeKind::Capsule { a, b, r } => exact(Core::Segment(t + m * a, t + m * b), r),
+            ShapeKind::Cuboid { half } => exact(
+                Core::Box(Obb {
+                    c: t,
+                    axes: m,
+                    half,
+                }),
+                0.0,
+            ),
+            ShapeKind::Cylinder { half_height, r } => {
+                let axis = m.y_axis;
+                let outer = Core::Segment(t - axis * half_height, t + axis * half_height);
+                let inner = (half_height > r).then(|| {
+                    let h = half_height - r;
+                    Core::Segment(t - axis * h, t + axis * h)
+                });
+                Placed {
+                    outer,
+                    inner,
+                    radius: r,
+                    exact: false,
+                    opaque: false,
+                }
+            }
+            ShapeKind::Other => Placed {
+                outer: Core::Point(t),
+                inner: None,
+                radius: 0.0,
+                exact: false,
+                opaque: true,
+            },
+        }
+    }
+}
+
+/// A lower bound on the distance between two placed shapes (0 or less: they may touch);
+/// `None` when one of them has no kernel.
+#[inline]
+pub fn lower_bound(a: &Placed, b: &Placed) -> Option<f32> {
+    if a.opaque || b.opaque {
+        return None;
+    }
+    Some(core_distance(&a.outer, &b.outer) - a.radius - b.radius)
+}
+
+/// Do the two shapes intersect? `Some` when the kernels are sure by more than [`BAND`],
+/// `None` when parry must decide.
+#[inline]
+pub fn decide(a: &Placed, b: &Placed) -> Option<bool> {
+    let d = lower_bound(a, b)?;
+    if d > BAND {
+        return Some(false);
+    }
+    if a.exact && b.exact {
+        return (d < -BAND).then_some(true);
+    }
+    let (ia, ib) = (a.inner?, b.inner?);
+    let d_in = core_distance(&ia, &ib) - a.radius - b.radius;
+    (d_in < -BAND).then_some(true)
+}
+
+/// The reference checker's answer for one pair, used in the band and for hulls: parry's
+/// intersection test where the two AABBs overlap. An error (a pair parry does not support)
+/// counts as contact, as in the reference checker.
+#[inline]
+pub fn parry_intersects(
+    pa: &parry3d::math::Pose,
+    sa: &SharedShape,
+    pb: &parry3d::math::Pose,
+    sb: &SharedShape,
+) -> bool {
+    use parry3d::bounding_volume::BoundingVolume;
+    sa.compute_aabb(pa).intersects(&sb.compute_aabb(pb))
+        && parry3d::query::intersection_test(pa, sa.as_ref(), pb, sb.as_ref())
+            .map(|r| r.intersecting)
+            .unwrap_or(true)
+}
+
+/// A proven lower bound on the distance between two convex shapes, for pairs the kernels
+/// do not settle. parry's GJK distance is not one: it stops within 0.1 % of its own
+/// estimate, and on rounded shapes (capsules, cylinders) it can stop early, millimetres
+/// above the true distance (`tests/fast_checker.rs` measures up to 5 mm). So its closest
+/// points only start Gilbert's algorithm on the difference set K = A - B: from a point x
+/// of K, the support point y of K towards the origin gives the certificate y.x / |x| (no
+/// point of K is nearer the origin along x), and x moves to the point of segment x-y
+/// nearest the origin. Every certificate is a true lower bound, whatever the iteration
+/// count; the best is kept. 0 when parry finds contact or a shape is not convex.
+pub fn parry_lower_bound(
+    pa: &parry3d::math::Pose,
+    sa: &SharedShape,
+    pb: &parry3d::math::Pose,
+    sb: &SharedShape,
+) -> f32 {
+    use parry3d::query::ClosestPoints;
+    let Ok(ClosestPoints::WithinMargin(p1, p2)) =
+        parry3d::query::closest_points(pa, sa.as_ref(), pb, sb.as_ref(), f32::MAX)
+    else {
+        return 0.0;
+    };
+    let (Some(ma), Some(mb)) = (sa.as_support_map(), sb.as_support_map()) else {
+        return 0.0;
+    };
+    let mut x = p1 - p2;
+    let mut best = f32::NEG_INFINITY;
+    for _ in 0..48 {
+        let len = x.length();
+        if len.is_nan() || len <= 1e-9 {
+            break;
+        }
+        let n = x / len;
+        // support of K = A - B towards the origin (direction -n)
+        let y = ma.support_point(pa, -n) - mb.support_point(pb, n);
+        let cert = y.dot(n);
+        best = best.max(cert);
+        if len - cert <= 1e-7 * (1.0 + len) {
+            break;
+        }
+        // the point of segment x-y nearest the origin
+        let d = y - x;
+        let t = (-x.dot(d) / d.length_squared().max(1e-30)).clamp(0.0, 1.0);
+        x += d * t;
+    }
+    // f32 rounding of the support points at a few metres from the origin
+    (best - 1e-6 * (1.0 + pa.translation.length() + pb.translation.length())).max(0.0)
+}
+
+/// The fallback decision for a pair the kernels leave open: free when a certificate
+/// proves a gap, else parry's intersection test (which near contact can report contact
+/// where there is a gap of up to a few millimetres on rounded shapes: a safe error).
+#[inline]
+pub fn fallback_intersects(
+    pa: &parry3d::math::Pose,
+    sa: &SharedShape,
+    pb: &parry3d::math::Pose,
+    sb: &SharedShape,
+) -> bool {
+    parry_intersects(pa, sa, pb, sb) && parry_lower_bound(pa, sa, pb, sb) <= 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::kernels::Core;
+    use rand::{Rng, SeedableRng};
+
+    fn shapes() -> Vec<SharedShape> {
+        vec![
+            SharedShape::ball(0.1),
+            SharedShape::capsule(
+                glam::Vec3::new(0.0, 0.0, -0.2),
+                glam::Vec3::new(0.0, 0.0, 0.2),
+                0.05,
+            ),
+            SharedShape::cuboid(0.3, 0.02, 0.02),
+            SharedShape::cuboid(0.1, 0.2, 0.3),
+            SharedShape::cylinder(0.35, 0.008),
+            SharedShape::cylinder(0.2, 0.04),
+        ]
+    }
+
+    /// The kernels' answer, where they give one, is parry's answer, except near contact
+    /// where parry's GJK reports contact for shapes that are apart (the integration test
+    /// `fast_checker` proves those gaps in f64); their lower bound never exceeds parry's
+    /// distance, and the certificate never exceeds the kernels' exact distance.
+    #[test]
+    fn kernels_agree_with_parry_on_random_pairs() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        let all = shapes();
+        let (mut decided, mut parry_near_miss) = (0, 0);
+        let n = 20_000;
+        for _ in 0..n {
+            let i = rng.random_range(0..all.len());
+            let j = rng.random_range(0..all.len());
+            let mut pose = || {
+                let axis = glam::Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+                .normalize_or(glam::Vec3::Z);
+                parry3d::math::Pose::from_parts(
+                    glam::Vec3::new(
+                        rng.random_range(-0.4..0.4),
+                        rng.random_range(-0.4..0.4),
+                        rng.random_range(-0.4..0.4),
+                    ),
+                    glam::Quat::from_axis_angle(axis, rng.random_range(-3.0..3.0)),
+                )
+            };
+            let (pa, pb) = (pose(), pose());
+            let (a, b) = (
+                Placed::new(&ShapeKind::of(&all[i]), &pa),
+                Placed::new(&ShapeKind::of(&all[j]), &pb),
+            );
+            let truth = parry_intersects(&pa, &all[i], &pb, &all[j]);
+            let lb = lower_bound(&a, &b).unwrap();
+            if let Some(ans) = decide(&a, &b) {
+                decided += 1;
+                if ans != truth {
+                    assert!(
+                        !ans && lb > 0.0 && lb < 6e-3,
+                        "pair {i} {j}: kernels {ans}, parry {truth}, lower bound {lb}"
+                    );
+                    parry_near_miss += 1;
+                }
+            }
+            if !truth {
+                let d = parry3d::query::distance(&pa, all[i].as_ref(), &pb, all[j].as_ref())
+                    .unwrap()
+                    .distance;
+                assert!(
+                    lb <= d + 1e-5,
+                    "lower bound {lb} above parry's distance {d} for pair {i} {j}"
+                );
+                let cert = parry_lower_bound(&pa, &all[i], &pb, &all[j]);
+                let boxes = matches!((a.outer, b.outer), (Core::Box(_), Core::Box(_)));
+                if a.exact && b.exact && !boxes {
+                    // (box-box kernels give the SAT gap, itself only a lower bound)
+                    assert!(
+                        cert <= lb + 1e-5,
+                        "certificate {cert} above the exact distance {lb}"
+                    );
+                }
+            }
+        }
+        assert!(parry_near_miss < n / 200, "{parry_near_miss}");
+        assert!(
+            decided > n * 95 / 100,
+            "kernels decided only {decided} of {n}"
+        );
+    }
+}

@@ -1,0 +1,161 @@
+//! The fast checker against the parry reference on every bundled scene: the same valid /
+//! invalid answer on uniform states and on states near contact, and certified edges that
+//! the dense re-check never refuses. The benchmark (`cargo bench --bench collision`) runs
+//! the same comparisons over a million states and a million edges; this is the CI-sized
+//! run.
+
+mod common;
+
+use tapom::collision::samples::{near_contact_states, random_states, short_edges};
+use tapom::collision::{MotionCheck, StateStatus};
+use tapom::trajectory::dense_check;
+use tapom::Scene;
+
+fn bundled() -> Vec<Scene> {
+    tapom::scene::scene_files(&common::root().join("scenes"))
+        .into_iter()
+        .map(|p| Scene::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display())))
+        .collect()
+}
+
+#[test]
+fn fast_and_reference_agree_on_every_state() {
+    for scene in bundled() {
+        let c = scene.checker();
+        let reference = c.reference();
+        let mut states = random_states(&c, 3000, 1);
+        let near = near_contact_states(&c, 3000, 2);
+        assert!(
+            near.len() > 1000,
+            "{}: {} near-contact states",
+            scene.name,
+            near.len()
+        );
+        let near_free = near.iter().filter(|q| reference.is_valid(q)).count();
+        states.extend(near);
+        let mut invalid = 0;
+        let mut parry_wrong = 0;
+        let mut ties = 0;
+        for q in &states {
+            let (fast, slow) = (c.check_state(q), reference.check_state(q));
+            assert_eq!(c.is_valid(q), fast.is_valid());
+            invalid += !slow.is_valid() as usize;
+            if fast.is_valid() == slow.is_valid() {
+                continue;
+            }
+            // Where the two disagree, parry is wrong: its GJK stops within 0.1 % on rounded
+            // shapes (capsules, cylinders), so near contact its intersection test (and its
+            // distance) can be off by a fraction of a millimetre; the fast checker's
+            // kernels are closed-form there. Each disagreement is settled by an independent
+            // f64 computation (dense sampling with its error bound) on the same poses.
+            let StateStatus::Collision { a, b } = (if fast.is_valid() { &slow } else { &fast })
+            else {
+                panic!("{}: q = {q:?}: fast {fast}, reference {slow}", scene.name)
+            };
+            let (lower, upper) = common::independent_distance(&c, q, a, b)
+                .unwrap_or_else(|| panic!("{}: q = {q:?}: fast {fast}, reference {slow}: no independent check for this pair", scene.name));
+            let proven = if fast.is_valid() {
+                lower > 0.0 && lower < 5e-3
+            } else {
+                upper < 0.0
+            };
+            // a tie: within 50 micrometres of contact, where the branch and bound cannot
+            // settle a flat contact (a box face or a bar along a cylinder) in its budget, and
+            // where the fast checker's f32 kinematics (a micrometre from the reference's f64
+            // ones) can land on the other side
+            let tie = lower > -5e-5 && upper < 5e-5;
+            assert!(proven || tie, "{}: q = {q:?}: fast {fast}, reference {slow}, independent distance in [{lower}, {upper}]", scene.name);
+            ties += (tie && !proven) as usize;
+            parry_wrong += 1;
+        }
+        println!("{}: {} states, {invalid} invalid, {near_free} near-contact free; {parry_wrong} where parry is off near contact ({ties} within 50 um)", scene.name, states.len());
+        assert!(ties * 200 < states.len(), "{}: {ties} ties", scene.name);
+        // both kinds occur, so agreement is not trivial
+        if !scene.parts.is_empty() {
+            assert!(invalid > 0 && invalid < states.len(), "{}", scene.name);
+        }
+    }
+}
+
+#[test]
+fn certified_edges_pass_the_dense_recheck() {
+    for scene in bundled() {
+        let c = scene.checker();
+        let edges = short_edges(&c, 150, 0.1, 3);
+        let mut accepted = 0;
+        for (a, b) in &edges {
+            if c.motion_valid(a, b, MotionCheck::CERTIFIED) {
+                accepted += 1;
+                let r = dense_check(&c, &[a.clone(), b.clone()], 1e-4);
+                assert!(
+                    r.valid,
+                    "{}: certified edge {a:?} -> {b:?} fails at {:?}",
+                    scene.name, r.first_invalid
+                );
+            }
+        }
+        println!(
+            "{}: {accepted} of {} certified edges re-checked densely",
+            scene.name,
+            edges.len()
+        );
+        assert!(accepted > 0, "{}", scene.name);
+    }
+}
+
+/// The cause of the one re-check failure in BENCHMARKS.md. The dense re-check used parry's
+/// intersection test, and on rounded shapes parry's GJK stops early: near contact it
+/// reports contact for shapes that are apart (and its distance can be millimetres too
+/// large). This edge of `window` (found by a seeded search near the state where parry's
+/// distance was furthest off) passes the upper arm 20 micrometres from the frame's bottom
+/// bar; the old certified check accepted it and the old re-check refused it. The fast
+/// checker's closed-form capsule-box kernel is exact there, so its certified check and its
+/// re-check agree.
+#[test]
+fn parry_reports_contact_where_there_is_none_and_the_fast_checks_agree() {
+    use tapom::collision::Who;
+    let scene = Scene::load(common::scene_path("window.toml")).unwrap();
+    let c = scene.checker();
+    let a = [
+        3.2300988144729397,
+        -2.9490692807070045,
+        2.157747729424884,
+        -2.632356649081615,
+        -0.6135283041098697,
+        -2.1716848418444217,
+    ];
+    let b = [
+        3.295313404572203,
+        -2.8859478321594896,
+        2.2027713458492832,
+        -2.594699614436145,
+        -0.5843418603032716,
+        -2.204083371879062,
+    ];
+    let (arm, bar) = (
+        Who::Link("upper_arm_link".into()),
+        Who::Obstacle("frame/bottom".into()),
+    );
+    let reference = c.reference();
+    assert!(reference.is_valid(&a) && reference.is_valid(&b));
+    // the old re-check (parry's intersection test) refuses a state of the edge
+    let n = 4000;
+    let at = |s: f64| -> Vec<f64> { a.iter().zip(&b).map(|(x, y)| x + (y - x) * s).collect() };
+    let refused = (0..=n)
+        .map(|k| k as f64 / n as f64)
+        .find(|&s| !reference.is_valid(&at(s)));
+    let s = refused.expect("parry refuses a state of this edge");
+    // that state is free, proven in f64 (and parry's own distance query says so too)
+    let (lower, upper) = common::independent_distance(&c, &at(s), &arm, &bar).unwrap();
+    assert!(lower > 0.0, "distance in [{lower}, {upper}]");
+    assert!(reference.distance_between(&at(s), &arm, &bar).unwrap() > 0.0);
+    assert!(c.is_valid(&at(s)));
+    // the fast checks agree with each other on the whole edge
+    let certified = c.motion_valid(&a, &b, MotionCheck::CERTIFIED);
+    let dense = dense_check(&c, &[a.to_vec(), b.to_vec()], 1e-4).valid;
+    assert!(dense, "the exact re-check accepts the edge");
+    assert!(!certified || dense);
+    println!(
+        "refused by parry at s = {s}: distance in [{lower}, {upper}]; fast certified {certified}"
+    );
+}
