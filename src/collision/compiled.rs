@@ -15,7 +15,7 @@ use super::kinematics::{Chain, Frame};
 use super::model::CollisionModel;
 use super::motion_bounds;
 use super::narrow::{
-    decide, fallback_intersects, lower_bound, parry_lower_bound, Placed, ShapeKind, BAND,
+    decide, fallback_intersects, lower_bound, parry_lower_bound, slack, Placed, ShapeKind, BAND,
 };
 use super::obstacles::ObstacleSet;
 use super::spheres::{enclosing_spheres, fit, Sphere};
@@ -63,6 +63,8 @@ pub enum Hit {
 pub struct Compiled {
     pub shapes: Vec<CShape>,
     pub spheres: Vec<Sphere>,
+    /// Per sphere: its shape.
+    pub sphere_shape: Vec<u32>,
     /// Per sphere, per joint (row-major): speed bounds.
     pub sphere_rates: Vec<f32>,
     pub obstacles: ObstacleSet,
@@ -83,6 +85,7 @@ pub struct Workspace {
     pos: Vec<Vec3A>,
     pose: Vec<Option<parry3d::math::Pose>>,
     bound_c: Vec<Vec3A>,
+    shape_ready: Vec<bool>,
     placed: Vec<Option<Placed>>,
     sphere_c: Vec<Vec3A>,
     sphere_ready: Vec<bool>,
@@ -91,7 +94,15 @@ pub struct Workspace {
     sphere_travel: Vec<f32>,
     shape_travel: Vec<f32>,
     pair_travel: Vec<f32>,
-    queue: VecDeque<(f64, f64)>,
+    /// Evaluated states of the edge being certified (their parameter), their clearances
+    /// (one block per state: spheres, then self pairs), the intervals left to certify, and
+    /// candidate obstacles of one query.
+    evals: Vec<f64>,
+    clear_arena: Vec<f32>,
+    /// Item lists (sphere k, or spheres + pair i) of the intervals, one run each.
+    items: Vec<u32>,
+    queue: VecDeque<(usize, usize, std::ops::Range<usize>)>,
+    cands: Vec<u32>,
 }
 
 thread_local! {
@@ -105,13 +116,6 @@ pub fn with_workspace<T>(f: impl FnOnce(&mut Workspace) -> T) -> T {
         // re-entered (a check from inside a check): a fresh one, rare and correct
         Err(_) => f(&mut Workspace::default()),
     })
-}
-
-/// What certification of one state found.
-enum Verdict {
-    Free,
-    Split,
-    Collision,
 }
 
 impl Compiled {
@@ -213,9 +217,15 @@ impl Compiled {
                 .map(|o| (o.pose, o.shape.clone()))
                 .collect(),
         );
+        let sphere_shape = shapes
+            .iter()
+            .enumerate()
+            .flat_map(|(i, s)| s.spheres.clone().map(move |_| i as u32))
+            .collect();
         Compiled {
             shapes,
             spheres,
+            sphere_shape,
             sphere_rates,
             obstacles,
             pairs,
@@ -225,13 +235,16 @@ impl Compiled {
         }
     }
 
-    /// Sets up `ws` for configuration `q`: link frames, shape frames, bounding centres.
+    /// Sets up `ws` for configuration `q`: link frames now, each shape's frame (and
+    /// bounding centre) when first asked, so a state that needs two shapes poses two.
     pub fn pose(&self, ws: &mut Workspace, q: &[f64]) {
         self.chain.world(q, &mut ws.frames);
         let n = self.shapes.len();
         ws.rot.resize(n, Mat3A::IDENTITY);
         ws.pos.resize(n, Vec3A::ZERO);
         ws.bound_c.resize(n, Vec3A::ZERO);
+        ws.shape_ready.clear();
+        ws.shape_ready.resize(n, false);
         ws.pose.clear();
         ws.pose.resize(n, None);
         ws.placed.clear();
@@ -239,18 +252,26 @@ impl Compiled {
         ws.sphere_ready.clear();
         ws.sphere_ready.resize(n, false);
         ws.sphere_c.resize(self.spheres.len(), Vec3A::ZERO);
-        for (i, s) in self.shapes.iter().enumerate() {
-            let f = ws.frames[self.body_link[s.body]].mul(&s.local);
-            let (m, t) = (f.rot, f.pos);
-            ws.rot[i] = m;
-            ws.pos[i] = t;
-            ws.bound_c[i] = t + m * s.bound.c;
+    }
+
+    /// Poses shape `s` at the current state, once.
+    #[inline]
+    fn frame(&self, ws: &mut Workspace, s: usize) {
+        if ws.shape_ready[s] {
+            return;
         }
+        let sh = &self.shapes[s];
+        let f = ws.frames[self.body_link[sh.body]].mul(&sh.local);
+        ws.rot[s] = f.rot;
+        ws.pos[s] = f.pos;
+        ws.bound_c[s] = f.pos + f.rot * sh.bound.c;
+        ws.shape_ready[s] = true;
     }
 
     /// parry's pose of shape `s` (for the fallback tests), made when first asked.
     #[inline]
     fn parry_pose(&self, ws: &mut Workspace, s: usize) -> parry3d::math::Pose {
+        self.frame(ws, s);
         *ws.pose[s].get_or_insert_with(|| {
             parry3d::math::Pose::from_parts(
                 ws.pos[s].into(),
@@ -263,6 +284,7 @@ impl Compiled {
         if ws.sphere_ready[s] {
             return;
         }
+        self.frame(ws, s);
         let (m, t) = (ws.rot[s], ws.pos[s]);
         for k in self.shapes[s].spheres.clone() {
             ws.sphere_c[k] = t + m * self.spheres[k].c;
@@ -275,6 +297,7 @@ impl Compiled {
         if let Some(p) = ws.placed[s] {
             return p;
         }
+        self.frame(ws, s);
         let p = Placed::at(&self.shapes[s].kind, ws.rot[s], ws.pos[s]);
         ws.placed[s] = Some(p);
         p
@@ -307,6 +330,8 @@ impl Compiled {
     fn shapes_touch(&self, ws: &mut Workspace, a: usize, b: usize) -> bool {
         let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
         let reach = sa.bound.r + sb.bound.r + BAND;
+        self.frame(ws, a);
+        self.frame(ws, b);
         if (ws.bound_c[a] - ws.bound_c[b]).length_squared() > reach * reach {
             return false;
         }
@@ -337,6 +362,7 @@ impl Compiled {
     /// self-collision pairs.
     pub fn first_hit(&self, ws: &mut Workspace) -> Option<Hit> {
         for s in 0..self.shapes.len() {
+            self.frame(ws, s);
             let (c, r) = (ws.bound_c[s], self.shapes[s].bound.r + BAND);
             let mut found = None;
             self.obstacles.within(c, r, |o| {
@@ -368,6 +394,13 @@ impl Compiled {
     /// the parameter of a proven collision, or of the place where the clearance ran out
     /// (within `min_clearance` of contact, or after `max_steps` evaluated states), and the
     /// number of states evaluated.
+    ///
+    /// Bisection on clearances at the ends of each interval: a point of sphere i moves at
+    /// most `T_i * len` over an interval of length `len` (its per-joint rates times the
+    /// joint motion), so if its clearances at the two ends add up to more than that (plus
+    /// twice `min_clearance`), it stays clear throughout. Each evaluated state serves both
+    /// intervals it bounds, so an edge costs one state per split, and a state near contact
+    /// uses the exact kernels' distance of its shape where the sphere is too fat.
     pub fn certified(
         &self,
         ws: &mut Workspace,
@@ -414,114 +447,211 @@ impl Compiled {
         if max_travel <= 0.0 {
             return (None, 1);
         }
-        let min_clear = min_clearance as f32;
+        let m = min_clearance as f32;
+        ws.clear_arena.clear();
+        ws.evals.clear();
+        // what can collide on this edge: spheres that move, and pairs that move apart
+        ws.items.clear();
+        for (k, &t) in ws.sphere_travel.iter().enumerate() {
+            if t > 0.0 {
+                ws.items.push(k as u32);
+            }
+        }
+        let n = self.spheres.len();
+        for (i, &t) in ws.pair_travel.iter().enumerate() {
+            if t > 0.0 {
+                ws.items.push((n + i) as u32);
+            }
+        }
+        let all = 0..ws.items.len();
+        // the end state is posed already; then the start
+        if self.clearances(ws, m, 1.0, all.clone()).is_err() {
+            return (Some(1.0), 1);
+        }
+        ws.evals.push(1.0);
+        self.pose(ws, a);
+        if self.clearances(ws, m, 1.0, all.clone()).is_err() {
+            return (Some(f64::MIN_POSITIVE), 2);
+        }
+        ws.evals.push(0.0);
         let mut queue = std::mem::take(&mut ws.queue);
         queue.clear();
-        queue.push_back((0.0, 1.0));
-        let mut steps = 1u64;
+        queue.push_back((1, 0, all));
+        let mut steps = 2u64;
         let mut result = None;
-        while let Some((s0, s1)) = queue.pop_front() {
-            if steps as usize > max_steps {
-                result = Some(s0.max(f64::MIN_POSITIVE));
+        let block = self.spheres.len() + self.pairs.len();
+        while let Some((e0, e1, items)) = queue.pop_front() {
+            let (s0, s1) = (ws.evals[e0], ws.evals[e1]);
+            let len = (s1 - s0) as f32;
+            // the items this interval does not clear; the others are clear on all of it
+            let failing = self.interval_failing(ws, e0 * block, e1 * block, len, m, items);
+            if failing.is_empty() {
+                continue;
+            }
+            let sm = 0.5 * (s0 + s1);
+            if max_travel * (s1 - s0) <= 2.0 * min_clearance || steps as usize >= max_steps {
+                // too close to contact to prove anything finer, or out of steps
+                result = Some(sm);
                 break;
             }
             steps += 1;
-            let h = 0.5 * (s1 - s0);
-            let sm = s0 + h;
             ws.q.clear();
             ws.q.extend(a.iter().zip(&ws.delta).map(|(x, d)| x + d * sm));
             let q = std::mem::take(&mut ws.q);
             self.pose(ws, &q);
             ws.q = q;
-            match self.certify(ws, h as f32, min_clear) {
-                Verdict::Free => {}
-                Verdict::Collision => {
-                    result = Some(sm);
-                    break;
-                }
-                Verdict::Split => {
-                    if max_travel * h <= min_clearance {
-                        // too close to contact to prove anything finer
-                        result = Some(sm);
-                        break;
-                    }
-                    queue.push_back((s0, sm));
-                    queue.push_back((sm, s1));
-                }
+            // this state bounds intervals half as long as this one: that is all it needs
+            if self.clearances(ws, m, 0.5 * len, failing.clone()).is_err() {
+                result = Some(sm);
+                break;
             }
+            let em = ws.evals.len();
+            ws.evals.push(sm);
+            queue.push_back((e0, em, failing.clone()));
+            queue.push_back((em, e1, failing));
         }
         ws.queue = queue;
         (result, steps)
     }
 
-    /// Certifies the interval of half-length `h` (as a fraction of the edge) around the
-    /// posed state: every moving point stays within its travel bound of where it is now, so
-    /// a shape (or sphere) whose clearance beats its travel is free over the whole interval.
-    fn certify(&self, ws: &mut Workspace, h: f32, min_clear: f32) -> Verdict {
-        for s in 0..self.shapes.len() {
-            let sh = &self.shapes[s];
-            if !sh.moves {
-                continue; // static shapes keep the clearance they have at the edge's start
+    /// The items (spheres, then self pairs) of `items` that the interval between the
+    /// evaluated states at arena offsets `o0` and `o1` does not clear, appended to the item
+    /// arena; their range there.
+    #[inline]
+    fn interval_failing(
+        &self,
+        ws: &mut Workspace,
+        o0: usize,
+        o1: usize,
+        len: f32,
+        m: f32,
+        items: std::ops::Range<usize>,
+    ) -> std::ops::Range<usize> {
+        let start = ws.items.len();
+        let n = self.spheres.len();
+        for idx in items {
+            let it = ws.items[idx] as usize;
+            let t = if it < n {
+                ws.sphere_travel[it]
+            } else {
+                ws.pair_travel[it - n]
+            };
+            let arena = &ws.clear_arena;
+            if arena[o0 + it] + arena[o1 + it] <= t * len + 2.0 * m {
+                ws.items.push(it as u32);
             }
-            let need = ws.shape_travel[s] * h + min_clear;
-            let (c, r) = (ws.bound_c[s], sh.bound.r + need);
-            let mut verdict = Verdict::Free;
+        }
+        start..ws.items.len()
+    }
+
+    /// Appends to the arena a block with the clearance of the items in `items` (spheres:
+    /// of their whole shape; self pairs) at the posed state, each capped at its travel over
+    /// `scale` of the edge, the longest interval this state will bound: that is all any such
+    /// interval needs. A sphere's clearance is against the obstacles. `Err` when the state
+    /// is in collision (as far as those items tell).
+    fn clearances(
+        &self,
+        ws: &mut Workspace,
+        m: f32,
+        scale: f32,
+        items: std::ops::Range<usize>,
+    ) -> Result<(), ()> {
+        let base = ws.clear_arena.len();
+        let n = self.spheres.len();
+        ws.clear_arena
+            .resize(base + n + self.pairs.len(), f32::INFINITY);
+        let mut last_shape = usize::MAX;
+        for idx in items.clone() {
+            let it = ws.items[idx] as usize;
+            if it >= n {
+                break; // spheres come first in every item list
+            }
+            let s = self.sphere_shape[it] as usize;
+            if s == last_shape {
+                continue;
+            }
+            last_shape = s;
+            let sh = &self.shapes[s];
+            let horizon = ws.shape_travel[s] * scale + 2.0 * m;
+            for k in sh.spheres.clone() {
+                ws.clear_arena[base + k] = ws.sphere_travel[k] * scale + 2.0 * m;
+            }
+            self.frame(ws, s);
+            let (c, r) = (ws.bound_c[s], sh.bound.r + horizon);
+            let mut hit = false;
+            let mut cands = std::mem::take(&mut ws.cands);
+            cands.clear();
             self.obstacles.within(c, r, |o| {
-                let ob = &self.obstacles.parts[o as usize];
-                if sh.spheres.len() > 1 {
-                    self.sphere_centres(ws, s);
-                    let clear = sh.spheres.clone().all(|k| {
-                        ob.point_distance(ws.sphere_c[k]) - self.spheres[k].r
-                            > ws.sphere_travel[k] * h + min_clear
-                    });
-                    if clear {
-                        return false;
+                cands.push(o);
+                false
+            });
+            if !cands.is_empty() {
+                self.sphere_centres(ws, s);
+                let pl = self.placed(ws, s);
+                let first = sh.spheres.start;
+                let mut d = [0.0f32; super::spheres::MAX_SPHERES];
+                for &o in &cands {
+                    let ob = &self.obstacles.parts[o as usize];
+                    // the spheres first; the exact kernel only where a sphere comes within
+                    // its travel of this obstacle (further away, it changes nothing)
+                    let mut near = false;
+                    for k in sh.spheres.clone() {
+                        let dk = ob.point_distance(ws.sphere_c[k]) - self.spheres[k].r;
+                        d[k - first] = dk;
+                        near |= dk < ws.sphere_travel[k] * scale + 2.0 * m;
+                    }
+                    if !near {
+                        continue;
+                    }
+                    let mut lb = lower_bound(&pl, &ob.placed).unwrap_or(f32::NEG_INFINITY);
+                    // the certificate only where it can matter: near a cylinder's end or a hull
+                    if lb < horizon && lb < slack(&pl, &ob.placed) {
+                        let p = self.parry_pose(ws, s);
+                        lb = lb.max(parry_lower_bound(&p, &sh.shape, &ob.pose, &ob.shape));
+                    }
+                    if lb <= BAND && self.shape_hits_obstacle(ws, s, o as usize) {
+                        hit = true;
+                        break;
+                    }
+                    // a point of the shape in sphere k is as far from this obstacle as
+                    // the sphere is, and as the whole shape is
+                    for k in sh.spheres.clone() {
+                        let slot = &mut ws.clear_arena[base + k];
+                        *slot = slot.min(d[k - first].max(lb));
                     }
                 }
-                let pl = self.placed(ws, s);
-                let mut lb = lower_bound(&pl, &ob.placed).unwrap_or(f32::NEG_INFINITY);
-                if lb <= need && !(pl.exact && ob.placed.exact) {
-                    let p = self.parry_pose(ws, s);
-                    lb = lb.max(parry_lower_bound(&p, &sh.shape, &ob.pose, &ob.shape));
-                }
-                if lb > need {
-                    return false;
-                }
-                if lb <= BAND && self.shape_hits_obstacle(ws, s, o as usize) {
-                    verdict = Verdict::Collision;
-                } else {
-                    verdict = Verdict::Split;
-                }
-                true
-            });
-            if !matches!(verdict, Verdict::Free) {
-                return verdict;
+            }
+            ws.cands = cands;
+            if hit {
+                return Err(());
             }
         }
-        for (i, p) in self.pairs.iter().enumerate() {
+        for idx in items {
+            let it = ws.items[idx] as usize;
+            if it < n {
+                continue;
+            }
+            let i = it - n;
+            let p = &self.pairs[i];
             let t = ws.pair_travel[i];
-            if t <= 0.0 {
-                continue;
-            }
-            let need = t * h + min_clear;
+            let horizon = t * scale + 2.0 * m;
             let (sa, sb) = (&self.shapes[p.a], &self.shapes[p.b]);
-            if (ws.bound_c[p.a] - ws.bound_c[p.b]).length() - sa.bound.r - sb.bound.r > need {
-                continue;
+            self.frame(ws, p.a);
+            self.frame(ws, p.b);
+            let mut lb = (ws.bound_c[p.a] - ws.bound_c[p.b]).length() - sa.bound.r - sb.bound.r;
+            if lb < horizon {
+                let (pa, pb) = (self.placed(ws, p.a), self.placed(ws, p.b));
+                lb = lb.max(lower_bound(&pa, &pb).unwrap_or(f32::NEG_INFINITY));
+                if lb < horizon && lb < slack(&pa, &pb) {
+                    let (qa, qb) = (self.parry_pose(ws, p.a), self.parry_pose(ws, p.b));
+                    lb = lb.max(parry_lower_bound(&qa, &sa.shape, &qb, &sb.shape));
+                }
+                if lb <= BAND && self.shapes_touch(ws, p.a, p.b) {
+                    return Err(());
+                }
             }
-            let (pa, pb) = (self.placed(ws, p.a), self.placed(ws, p.b));
-            let mut lb = lower_bound(&pa, &pb).unwrap_or(f32::NEG_INFINITY);
-            if lb <= need && !(pa.exact && pb.exact) {
-                let (qa, qb) = (self.parry_pose(ws, p.a), self.parry_pose(ws, p.b));
-                lb = lb.max(parry_lower_bound(&qa, &sa.shape, &qb, &sb.shape));
-            }
-            if lb > need {
-                continue;
-            }
-            if lb <= BAND && self.shapes_touch(ws, p.a, p.b) {
-                return Verdict::Collision;
-            }
-            return Verdict::Split;
+            ws.clear_arena[base + n + i] = lb.min(horizon);
         }
-        Verdict::Free
+        Ok(())
     }
 }

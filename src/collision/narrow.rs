@@ -82,6 +82,10 @@ pub struct Placed {
     pub exact: bool,
     /// No kernel at all (hulls).
     pub opaque: bool,
+    /// For a cylinder: two more balls around it, each centred on one end of its axis and
+    /// reaching the rim of the other end. Beyond a flat face the enclosing capsule is a
+    /// radius too long; the ball centred on the far end is within r^2 / 4h of the face.
+    pub end_balls: Option<[(Vec3A, f32); 2]>,
 }
 
 impl Placed {
@@ -102,6 +106,7 @@ impl Placed {
             radius,
             exact: true,
             opaque: false,
+            end_balls: None,
         };
         match *kind {
             ShapeKind::Ball { r } => exact(Core::Point(t), r),
@@ -121,12 +126,17 @@ impl Placed {
                     let h = half_height - r;
                     Core::Segment(t - axis * h, t + axis * h)
                 });
+                let reach = (4.0 * half_height * half_height + r * r).sqrt();
                 Placed {
                     outer,
                     inner,
                     radius: r,
                     exact: false,
                     opaque: false,
+                    end_balls: Some([
+                        (t - axis * half_height, reach),
+                        (t + axis * half_height, reach),
+                    ]),
                 }
             }
             ShapeKind::Other => Placed {
@@ -135,9 +145,23 @@ impl Placed {
                 radius: 0.0,
                 exact: false,
                 opaque: true,
+                end_balls: None,
             },
         }
     }
+}
+
+/// How close to contact the kernels' lower bound must be before a certificate is worth
+/// its cost: where a cylinder's bounds (enclosing capsule, end balls) are loosest, around
+/// the rim, they fall short by a fraction of its radius; unbounded when a shape has no
+/// kernel; 0 for exact pairs. Only a cost trade: every bound used is a true one.
+#[inline]
+pub fn slack(a: &Placed, b: &Placed) -> f32 {
+    if a.opaque || b.opaque {
+        return f32::INFINITY;
+    }
+    let one = |p: &Placed| if p.exact { 0.0 } else { 0.3 * p.radius };
+    one(a) + one(b)
 }
 
 /// A lower bound on the distance between two placed shapes (0 or less: they may touch);
@@ -147,7 +171,16 @@ pub fn lower_bound(a: &Placed, b: &Placed) -> Option<f32> {
     if a.opaque || b.opaque {
         return None;
     }
-    Some(core_distance(&a.outer, &b.outer) - a.radius - b.radius)
+    let mut d = core_distance(&a.outer, &b.outer) - a.radius - b.radius;
+    // a cylinder near its flat ends: the end balls are tighter there
+    for (x, y) in [(a, b), (b, a)] {
+        if let Some(balls) = &x.end_balls {
+            for (c, r) in balls {
+                d = d.max(core_distance(&Core::Point(*c), &y.outer) - r - y.radius);
+            }
+        }
+    }
+    Some(d)
 }
 
 /// Do the two shapes intersect? `Some` when the kernels are sure by more than [`BAND`],
