@@ -136,6 +136,13 @@ pub struct Run {
     pub simplify_s: f64,
     pub iterations: u64,
     pub raw_waypoints: usize,
+    /// The dense re-check of the returned path (s), part of `time_s`.
+    #[serde(default)]
+    pub recheck_s: f64,
+    /// State checks per second of the whole run (`collision_checks / total_s`): the
+    /// checker's rate as planning uses it.
+    #[serde(default)]
+    pub checks_per_s: f64,
 }
 
 impl Run {
@@ -276,6 +283,8 @@ pub fn run_one(
         simplify_s,
         iterations: report.iterations,
         raw_waypoints: report.raw_waypoints,
+        recheck_s: stage_time("recheck"),
+        checks_per_s: report.collision_checks as f64 / report.time_s.max(1e-9),
     };
     (run, report)
 }

@@ -4,53 +4,59 @@
 //! then tries a random state near it. The tree spreads out from sparse regions, with no
 //! nearest-neighbour bias towards large Voronoi cells, which is why it is a baseline here.
 //!
-//! Density is the number of tree nodes within `2 * p.range` of a node, itself included. It is
+//! Density is the number of tree nodes within `2 * s.range` of a node, itself included. It is
 //! kept exact: each new node increments the count of every node in that ball. The weights
 //! `1 / density` sit in a Fenwick (binary indexed) tree, so drawing a node and updating a
 //! weight both take O(log n) rather than a scan over the whole tree per iteration.
 //!
-//! One addition to the paper: with probability `p.goal_bias` the chosen node is extended
-//! towards the goal (by at most `p.range`) instead of towards a random nearby state. Hsu et
+//! One addition to the paper: with probability `s.goal_bias` the chosen node is extended
+//! towards the goal (by at most `s.range`) instead of towards a random nearby state. Hsu et
 //! al. grow a second tree from the goal and join the two; with one tree and nothing pulling
 //! it, the tree spreads in every direction, and in six dimensions it rarely comes within
-//! `p.range` of the goal (on the window scene it did not, in 20 000 iterations, for a goal
+//! `s.range` of the goal (on the window scene it did not, in 20 000 iterations, for a goal
 //! 0.78 rad away). The node is still chosen by density, so the expansion stays EST's.
 
 use super::budget::Budget;
-use super::problem::{Problem, RawPlan};
+use super::problem::{Problem, RawPlan, Settings};
 use super::space::Config;
 use super::tree::Tree;
+use super::validity::Validity;
 use rand::Rng;
 
 /// EST from `p.start`, goal-biased as described above. One iteration per expansion
 /// attempt. An invalid start fails at once; an invalid goal is never connected (every edge
 /// to it checks its end state). info: `tree`.
-pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
+pub fn plan<V: Validity, R: Rng>(
+    p: &Problem<V>,
+    s: &Settings,
+    budget: &Budget,
+    rng: &mut R,
+) -> RawPlan {
     if !p.valid(&p.start) {
         let mut out = RawPlan::failed("search", 0);
         out.info.insert("tree".into(), 0.into());
         return out;
     }
-    let radius = 2.0 * p.range;
-    let mut tree = Tree::new(p.start.clone());
+    let radius = 2.0 * s.range;
+    let mut tree = Tree::new(&p.start);
     let mut density: Vec<u32> = vec![1];
     let mut weights = Fenwick::default();
     weights.push(1.0);
     let mut iters = 0u64;
-    let mut path = p.reach_goal(&tree, 0);
+    let mut path = p.reach_goal(&tree, 0, s.range);
     while path.is_none() && !budget.done(iters) {
         iters += 1;
         let n = weights.find(rng.random::<f64>() * weights.total());
-        let target = if rng.random::<f64>() < p.goal_bias {
+        let target = if rng.random::<f64>() < s.goal_bias {
             p.goal.clone()
         } else {
-            sample_near(&tree.nodes[n], p.range, &p.bounds, rng)
+            sample_near(tree.node(n), s.range, &p.bounds, rng)
         };
-        let Some(q) = p.extend(&tree.nodes[n], &target) else {
+        let Some(q) = p.extend(tree.node(n), &target, s.range) else {
             continue;
         };
         let near = tree.within(&q, radius);
-        let i = tree.add(q, n);
+        let i = tree.add(&q, n);
         for &j in &near {
             let c = density[j] as f64;
             weights.add(j, 1.0 / (c + 1.0) - 1.0 / c);
@@ -58,7 +64,7 @@ pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
         }
         density.push(near.len() as u32 + 1);
         weights.push(1.0 / (near.len() as f64 + 1.0));
-        path = p.reach_goal(&tree, i);
+        path = p.reach_goal(&tree, i, s.range);
     }
     RawPlan::search(path, iters, &[("tree", tree.len().into())])
 }

@@ -1,38 +1,55 @@
 //! An incremental k-d tree over configurations of any dimension, for nearest-neighbour
 //! queries once trees pass a few thousand nodes (a linear scan is quadratic overall).
 //! Points are only inserted, never removed; random sampling keeps it reasonably balanced.
+//!
+//! The points live once, in one flat buffer (`dim` values each) that the index refers to:
+//! a search tree's nodes are this buffer, not a copy of it.
 
 #[derive(Clone, Debug, Default)]
 pub struct KdTree {
     dim: usize,
-    points: Vec<Vec<f64>>,
+    data: Vec<f64>,
     /// Per point: (left child, right child); u32::MAX = none.
     children: Vec<(u32, u32)>,
 }
 
 const NONE: u32 = u32::MAX;
 
+/// Trees smaller than this answer nearest queries by a linear scan.
+pub const SCAN_BELOW: usize = 256;
+
 impl KdTree {
     pub fn new(dim: usize) -> KdTree {
         KdTree {
             dim,
-            points: Vec::new(),
+            data: Vec::new(),
             children: Vec::new(),
         }
     }
 
     pub fn len(&self) -> usize {
-        self.points.len()
+        self.children.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
+        self.children.is_empty()
+    }
+
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Point `i`.
+    #[inline]
+    pub fn point(&self, i: usize) -> &[f64] {
+        &self.data[i * self.dim..(i + 1) * self.dim]
     }
 
     /// Inserts `p`; its index is the insertion order.
-    pub fn insert(&mut self, p: Vec<f64>) -> usize {
-        let idx = self.points.len();
-        self.points.push(p);
+    pub fn insert(&mut self, p: &[f64]) -> usize {
+        debug_assert_eq!(p.len(), self.dim);
+        let idx = self.children.len();
+        self.data.extend_from_slice(p);
         self.children.push((NONE, NONE));
         if idx == 0 {
             return 0;
@@ -41,7 +58,7 @@ impl KdTree {
         let mut depth = 0usize;
         loop {
             let axis = depth % self.dim;
-            let go_left = self.points[idx][axis] < self.points[node][axis];
+            let go_left = p[axis] < self.data[node * self.dim + axis];
             let next = if go_left {
                 self.children[node].0
             } else {
@@ -64,7 +81,7 @@ impl KdTree {
     /// distance from the plane (every search descends the near side first).
     fn sides(&self, node: usize, depth: usize, q: &[f64]) -> (u32, u32, f64) {
         let axis = depth % self.dim;
-        let diff = q[axis] - self.points[node][axis];
+        let diff = q[axis] - self.data[node * self.dim + axis];
         let (l, r) = self.children[node];
         if diff < 0.0 {
             (l, r, diff)
@@ -77,9 +94,21 @@ impl KdTree {
         a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
     }
 
-    /// Index of the nearest point (None when empty).
+    /// Index of the nearest point (None when empty). Below [`SCAN_BELOW`] points a linear
+    /// scan of the flat buffer beats the tree's branchy descent (`benches/nearest.rs`).
     pub fn nearest(&self, q: &[f64]) -> Option<usize> {
-        if self.points.is_empty() {
+        if self.is_empty() {
+            return None;
+        }
+        if self.len() < SCAN_BELOW {
+            return Some(self.scan(q));
+        }
+        self.nearest_by_search(q)
+    }
+
+    /// Index of the nearest point by the tree search, whatever the size.
+    pub fn nearest_by_search(&self, q: &[f64]) -> Option<usize> {
+        if self.is_empty() {
             return None;
         }
         let mut best = (0usize, f64::INFINITY);
@@ -87,8 +116,21 @@ impl KdTree {
         Some(best.0)
     }
 
+    /// The nearest point by a scan of every point (the lowest index on ties).
+    pub fn scan(&self, q: &[f64]) -> usize {
+        let (mut best, mut best_d) = (0usize, f64::INFINITY);
+        for (i, p) in self.data.chunks_exact(self.dim).enumerate() {
+            let d = Self::d2(q, p);
+            if d < best_d {
+                best = i;
+                best_d = d;
+            }
+        }
+        best
+    }
+
     fn search(&self, node: usize, depth: usize, q: &[f64], best: &mut (usize, f64)) {
-        let d = Self::d2(q, &self.points[node]);
+        let d = Self::d2(q, &self.point(node));
         if d < best.1 {
             *best = (node, d);
         }
@@ -104,7 +146,7 @@ impl KdTree {
     /// Indices of the `k` nearest points, nearest first.
     pub fn k_nearest(&self, q: &[f64], k: usize) -> Vec<usize> {
         let mut all: Vec<(f64, usize)> = Vec::new();
-        if !self.points.is_empty() && k > 0 {
+        if !self.is_empty() && k > 0 {
             self.search_k(0, 0, q, k, &mut all);
         }
         all.into_iter().map(|(_, i)| i).collect()
@@ -118,7 +160,7 @@ impl KdTree {
         k: usize,
         best: &mut Vec<(f64, usize)>,
     ) {
-        let d = Self::d2(q, &self.points[node]);
+        let d = Self::d2(q, &self.point(node));
         if best.len() < k || d < best[best.len() - 1].0 {
             let pos = best.partition_point(|e| e.0 <= d);
             best.insert(pos, (d, node));
@@ -136,14 +178,14 @@ impl KdTree {
     /// Indices of every point within `r`.
     pub fn within(&self, q: &[f64], r: f64) -> Vec<usize> {
         let mut out = Vec::new();
-        if !self.points.is_empty() {
+        if !self.is_empty() {
             self.search_r(0, 0, q, r * r, &mut out);
         }
         out
     }
 
     fn search_r(&self, node: usize, depth: usize, q: &[f64], r2: f64, out: &mut Vec<usize>) {
-        if Self::d2(q, &self.points[node]) <= r2 {
+        if Self::d2(q, &self.point(node)) <= r2 {
             out.push(node);
         }
         let (near, far, diff) = self.sides(node, depth, q);
@@ -169,7 +211,7 @@ mod tests {
             .map(|_| (0..6).map(|_| rng.random_range(-3.0..3.0)).collect())
             .collect();
         for p in &pts {
-            t.insert(p.clone());
+            t.insert(p);
         }
         for _ in 0..200 {
             let q: Vec<f64> = (0..6).map(|_| rng.random_range(-3.0..3.0)).collect();
@@ -181,6 +223,8 @@ mod tests {
                 })
                 .unwrap();
             assert_eq!(t.nearest(&q), Some(lin));
+            assert_eq!(t.nearest_by_search(&q), Some(lin));
+            assert_eq!(t.scan(&q), lin);
             let mut order: Vec<usize> = (0..pts.len()).collect();
             order.sort_by(|&a, &b| {
                 KdTree::d2(&q, &pts[a])

@@ -15,9 +15,10 @@ pub mod space;
 pub mod stepper;
 pub mod tapom;
 pub mod tree;
+pub mod validity;
 
 pub use budget::Budget;
-pub use problem::{Problem, RawPlan};
+pub use problem::{Problem, RawPlan, Settings};
 
 use crate::collision::{Checker, MotionCheck};
 use crate::events::{Event, Observer};
@@ -27,6 +28,7 @@ use crate::topology::{self, Topology};
 use crate::trajectory::{dense_check, Trajectory};
 use rand::SeedableRng;
 use serde::Serialize;
+use space::Config;
 use std::time::Instant;
 
 /// Every planner `tapom plan` runs.
@@ -152,15 +154,15 @@ pub fn plan(
     let overall = Budget::seconds(params.time_limit).with_cancel(opts.cancel);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(opts.seed);
     let problem = Problem {
-        checker,
+        validity: validity::CheckerSpace {
+            checker,
+            motion: opts.motion,
+        },
         start: scene.start.clone(),
         goal: scene.goal.clone(),
         bounds: scene.robot.limits(),
-        motion: opts.motion,
-        range: params.range,
-        goal_bias: params.goal_bias,
-        prm_k: params.prm_k,
     };
+    let settings = Settings::of(params);
     let mut timing = Timing {
         inner: obs,
         times: Vec::new(),
@@ -179,13 +181,13 @@ pub fn plan(
     } else {
         crate::events::stage(&mut timing, "search", |_| match opts.planner {
             PlannerKind::TapomNoHighlevel | PlannerKind::RrtConnect => {
-                rrt_connect::plan(&problem, &overall, &mut rng)
+                rrt_connect::plan(&problem, &settings, &overall, &mut rng)
             }
-            PlannerKind::Rrt => rrt::plan(&problem, &overall, &mut rng),
-            PlannerKind::Prm => prm::plan(&problem, &overall, &mut rng),
-            PlannerKind::LazyPrm => prm::plan_lazy(&problem, &overall, &mut rng),
-            PlannerKind::Est => est::plan(&problem, &overall, &mut rng),
-            PlannerKind::RrtStar => rrt_star::plan(&problem, &overall, &mut rng),
+            PlannerKind::Rrt => rrt::plan(&problem, &settings, &overall, &mut rng),
+            PlannerKind::Prm => prm::plan(&problem, &settings, &overall, &mut rng),
+            PlannerKind::LazyPrm => prm::plan_lazy(&problem, &settings, &overall, &mut rng),
+            PlannerKind::Est => est::plan(&problem, &settings, &overall, &mut rng),
+            PlannerKind::RrtStar => rrt_star::plan(&problem, &settings, &overall, &mut rng),
             PlannerKind::Tapom | PlannerKind::TapomNoPrioritize => RawPlan::failed("search", 0),
         })
     };
@@ -220,42 +222,58 @@ pub fn plan(
         });
         report.raw_waypoints = path.len();
         let endpoints_ok = path.first() == Some(&scene.start) && path.last() == Some(&scene.goal);
-        let raw_check = dense_check(checker, &path, opts.recheck_resolution);
-        let raw_ok = endpoints_ok && raw_check.valid;
-        if !raw_ok {
-            // what the re-check found, so a failure can be reproduced and diagnosed
-            let mut why = serde_json::json!({ "endpoints_match": endpoints_ok });
-            if let Some(bad) = &raw_check.first_invalid {
-                why["first_invalid"] = serde_json::to_value(bad).unwrap_or_default();
-                if let Some(w) = path.get(bad.segment..bad.segment + 2) {
-                    why["segment_from"] = serde_json::json!(w[0]);
-                    why["segment_to"] = serde_json::json!(w[1]);
-                    why["motion_check_accepts_segment"] =
-                        checker.motion_valid(&w[0], &w[1], opts.motion).into();
-                }
+        // Shortcut first, then re-check what would be returned: the smoothed path, and the
+        // raw one only when that fails. Every returned path is re-checked densely; a raw path
+        // that is shortcut away is never returned, so re-checking it would only cost time.
+        let mut smoothed = None;
+        if endpoints_ok && opts.smooth && params.shortcut_iters > 0 {
+            smoothed = Some(crate::events::stage(&mut timing, "smoothing", |_| {
+                smooth::shortcut(&problem, &path, params.shortcut_iters, &overall, &mut rng)
+            }));
+        }
+        let recheck = |timing: &mut Timing, points: &[Config]| {
+            crate::events::stage(timing, "recheck", |_| {
+                dense_check(checker, points, opts.recheck_resolution)
+            })
+        };
+        let mut final_path = None;
+        if let Some(sm) = smoothed {
+            if recheck(&mut timing, &sm).valid {
+                final_path = Some(sm);
+            } else {
+                report.recheck_failures += 1;
             }
-            report.info.insert("recheck".into(), why);
-            // the planner's own edge checks accepted a path the dense re-check refuses: with the
-            // certified check this is a bug; with --motion discrete it is the known blind spot of
-            // a coarse resolution. Either way the path is never returned as a success.
-            report.recheck_failures += 1;
-            report.info.insert(
-                "failure".into(),
-                format!("the raw path failed the dense re-check at {} rad (with --motion discrete, a finer planner.motion_resolution or --motion certified avoids this)", opts.recheck_resolution).into(),
-            );
-            report.stage = Some("recheck".into());
-        } else {
-            let mut final_path = path.clone();
-            if opts.smooth && params.shortcut_iters > 0 {
-                let smoothed = crate::events::stage(&mut timing, "smoothing", |_| {
-                    smooth::shortcut(&problem, &path, params.shortcut_iters, &overall, &mut rng)
-                });
-                if dense_check(checker, &smoothed, opts.recheck_resolution).valid {
-                    final_path = smoothed;
-                } else {
-                    report.recheck_failures += 1;
+        }
+        if final_path.is_none() {
+            let raw_check = recheck(&mut timing, &path);
+            if endpoints_ok && raw_check.valid {
+                final_path = Some(path.clone());
+            } else {
+                // what the re-check found, so a failure can be reproduced and diagnosed
+                let mut why = serde_json::json!({ "endpoints_match": endpoints_ok });
+                if let Some(bad) = &raw_check.first_invalid {
+                    why["first_invalid"] = serde_json::to_value(bad).unwrap_or_default();
+                    if let Some(w) = path.get(bad.segment..bad.segment + 2) {
+                        why["segment_from"] = serde_json::json!(w[0]);
+                        why["segment_to"] = serde_json::json!(w[1]);
+                        why["motion_check_accepts_segment"] =
+                            checker.motion_valid(&w[0], &w[1], opts.motion).into();
+                    }
                 }
+                report.info.insert("recheck".into(), why);
+                // the planner's own edge checks accepted a path the dense re-check refuses:
+                // with the certified check this is a bug; with --motion discrete it is the
+                // known blind spot of a coarse resolution. Either way the path is never
+                // returned as a success.
+                report.recheck_failures += 1;
+                report.info.insert(
+                    "failure".into(),
+                    format!("the raw path failed the dense re-check at {} rad (with --motion discrete, a finer planner.motion_resolution or --motion certified avoids this)", opts.recheck_resolution).into(),
+                );
+                report.stage = Some("recheck".into());
             }
+        }
+        if let Some(final_path) = final_path {
             let vmax: Vec<f64> = scene
                 .robot
                 .active

@@ -1,5 +1,5 @@
 //! Roadmap baselines: PRM (Kavraki, Švestka, Latombe and Overmars 1996) and Lazy PRM (Bohlin
-//! and Kavraki 2000), both in the k-nearest form: every vertex is joined to its `p.prm_k`
+//! and Kavraki 2000), both in the k-nearest form: every vertex is joined to its `s.prm_k`
 //! nearest earlier vertices. Start and goal are ordinary vertices (0 and 1), connected the
 //! same way as samples.
 //!
@@ -15,8 +15,9 @@
 
 use super::budget::Budget;
 use super::kdtree::KdTree;
-use super::problem::{Problem, RawPlan};
+use super::problem::{Problem, RawPlan, Settings};
 use super::space::{distance, sample, Config};
+use super::validity::Validity;
 use rand::Rng;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -26,17 +27,22 @@ use std::collections::BinaryHeap;
 /// each candidate path) are few compared with the samples.
 const LAZY_BATCH: u64 = 100;
 
-/// PRM: valid samples become vertices, each joined to its `p.prm_k` nearest vertices by
+/// PRM: valid samples become vertices, each joined to its `s.prm_k` nearest vertices by
 /// every edge that is valid. One iteration per sample (valid or not). The batch is a single
 /// sample: the union-find test for start and goal in one component is O(α(n)), so it runs
 /// after every vertex and the roadmap stops growing the moment they connect. Then Dijkstra
 /// over edge lengths gives the path. An invalid start or goal never becomes a vertex, so the
 /// search runs out its budget. info: `vertices`, `edges`.
-pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
+pub fn plan<V: Validity, R: Rng>(
+    p: &Problem<V>,
+    s: &Settings,
+    budget: &Budget,
+    rng: &mut R,
+) -> RawPlan {
     let mut rm = Roadmap::new(p.start.len());
     let mut uf = UnionFind::default();
     let add = |rm: &mut Roadmap, uf: &mut UnionFind, q: Config| -> usize {
-        let near = rm.kd.k_nearest(&q, p.prm_k);
+        let near = rm.kd.k_nearest(&q, s.prm_k);
         let v = rm.add_vertex(q);
         uf.push();
         for j in near {
@@ -78,10 +84,15 @@ pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
 /// samples are added. An edge found valid is remembered and never checked again. One
 /// iteration per sample; the search between batches also stops at the deadline. info:
 /// `vertices`, `edges` (not found invalid), `edges_checked`.
-pub fn plan_lazy<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
+pub fn plan_lazy<V: Validity, R: Rng>(
+    p: &Problem<V>,
+    s: &Settings,
+    budget: &Budget,
+    rng: &mut R,
+) -> RawPlan {
     let mut rm = Roadmap::new(p.start.len());
     let add = |rm: &mut Roadmap, q: Config| -> usize {
-        let near = rm.kd.k_nearest(&q, p.prm_k);
+        let near = rm.kd.k_nearest(&q, s.prm_k);
         let v = rm.add_vertex(q);
         for j in near {
             rm.add_edge(v, j, EdgeState::Unknown);
@@ -192,7 +203,7 @@ impl Roadmap {
     }
 
     fn add_vertex(&mut self, q: Config) -> usize {
-        self.kd.insert(q.clone());
+        self.kd.insert(&q);
         self.verts.push(q);
         self.adj.push(Vec::new());
         self.verts.len() - 1
@@ -261,7 +272,7 @@ impl Roadmap {
     /// The configurations of a vertex path. Vertices 0 and 1 are `p.start` and `p.goal`
     /// themselves, so the ends are exact; a zero-edge path (start = goal vertex) cannot occur,
     /// as they are distinct vertices.
-    fn configs(&self, vs: &[usize], p: &Problem) -> Vec<Config> {
+    fn configs<V: Validity>(&self, vs: &[usize], p: &Problem<V>) -> Vec<Config> {
         let mut path: Vec<Config> = vs.iter().map(|&v| self.verts[v].clone()).collect();
         debug_assert!(path.len() >= 2 && path[0] == p.start && path[path.len() - 1] == p.goal);
         path[0] = p.start.clone();

@@ -1,6 +1,6 @@
 //! RRT (LaValle 1998), the plain single-tree baseline: one tree grown from the start towards
-//! uniform samples, with a fraction `p.goal_bias` of the samples replaced by the goal. Each
-//! sample extends the nearest node by at most `p.range` (`Problem::extend`), and the search
+//! uniform samples, with a fraction `s.goal_bias` of the samples replaced by the goal. Each
+//! sample extends the nearest node by at most `s.range` (`Problem::extend`), and the search
 //! ends as soon as a new node sees the goal with a valid edge.
 //!
 //! It is here to show what a single unidirectional tree costs on the same problems as
@@ -8,32 +8,38 @@
 //! it relies on the goal bias alone to finish.
 
 use super::budget::Budget;
-use super::problem::{Problem, RawPlan};
+use super::problem::{Problem, RawPlan, Settings};
 use super::tree::Tree;
+use super::validity::Validity;
 use rand::Rng;
 
 /// RRT from `p.start` to `p.goal`. One iteration per sample. An invalid start fails at once
 /// (no edge from it can be trusted, as `edge_valid` assumes its first state was checked);
 /// an invalid goal is never connected, because every edge to it checks its end state, so the
 /// search runs out its budget. info: `tree` (node count).
-pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
+pub fn plan<V: Validity, R: Rng>(
+    p: &Problem<V>,
+    s: &Settings,
+    budget: &Budget,
+    rng: &mut R,
+) -> RawPlan {
     if !p.valid(&p.start) {
         let mut out = RawPlan::failed("search", 0);
         out.info.insert("tree".into(), 0.into());
         return out;
     }
-    let mut tree = Tree::new(p.start.clone());
+    let mut tree = Tree::new(&p.start);
     let mut iters = 0u64;
-    let mut path = p.reach_goal(&tree, 0);
+    let mut path = p.reach_goal(&tree, 0, s.range);
     while path.is_none() && !budget.done(iters) {
         iters += 1;
-        let target = p.biased_sample(rng);
+        let target = p.biased_sample(s.goal_bias, rng);
         let n = tree.nearest(&target);
-        let Some(q) = p.extend(&tree.nodes[n], &target) else {
+        let Some(q) = p.extend(tree.node(n), &target, s.range) else {
             continue;
         };
-        let i = tree.add(q, n);
-        path = p.reach_goal(&tree, i);
+        let i = tree.add(&q, n);
+        path = p.reach_goal(&tree, i, s.range);
     }
     RawPlan::search(path, iters, &[("tree", tree.len().into())])
 }
@@ -44,15 +50,25 @@ pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::super::budget::Budget;
-    use super::super::problem::{Problem, RawPlan};
+    use super::super::problem::{Problem, RawPlan, Settings};
     use super::super::space::{padded_box, Config};
+    use super::super::validity::CheckerSpace;
     use crate::collision::{Checker, MotionCheck};
     use crate::scene::Scene;
     use rand::SeedableRng;
     use rand_pcg::Pcg64;
     use std::time::Instant;
 
-    pub(crate) type Planner = fn(&Problem, &Budget, &mut Pcg64) -> RawPlan;
+    /// A baseline under test, on the fixture's (leaked, so `'static`) checker.
+    pub(crate) type Planner =
+        fn(&Problem<CheckerSpace<'static>>, &Settings, &Budget, &mut Pcg64) -> RawPlan;
+
+    /// The settings the baselines' tests run with.
+    pub(crate) const SETTINGS: Settings = Settings {
+        range: 0.2,
+        goal_bias: 0.05,
+        prm_k: 10,
+    };
 
     pub(crate) struct Fixture {
         pub checker: Checker,
@@ -60,7 +76,12 @@ pub(crate) mod tests {
         pub bounds: Vec<(f64, f64)>,
     }
 
-    pub(crate) fn fixture() -> Fixture {
+    /// The fixture, leaked: one window scene's checker per test, kept for the process.
+    pub(crate) fn fixture() -> &'static Fixture {
+        Box::leak(Box::new(make_fixture()))
+    }
+
+    fn make_fixture() -> Fixture {
         let scene =
             Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/window.toml")).unwrap();
         Fixture {
@@ -93,16 +114,15 @@ pub(crate) mod tests {
             g
         }
 
-        pub fn problem(&self, goal: Config) -> Problem<'_> {
+        pub fn problem(&'static self, goal: Config) -> Problem<CheckerSpace<'static>> {
             Problem {
-                checker: &self.checker,
+                validity: CheckerSpace {
+                    checker: &self.checker,
+                    motion: MotionCheck::Discrete { resolution: 0.01 },
+                },
                 start: self.start.clone(),
                 goal,
                 bounds: self.bounds.clone(),
-                motion: MotionCheck::Discrete { resolution: 0.01 },
-                range: 0.2,
-                goal_bias: 0.05,
-                prm_k: 10,
             }
         }
     }
@@ -115,6 +135,7 @@ pub(crate) mod tests {
         let t0 = Instant::now();
         let a = planner(
             &p,
+            &SETTINGS,
             &Budget::iterations(20_000),
             &mut Pcg64::seed_from_u64(7),
         );
@@ -143,6 +164,7 @@ pub(crate) mod tests {
         }
         let b = planner(
             &p,
+            &SETTINGS,
             &Budget::iterations(20_000),
             &mut Pcg64::seed_from_u64(7),
         );
@@ -169,6 +191,7 @@ pub(crate) mod tests {
         let t0 = Instant::now();
         let out = planner(
             &p,
+            &SETTINGS,
             &Budget::iterations(20_000),
             &mut Pcg64::seed_from_u64(7),
         );
@@ -198,7 +221,12 @@ pub(crate) mod tests {
         let f = fixture();
         let p = f.problem(f.blocked_goal());
         let t0 = Instant::now();
-        let out = planner(&p, &Budget::iterations(2000), &mut Pcg64::seed_from_u64(3));
+        let out = planner(
+            &p,
+            &SETTINGS,
+            &Budget::iterations(2000),
+            &mut Pcg64::seed_from_u64(3),
+        );
         eprintln!(
             "{name} (blocked): {} iterations, {:.3} s, info {:?}",
             out.iterations,
@@ -232,7 +260,12 @@ pub(crate) mod tests {
     fn rrt_start_equal_to_goal() {
         let f = fixture();
         let p = f.problem(f.start.clone());
-        let out = super::plan(&p, &Budget::iterations(10), &mut Pcg64::seed_from_u64(1));
+        let out = super::plan(
+            &p,
+            &SETTINGS,
+            &Budget::iterations(10),
+            &mut Pcg64::seed_from_u64(1),
+        );
         assert_eq!(out.path, Some(vec![f.start.clone(), f.start.clone()]));
         assert_eq!(out.iterations, 0);
     }

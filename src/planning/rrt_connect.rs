@@ -1,11 +1,16 @@
 //! RRT-Connect (Kuffner and LaValle 2000): two trees, one from each end, each step extends
 //! one tree towards a random sample and then greedily connects the other to the new node.
 //! TAPOM's BiRRT segments are this planner under a budget.
+//!
+//! The loop allocates nothing: the sample and the new state are scratch buffers made once
+//! per solve (OMPL's RRTConnect does the same), and the trees keep their nodes in one flat
+//! buffer each. Each extension is one motion check, which covers the new state.
 
 use super::budget::Budget;
-use super::problem::{Problem, RawPlan};
-use super::space::{distance, sample, Config};
+use super::problem::{Problem, RawPlan, Settings};
+use super::space::{distance, sample_into, Config};
 use super::tree::Tree;
+use super::validity::Validity;
 use rand::Rng;
 
 enum Step {
@@ -14,31 +19,37 @@ enum Step {
     Reached(usize),
 }
 
-fn extend(p: &Problem, t: &mut Tree, target: &[f64]) -> Step {
+fn extend<V: Validity>(
+    p: &Problem<V>,
+    range: f64,
+    t: &mut Tree,
+    target: &[f64],
+    scratch: &mut Config,
+) -> Step {
     let n = t.nearest(target);
-    match p.extend(&t.nodes[n], target) {
-        None => Step::Trapped,
-        Some(q) => {
-            let reached = distance(&q, target) < 1e-9;
-            let i = t.add(q, n);
-            if reached {
-                Step::Reached(i)
-            } else {
-                Step::Advanced(i)
-            }
-        }
+    if !p.extend_into(t.node(n), target, range, scratch) {
+        return Step::Trapped;
+    }
+    let reached = distance(scratch, target) < 1e-9;
+    let i = t.add(scratch, n);
+    if reached {
+        Step::Reached(i)
+    } else {
+        Step::Advanced(i)
     }
 }
 
-fn connect(
-    p: &Problem,
+fn connect<V: Validity>(
+    p: &Problem<V>,
+    range: f64,
     t: &mut Tree,
     target: &[f64],
     budget: &Budget,
     iters: &mut u64,
+    scratch: &mut Config,
 ) -> Option<usize> {
     loop {
-        match extend(p, t, target) {
+        match extend(p, range, t, target, scratch) {
             Step::Reached(i) => return Some(i),
             Step::Advanced(_) => {
                 *iters += 1;
@@ -53,8 +64,9 @@ fn connect(
 
 /// Grows trees from `a` and `b` until they meet or the budget ends; samples in `bounds`.
 /// Returns the path a -> b and the iteration count; also the final tree sizes.
-pub fn bi_rrt<R: Rng>(
-    p: &Problem,
+pub fn bi_rrt<V: Validity, R: Rng>(
+    p: &Problem<V>,
+    s: &Settings,
     a: &[f64],
     b: &[f64],
     bounds: &[(f64, f64)],
@@ -64,20 +76,22 @@ pub fn bi_rrt<R: Rng>(
     if p.edge_valid(a, b) {
         return (Some(vec![a.to_vec(), b.to_vec()]), 0, (1, 1));
     }
-    let mut ta = Tree::new(a.to_vec());
-    let mut tb = Tree::new(b.to_vec());
+    let mut ta = Tree::new(a);
+    let mut tb = Tree::new(b);
     let mut swapped = false;
     let mut iters = 0u64;
+    let (mut qr, mut qn, mut scratch) = (Vec::new(), Vec::new(), Vec::new());
     while !budget.done(iters) {
         iters += 1;
-        let qr = sample(bounds, rng);
-        let new = match extend(p, &mut ta, &qr) {
+        sample_into(bounds, rng, &mut qr);
+        let new = match extend(p, s.range, &mut ta, &qr, &mut scratch) {
             Step::Trapped => None,
             Step::Advanced(i) | Step::Reached(i) => Some(i),
         };
         if let Some(i) = new {
-            let q = ta.nodes[i].clone();
-            if let Some(j) = connect(p, &mut tb, &q, budget, &mut iters) {
+            qn.clear();
+            qn.extend_from_slice(ta.node(i));
+            if let Some(j) = connect(p, s.range, &mut tb, &qn, budget, &mut iters, &mut scratch) {
                 let mut pa = ta.path_to(i);
                 let mut pb = tb.path_to(j);
                 pb.reverse();
@@ -105,11 +119,111 @@ pub fn bi_rrt<R: Rng>(
 }
 
 /// The baseline: RRT-Connect from start to goal over the whole joint space.
-pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
-    let (path, iterations, (na, nb)) = bi_rrt(p, &p.start, &p.goal, &p.bounds, budget, rng);
+pub fn plan<V: Validity, R: Rng>(
+    p: &Problem<V>,
+    s: &Settings,
+    budget: &Budget,
+    rng: &mut R,
+) -> RawPlan {
+    let (path, iterations, (na, nb)) = bi_rrt(p, s, &p.start, &p.goal, &p.bounds, budget, rng);
     RawPlan::search(
         path,
         iterations,
         &[("start_tree", na.into()), ("goal_tree", nb.into())],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::validity::{AllValid, Counting, Discs, MotionValidity};
+    use rand::SeedableRng;
+
+    fn square() -> Vec<(f64, f64)> {
+        vec![(-5.0, 5.0), (-5.0, 5.0)]
+    }
+
+    #[test]
+    fn on_an_all_valid_space_the_direct_edge_is_the_path() {
+        let p = Problem {
+            validity: Counting::<AllValid>::default(),
+            start: vec![-4.0, -4.0],
+            goal: vec![4.0, 4.0],
+            bounds: square(),
+        };
+        let s = Settings {
+            range: 0.5,
+            goal_bias: 0.0,
+            prm_k: 5,
+        };
+        let out = plan(
+            &p,
+            &s,
+            &Budget::iterations(100),
+            &mut rand_pcg::Pcg64::seed_from_u64(1),
+        );
+        assert_eq!(out.path, Some(vec![p.start.clone(), p.goal.clone()]));
+        assert_eq!((p.validity.motions.get(), p.validity.states.get()), (1, 0));
+    }
+
+    /// A wall of discs with one gap: the path goes through the gap, every edge of it is
+    /// valid, no step is longer than the range, and a seed gives one path.
+    #[test]
+    fn threads_the_gap_in_a_wall_of_discs() {
+        let mut discs = Vec::new();
+        // from y = -5.2 to 5.2 (beyond the bounds), discs 0.4 apart overlapping
+        for k in -13..=13 {
+            let y = k as f64 * 0.4;
+            if y.abs() > 0.3 {
+                discs.push(([0.0, y], 0.21));
+            }
+        }
+        let world = Discs { discs };
+        let p = Problem {
+            validity: Counting {
+                inner: &world,
+                states: Default::default(),
+                motions: Default::default(),
+            },
+            start: vec![-3.0, 2.0],
+            goal: vec![3.0, 2.5],
+            bounds: square(),
+        };
+        assert!(!p.edge_valid(&p.start, &p.goal));
+        let s = Settings {
+            range: 0.3,
+            goal_bias: 0.0,
+            prm_k: 5,
+        };
+        let run = |seed| {
+            plan(
+                &p,
+                &s,
+                &Budget::iterations(20_000),
+                &mut rand_pcg::Pcg64::seed_from_u64(seed),
+            )
+        };
+        let out = run(3);
+        let path = out.path.clone().expect("a path through the gap");
+        assert_eq!(
+            (path[0].clone(), path[path.len() - 1].clone()),
+            (p.start.clone(), p.goal.clone())
+        );
+        for w in path.windows(2) {
+            assert!(world.motion_valid(&w[0], &w[1]));
+            assert!(distance(&w[0], &w[1]) <= s.range + 1e-12);
+        }
+        // it crosses x = 0 through the gap (|y| < 0.4 - 0.21)
+        let crossing = path
+            .windows(2)
+            .find(|w| w[0][0] < 0.0 && w[1][0] >= 0.0)
+            .unwrap();
+        let y = crossing[0][1]
+            + (crossing[1][1] - crossing[0][1]) * (-crossing[0][0])
+                / (crossing[1][0] - crossing[0][0]);
+        assert!(y.abs() < 0.19, "{crossing:?}");
+        // one motion check per extension, never a separate state check
+        assert_eq!(p.validity.states.get(), 0);
+        assert_eq!(run(3).path, out.path);
+    }
 }

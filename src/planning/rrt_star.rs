@@ -1,16 +1,16 @@
 //! RRT* (Karaman and Frazzoli 2011), the asymptotically optimal baseline. It grows like RRT
-//! (goal-biased samples, extension by at most `p.range`), but every new node takes the
+//! (goal-biased samples, extension by at most `s.range`), but every new node takes the
 //! parent that gives it the lowest cost-to-come among the tree nodes within a shrinking
 //! radius r, and then offers itself as a cheaper parent to those same nodes (rewiring).
 //! Cost is joint-space path length, the same metric as `space::distance`.
 //!
-//! The radius is r(n) = min(gamma * (ln n / n)^(1/d), 3 * p.range) for a tree of n nodes in
+//! The radius is r(n) = min(gamma * (ln n / n)^(1/d), 3 * s.range) for a tree of n nodes in
 //! d dimensions. gamma is the paper's lower bound for asymptotic optimality,
 //! gamma = 2 (1 + 1/d)^(1/d) (mu / zeta_d)^(1/d), with mu the volume of the sampling box
 //! (an upper bound on the free volume, so the bound holds strictly whenever there are
 //! obstacles) and zeta_d the volume of the unit d-ball. For a 6-joint arm with ±2π limits
 //! (the UR5e's elbow has ±π) that gives gamma ≈ 17.5 and r(n) above 0.6 rad until n is
-//! past 10^10, so in practice the cap of 3 * `p.range` sets the neighbourhood; it keeps the
+//! past 10^10, so in practice the cap of 3 * `s.range` sets the neighbourhood; it keeps the
 //! per-node edge checks bounded, which the uncapped radius would not.
 //!
 //! RRT* is anytime: run longer, it keeps improving its solution. Here it returns the first
@@ -21,9 +21,10 @@
 //! how much shorter its first path is.
 
 use super::budget::Budget;
-use super::problem::{Problem, RawPlan};
+use super::problem::{Problem, RawPlan, Settings};
 use super::space::{distance, path_length, Config};
 use super::tree::Tree;
+use super::validity::Validity;
 use rand::Rng;
 
 /// Smaller cost improvements than this do not trigger a rewire (avoids churn on ties).
@@ -32,14 +33,19 @@ const EPS: f64 = 1e-9;
 /// RRT* from `p.start`, stopping at the first solution. One iteration per sample. An invalid
 /// start fails at once; an invalid goal is never connected (every edge to it checks its end
 /// state). info: `tree` (node count) and `cost` (the path's length, null without a path).
-pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
+pub fn plan<V: Validity, R: Rng>(
+    p: &Problem<V>,
+    s: &Settings,
+    budget: &Budget,
+    rng: &mut R,
+) -> RawPlan {
     if !p.valid(&p.start) {
         let mut out = RawPlan::failed("search", 0);
         out.info.insert("tree".into(), 0.into());
         out.info.insert("cost".into(), serde_json::Value::Null);
         return out;
     }
-    let (t, path, iters) = grow(p, budget, rng);
+    let (t, path, iters) = grow(p, s, budget, rng);
     let mut out = RawPlan {
         path,
         iterations: iters,
@@ -60,31 +66,36 @@ pub fn plan<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> RawPlan {
 }
 
 /// The search loop: the tree, the first path (if any) and the iteration count.
-fn grow<R: Rng>(p: &Problem, budget: &Budget, rng: &mut R) -> (Star, Option<Vec<Config>>, u64) {
+fn grow<V: Validity, R: Rng>(
+    p: &Problem<V>,
+    s: &Settings,
+    budget: &Budget,
+    rng: &mut R,
+) -> (Star, Option<Vec<Config>>, u64) {
     let gamma = gamma_rrt_star(&p.bounds);
     let dim = p.bounds.iter().filter(|(lo, hi)| hi > lo).count().max(1);
     let mut t = Star {
-        tree: Tree::new(p.start.clone()),
+        tree: Tree::new(&p.start),
         cost: vec![0.0],
         children: vec![Vec::new()],
     };
     let mut iters = 0u64;
-    let mut path = t.reach_goal(p, 0, radius(gamma, dim, 2, p.range));
+    let mut path = t.reach_goal(p, s, 0, radius(gamma, dim, 2, s.range));
     while path.is_none() && !budget.done(iters) {
         iters += 1;
-        let target = p.biased_sample(rng);
+        let target = p.biased_sample(s.goal_bias, rng);
         let n = t.tree.nearest(&target);
-        let Some(q) = p.extend(&t.tree.nodes[n], &target) else {
+        let Some(q) = p.extend(t.tree.node(n), &target, s.range) else {
             continue;
         };
-        let r = radius(gamma, dim, t.tree.len() + 1, p.range);
+        let r = radius(gamma, dim, t.tree.len() + 1, s.range);
         let mut near = t.tree.within(&q, r);
         if !near.contains(&n) {
             near.push(n);
         }
         let i = t.insert(p, q, n, &near);
         t.rewire(p, i, &near);
-        path = t.reach_goal(p, i, r);
+        path = t.reach_goal(p, s, i, r);
     }
     (t, path, iters)
 }
@@ -101,25 +112,31 @@ impl Star {
     /// Adds `q` (reached from `nearest` by a valid edge) under the cheapest parent in `near`
     /// with a valid edge. Candidates are tried cheapest first and only while they beat the
     /// already-valid edge from `nearest`, so at most one edge check succeeds.
-    fn insert(&mut self, p: &Problem, q: Config, nearest: usize, near: &[usize]) -> usize {
+    fn insert<V: Validity>(
+        &mut self,
+        p: &Problem<V>,
+        q: Config,
+        nearest: usize,
+        near: &[usize],
+    ) -> usize {
         let mut best = (
-            self.cost[nearest] + distance(&self.tree.nodes[nearest], &q),
+            self.cost[nearest] + distance(self.tree.node(nearest), &q),
             nearest,
         );
         let mut cand: Vec<(f64, usize)> = near
             .iter()
             .filter(|&&j| j != nearest)
-            .map(|&j| (self.cost[j] + distance(&self.tree.nodes[j], &q), j))
+            .map(|&j| (self.cost[j] + distance(self.tree.node(j), &q), j))
             .filter(|&(c, _)| c < best.0 - EPS)
             .collect();
         cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for (c, j) in cand {
-            if p.edge_valid(&self.tree.nodes[j], &q) {
+            if p.edge_valid(self.tree.node(j), &q) {
                 best = (c, j);
                 break;
             }
         }
-        let i = self.tree.add(q, best.1);
+        let i = self.tree.add(&q, best.1);
         self.cost.push(best.0);
         self.children.push(Vec::new());
         self.children[best.1].push(i);
@@ -127,13 +144,13 @@ impl Star {
     }
 
     /// Re-parents every node in `near` that is cheaper to reach through `i`.
-    fn rewire(&mut self, p: &Problem, i: usize, near: &[usize]) {
+    fn rewire<V: Validity>(&mut self, p: &Problem<V>, i: usize, near: &[usize]) {
         for &j in near {
-            if Some(j) == self.tree.parent[i] || j == i {
+            if Some(j) == self.tree.parent(i) || j == i {
                 continue;
             }
-            let c = self.cost[i] + distance(&self.tree.nodes[i], &self.tree.nodes[j]);
-            if c < self.cost[j] - EPS && p.edge_valid(&self.tree.nodes[i], &self.tree.nodes[j]) {
+            let c = self.cost[i] + distance(self.tree.node(i), self.tree.node(j));
+            if c < self.cost[j] - EPS && p.edge_valid(self.tree.node(i), self.tree.node(j)) {
                 self.reparent(j, i, c);
             }
         }
@@ -143,10 +160,10 @@ impl Star {
     /// No cycle can form: a descendant of `j` costs at least cost(j) plus its distance, so it
     /// never offers `j` a cheaper route.
     fn reparent(&mut self, j: usize, parent: usize, c: f64) {
-        if let Some(old) = self.tree.parent[j] {
+        if let Some(old) = self.tree.parent(j) {
             self.children[old].retain(|&x| x != j);
         }
-        self.tree.parent[j] = Some(parent);
+        self.tree.set_parent(j, parent);
         self.children[parent].push(j);
         let delta = c - self.cost[j];
         let mut stack = vec![j];
@@ -156,11 +173,17 @@ impl Star {
         }
     }
 
-    /// When node `i` is the goal or sees it within `p.range` with a valid edge: the path to
+    /// When node `i` is the goal or sees it within `s.range` with a valid edge: the path to
     /// the goal through its cheapest valid parent among the nodes within `r` of it (`i`
     /// included). The last state is `p.goal` exactly.
-    fn reach_goal(&self, p: &Problem, i: usize, r: f64) -> Option<Vec<Config>> {
-        let q = &self.tree.nodes[i];
+    fn reach_goal<V: Validity>(
+        &self,
+        p: &Problem<V>,
+        s: &Settings,
+        i: usize,
+        r: f64,
+    ) -> Option<Vec<Config>> {
+        let q = self.tree.node(i);
         let d = distance(q, &p.goal);
         if d < 1e-12 && i != 0 {
             // the new node is the goal; its parent was already chosen within r
@@ -169,7 +192,7 @@ impl Star {
             path.push(p.goal.clone());
             return Some(path);
         }
-        let sees_goal = d <= p.range && p.edge_valid(q, &p.goal);
+        let sees_goal = d <= s.range && p.edge_valid(q, &p.goal);
         if !sees_goal {
             return None;
         }
@@ -179,12 +202,12 @@ impl Star {
             .within(&p.goal, r)
             .into_iter()
             .filter(|&j| j != i)
-            .map(|j| (self.cost[j] + distance(&self.tree.nodes[j], &p.goal), j))
+            .map(|j| (self.cost[j] + distance(self.tree.node(j), &p.goal), j))
             .filter(|&(c, _)| c < best.0 - EPS)
             .collect();
         cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for (c, j) in cand {
-            if p.edge_valid(&self.tree.nodes[j], &p.goal) {
+            if p.edge_valid(self.tree.node(j), &p.goal) {
                 best = (c, j);
                 break;
             }
@@ -231,7 +254,7 @@ fn radius(gamma: f64, d: usize, n: usize, range: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::super::rrt::tests::{
-        blocked_goal_fails, finds_a_detour, finds_path_deterministically, fixture,
+        blocked_goal_fails, finds_a_detour, finds_path_deterministically, fixture, SETTINGS,
     };
     use super::super::space::{padded_box, path_length};
     use super::*;
@@ -271,6 +294,7 @@ mod tests {
         let p = f.problem(f.free_goal());
         let out = plan(
             &p,
+            &SETTINGS,
             &Budget::iterations(20_000),
             &mut Pcg64::seed_from_u64(7),
         );
@@ -287,15 +311,23 @@ mod tests {
         let f = fixture();
         // a small box around the start, so the tree is dense enough to rewire often
         let mut p = f.problem(f.blocked_goal());
-        p.goal_bias = 0.0;
+        let s = Settings {
+            goal_bias: 0.0,
+            ..SETTINGS
+        };
         p.bounds = padded_box(std::slice::from_ref(&f.start), 0.4, &f.bounds);
-        let (t, path, iters) = grow(&p, &Budget::iterations(1500), &mut Pcg64::seed_from_u64(5));
+        let (t, path, iters) = grow(
+            &p,
+            &s,
+            &Budget::iterations(1500),
+            &mut Pcg64::seed_from_u64(5),
+        );
         assert!(path.is_none());
         assert_eq!(iters, 1500);
         let mut rewired = 0;
         for i in 1..t.tree.len() {
-            let par = t.tree.parent[i].unwrap();
-            let want = t.cost[par] + distance(&t.tree.nodes[par], &t.tree.nodes[i]);
+            let par = t.tree.parent(i).unwrap();
+            let want = t.cost[par] + distance(&t.tree.node(par), &t.tree.node(i));
             assert!(
                 (t.cost[i] - want).abs() < 1e-9,
                 "node {i}: cost {} vs {want}",
@@ -303,7 +335,7 @@ mod tests {
             );
             assert_eq!(t.children[par].iter().filter(|&&c| c == i).count(), 1);
             assert!(
-                p.edge_valid(&t.tree.nodes[par], &t.tree.nodes[i]),
+                p.edge_valid(&t.tree.node(par), &t.tree.node(i)),
                 "tree edge {par}-{i} invalid"
             );
             if par > i {

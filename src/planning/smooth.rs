@@ -4,12 +4,13 @@
 
 use super::problem::Problem;
 use super::space::{distance, Config};
+use super::validity::Validity;
 use rand::Rng;
 
 /// Random shortcuts: pick two waypoints, replace what lies between with a straight edge
 /// when that edge is valid. Then drop waypoints whose neighbours see each other.
-pub fn shortcut<R: Rng>(
-    p: &Problem,
+pub fn shortcut<V: Validity, R: Rng>(
+    p: &Problem<V>,
     path: &[Config],
     iters: usize,
     budget: &super::Budget,

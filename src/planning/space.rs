@@ -24,6 +24,30 @@ pub fn steer(from: &[f64], to: &[f64], range: f64) -> Config {
     from.iter().zip(to).map(|(a, b)| a + (b - a) * s).collect()
 }
 
+/// [`steer`] into `out` (no allocation once `out` has grown).
+pub fn steer_into(from: &[f64], to: &[f64], range: f64, out: &mut Config) {
+    out.clear();
+    let d = distance(from, to);
+    if d <= range {
+        out.extend_from_slice(to);
+    } else {
+        let s = range / d;
+        out.extend(from.iter().zip(to).map(|(a, b)| a + (b - a) * s));
+    }
+}
+
+/// [`sample`] into `out`.
+pub fn sample_into<R: Rng>(bounds: &[(f64, f64)], rng: &mut R, out: &mut Config) {
+    out.clear();
+    out.extend(bounds.iter().map(|&(lo, hi)| {
+        if hi > lo {
+            rng.random_range(lo..=hi)
+        } else {
+            lo
+        }
+    }));
+}
+
 /// Uniform sample in an axis-aligned box.
 pub fn sample<R: Rng>(bounds: &[(f64, f64)], rng: &mut R) -> Config {
     bounds

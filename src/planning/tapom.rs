@@ -5,10 +5,11 @@
 //! connected, the next high-level paths are tried before giving up.
 
 use super::budget::Budget;
-use super::problem::{Problem, RawPlan};
+use super::problem::{Problem, RawPlan, Settings};
 use super::rrt_connect::bi_rrt;
-use super::space::{distance, padded_box, sample, Config};
+use super::space::{distance, padded_box, sample_into, Config};
 use super::tree::Tree;
+use super::validity::CheckerSpace;
 use crate::events::{stage, Event, Observer};
 use crate::params::PlannerParams;
 use crate::scene::Scene;
@@ -71,7 +72,7 @@ pub fn select(qs: &[Config], n: usize) -> Vec<usize> {
 /// up to `n_key`, within `n_key * 40` pose samples.
 pub fn keyframes<R: Rng>(
     scene: &Scene,
-    p: &Problem,
+    p: &Problem<CheckerSpace<'_>>,
     topo: &Topology,
     channel: usize,
     params: &PlannerParams,
@@ -86,7 +87,7 @@ pub fn keyframes<R: Rng>(
         if out.len() >= params.n_key {
             break;
         }
-        let poses = sampling::sample_channel_poses(ch, p.checker, &s, 1, rng);
+        let poses = sampling::sample_channel_poses(ch, p.validity.checker, &s, 1, rng);
         let Some(pose) = poses.first() else { continue };
         let target = scene.tip_target_for_object(pose);
         for q in scene.ik.solve(&scene.robot, &target, Some(&hint), rng) {
@@ -102,24 +103,27 @@ pub fn keyframes<R: Rng>(
     out
 }
 
-/// Local RRT rooted at `root`, sampling in `bounds`, for `iters` iterations.
+/// Local RRT rooted at `root`, sampling in `bounds`, for `iters` iterations of steps of
+/// at most `range`.
 pub fn local_tree<R: Rng>(
-    p: &Problem,
+    p: &Problem<CheckerSpace<'_>>,
     root: &[f64],
     bounds: &[(f64, f64)],
     iters: usize,
+    range: f64,
     budget: &Budget,
     rng: &mut R,
 ) -> Tree {
-    let mut t = Tree::new(root.to_vec());
+    let mut t = Tree::new(root);
+    let (mut qr, mut qn) = (Vec::new(), Vec::new());
     for it in 0..iters {
         if budget.done(it as u64) {
             break;
         }
-        let qr = sample(bounds, rng);
+        sample_into(bounds, rng, &mut qr);
         let n = t.nearest(&qr);
-        if let Some(q) = p.extend(&t.nodes[n], &qr) {
-            t.add(q, n);
+        if p.extend_into(t.node(n), &qr, range, &mut qn) {
+            t.add(&qn, n);
         }
     }
     t
@@ -140,17 +144,18 @@ fn find(parent: &mut [usize], x: usize) -> usize {
 }
 
 /// Tries to join two trees by the straight edge between their closest nodes.
-fn trees_connect(p: &Problem, a: &Tree, b: &Tree) -> bool {
+fn trees_connect(p: &Problem<CheckerSpace<'_>>, a: &Tree, b: &Tree) -> bool {
     let (small, big) = if a.len() <= b.len() { (a, b) } else { (b, a) };
     let mut best = (0, 0, f64::INFINITY);
-    for (i, q) in small.nodes.iter().enumerate() {
+    for i in 0..small.len() {
+        let q = small.node(i);
         let j = big.nearest(q);
-        let d = distance(q, &big.nodes[j]);
+        let d = distance(q, big.node(j));
         if d < best.2 {
             best = (i, j, d);
         }
     }
-    best.2.is_finite() && p.edge_valid(&small.nodes[best.0], &big.nodes[best.1])
+    best.2.is_finite() && p.edge_valid(small.node(best.0), big.node(best.1))
 }
 
 /// Keyframes with their priority for one channel.
@@ -180,7 +185,7 @@ struct Prepared {
 fn prepare<R: Rng>(
     scene: &Scene,
     topo: &Topology,
-    p: &Problem,
+    p: &Problem<CheckerSpace<'_>>,
     params: &PlannerParams,
     variant: Variant,
     rank: usize,
@@ -240,14 +245,24 @@ fn prepare<R: Rng>(
             let trees: Vec<Tree> = ck
                 .keys
                 .iter()
-                .map(|k| local_tree(p, k, &bounds, params.local_iters, overall, rng))
+                .map(|k| {
+                    local_tree(
+                        p,
+                        k,
+                        &bounds,
+                        params.local_iters,
+                        params.range,
+                        overall,
+                        rng,
+                    )
+                })
                 .collect();
             for (k, t) in trees.iter().enumerate() {
                 obs.event(&Event::LocalTree {
                     channel: ck.channel,
                     keyframe: k,
-                    nodes: t.nodes.clone(),
-                    parents: t.parent.clone(),
+                    nodes: t.configs(),
+                    parents: t.parents(),
                 });
             }
             let mut uf: Vec<usize> = (0..trees.len()).collect();
@@ -316,7 +331,7 @@ type SegmentCache = HashMap<(usize, String, String), Result<Vec<Config>, u64>>;
 #[allow(clippy::too_many_arguments)]
 fn connect_pass<R: Rng>(
     prep: &Prepared,
-    p: &Problem,
+    p: &Problem<CheckerSpace<'_>>,
     params: &PlannerParams,
     base: f64,
     overall: &Budget,
@@ -359,7 +374,9 @@ fn connect_pass<R: Rng>(
                 Some(Ok(s)) => Some(s.clone()),
                 Some(Err(spent)) if *spent >= units => None,
                 _ => {
-                    let (res, it, _) = bi_rrt(p, &w[0].1, &w[1].1, &p.bounds, &budget, rng);
+                    let settings = Settings::of(params);
+                    let (res, it, _) =
+                        bi_rrt(p, &settings, &w[0].1, &w[1].1, &p.bounds, &budget, rng);
                     *iterations += it;
                     obs.event(&Event::Segment {
                         from: from.clone(),
@@ -401,7 +418,7 @@ fn connect_pass<R: Rng>(
 pub fn plan<R: Rng>(
     scene: &Scene,
     topo: &Topology,
-    p: &Problem,
+    p: &Problem<CheckerSpace<'_>>,
     params: &PlannerParams,
     variant: Variant,
     overall: &Budget,

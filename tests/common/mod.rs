@@ -255,12 +255,12 @@ pub fn independent_distance(
         let mut heap: std::collections::BinaryHeap<Patch> = Default::default();
         let mut upper = f64::INFINITY;
         let push = |heap: &mut std::collections::BinaryHeap<Patch>,
-                        upper: &mut f64,
-                        k: u8,
-                        t0: f64,
-                        t1: f64,
-                        x0: f64,
-                        x1: f64| {
+                    upper: &mut f64,
+                    k: u8,
+                    t0: f64,
+                    t1: f64,
+                    x0: f64,
+                    x1: f64| {
             let val = point_to(&at(k, 0.5 * (t0 + t1), 0.5 * (x0 + x1)), other);
             *upper = upper.min(val);
             heap.push(Patch(val - radius(k, t0, t1, x0, x1), k, t0, t1, x0, x1));
