@@ -159,3 +159,56 @@ fn parry_reports_contact_where_there_is_none_and_the_fast_checks_agree() {
         "refused by parry at s = {s}: distance in [{lower}, {upper}]; fast certified {certified}"
     );
 }
+
+/// Self pairs pruned at load never collide: no sampled configuration within the limits puts
+/// them in contact (the reference checker, on the unpruned model, says so), and the proof
+/// does drop pairs on both robots (the object is held clear of the UR's second wrist link,
+/// the ABB's joint limits keep its forearm off its upper arm).
+#[test]
+fn pruned_self_pairs_never_collide() {
+    use tapom::collision::Who;
+    for (name, expect) in [
+        ("window.toml", vec![("wrist_2_link", "object")]),
+        (
+            "bt.toml",
+            vec![
+                ("link_2", "link_4"),
+                ("link_2", "link_5"),
+                ("link_5", "object"),
+            ],
+        ),
+    ] {
+        let scene = Scene::load(common::scene_path(name)).unwrap();
+        let c = scene.checker();
+        let pruned: Vec<(String, String)> = c
+            .compiled
+            .pruned
+            .iter()
+            .map(|&(a, b)| {
+                (
+                    c.model.bodies[a].name.clone(),
+                    c.model.bodies[b].name.clone(),
+                )
+            })
+            .collect();
+        let want: Vec<(String, String)> = expect
+            .iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect();
+        assert_eq!(pruned, want, "{name}");
+        let who = |n: &str| {
+            if n == "object" {
+                Who::Object
+            } else {
+                Who::Link(n.into())
+            }
+        };
+        let reference = c.reference();
+        for q in random_states(&c, 20_000, 9) {
+            for (a, b) in &pruned {
+                let d = reference.distance_between(&q, &who(a), &who(b)).unwrap();
+                assert!(d > 0.0, "{name}: {a} and {b} at distance {d} at {q:?}");
+            }
+        }
+    }
+}

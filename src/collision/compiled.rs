@@ -73,6 +73,9 @@ pub struct Compiled {
     pub body_link: Vec<usize>,
     pub chain: Chain,
     dof: usize,
+    /// Body pairs dropped from the self-collision checks: proven never to collide within
+    /// the joint limits.
+    pub pruned: Vec<(usize, usize)>,
 }
 
 /// Scratch memory of one thread: link frames, shape poses, placed shapes and world sphere
@@ -222,7 +225,7 @@ impl Compiled {
             .enumerate()
             .flat_map(|(i, s)| s.spheres.clone().map(move |_| i as u32))
             .collect();
-        Compiled {
+        let mut c = Compiled {
             shapes,
             spheres,
             sphere_shape,
@@ -232,7 +235,34 @@ impl Compiled {
             body_link,
             chain,
             dof,
+            pruned: Vec::new(),
+        };
+        // self pairs that can never collide within the joint limits go (proven, prune.rs)
+        let never = super::prune::prove_pairs(&c, robot);
+        let pairs = std::mem::take(&mut c.pairs);
+        for (p, never) in pairs.into_iter().zip(never) {
+            if never {
+                c.pruned.push((c.shapes[p.a].body, c.shapes[p.b].body));
+            } else {
+                c.pairs.push(p);
+            }
         }
+        c
+    }
+
+    /// [`Compiled::placed`] for the pruning proof.
+    pub(crate) fn placed_of(&self, ws: &mut Workspace, s: usize) -> Placed {
+        self.placed(ws, s)
+    }
+
+    /// [`Compiled::parry_pose`] for the pruning proof.
+    pub(crate) fn parry_pose_of(&self, ws: &mut Workspace, s: usize) -> parry3d::math::Pose {
+        self.parry_pose(ws, s)
+    }
+
+    /// [`Compiled::shapes_touch`] for the pruning proof.
+    pub(crate) fn touch(&self, ws: &mut Workspace, a: usize, b: usize) -> bool {
+        self.shapes_touch(ws, a, b)
     }
 
     /// Sets up `ws` for configuration `q`: link frames now, each shape's frame (and

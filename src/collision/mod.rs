@@ -8,6 +8,7 @@ pub mod model;
 pub mod motion_bounds;
 pub mod narrow;
 pub mod obstacles;
+pub mod prune;
 pub mod reference;
 pub mod samples;
 pub mod spheres;
