@@ -1,20 +1,69 @@
 //! Planning throughput and where the time goes (`cargo bench --no-default-features --bench
 //! planning`): for TAPOM and RRT-Connect on every bundled scene, over a few seeds, the mean
 //! planning time, state checks per planning second, and the split per stage (high level,
-//! keyframes, local trees, connection or search, smoothing). A plain `main`, not criterion:
+//! keyframes, local trees, connection or search, smoothing, re-check). Then RRT-Connect's
+//! search alone (what VAMP and OMPL time) over 30 seeds per scene: median and p90 on the fast
+//! checker, beside 3 seeds on the parry reference checker. A plain `main`, not criterion:
 //! each run is a full planning query.
 
+use rand::SeedableRng;
 use std::collections::BTreeMap;
 use std::path::Path;
-use tapom::collision::MotionCheck;
+use std::time::Instant;
+use tapom::collision::{reference::Reference, MotionCheck};
 use tapom::events::NullObserver;
-use tapom::planning::{self, PlanOptions, PlannerKind};
+use tapom::planning::validity::{CheckerSpace, MotionValidity, StateValidity};
+use tapom::planning::{self, rrt_connect, Budget, PlanOptions, PlannerKind, Problem, Settings};
 use tapom::Scene;
+
+/// The parry reference checker as a planner's validity checker.
+struct ReferenceSpace<'a>(Reference<'a>);
+
+impl StateValidity for ReferenceSpace<'_> {
+    fn is_valid(&self, q: &[f64]) -> bool {
+        self.0.is_valid(q)
+    }
+}
+
+impl MotionValidity for ReferenceSpace<'_> {
+    fn motion_valid(&self, a: &[f64], b: &[f64]) -> bool {
+        self.0.motion_valid(a, b, MotionCheck::CERTIFIED)
+    }
+}
+
+/// Milliseconds of RRT-Connect's search per seed, with the search's success.
+fn search_ms<V: tapom::planning::validity::Validity>(
+    p: &Problem<V>,
+    s: &Settings,
+    seeds: u64,
+) -> Vec<(f64, bool)> {
+    (0..seeds)
+        .map(|seed| {
+            let t = Instant::now();
+            let r = rrt_connect::plan(
+                p,
+                s,
+                &Budget::seconds(60.0),
+                &mut rand_pcg::Pcg64::seed_from_u64(seed),
+            );
+            (t.elapsed().as_secs_f64() * 1e3, r.path.is_some())
+        })
+        .collect()
+}
+
+fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(|a, b| a.total_cmp(b));
+    let x = q * (v.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x - x.floor());
+    v[i] + (v[(i + 1).min(v.len() - 1)] - v[i]) * f
+}
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let paths = tapom::scene::scene_files(&root.join("scenes"));
     let seeds: Vec<u64> = (0..3).collect();
+    let mut paths_for_search = Vec::new();
     println!(
         "{:<14} {:<12} {:>7} {:>9} {:>14}  stage split (mean s)",
         "scene", "planner", "solved", "time s", "checks / s"
@@ -61,6 +110,9 @@ fn main() {
                 split.insert("high_level".into(), high);
             }
             split.remove("low_level");
+            if planner == PlannerKind::RrtConnect {
+                paths_for_search.push(path.clone());
+            }
             let text: Vec<String> = split.iter().map(|(k, v)| format!("{k} {v:.3}")).collect();
             println!(
                 "{:<14} {:<12} {:>4}/{:<2} {:>9.3} {:>14.0}  {}",
@@ -73,5 +125,47 @@ fn main() {
                 text.join(", ")
             );
         }
+    }
+    println!();
+    println!(
+        "{:<14} {:>12} {:>10} {:>8} | {:>14} {:>8}  (RRT-Connect search only, ms)",
+        "scene", "fast median", "fast p90", "solved", "parry median", "solved"
+    );
+    for path in paths_for_search {
+        let Ok(scene) = Scene::load(&path) else {
+            continue;
+        };
+        let checker = scene.checker();
+        let settings = Settings::of(&scene.params);
+        let fast = Problem {
+            validity: CheckerSpace {
+                checker: &checker,
+                motion: MotionCheck::CERTIFIED,
+            },
+            start: scene.start.clone(),
+            goal: scene.goal.clone(),
+            bounds: scene.robot.limits(),
+        };
+        let f = search_ms(&fast, &settings, 30);
+        let slow = Problem {
+            validity: ReferenceSpace(checker.reference()),
+            start: scene.start.clone(),
+            goal: scene.goal.clone(),
+            bounds: scene.robot.limits(),
+        };
+        let r = search_ms(&slow, &settings, 3);
+        let ms = |v: &[(f64, bool)]| v.iter().map(|x| x.0).collect::<Vec<_>>();
+        let ok = |v: &[(f64, bool)]| v.iter().filter(|x| x.1).count();
+        println!(
+            "{:<14} {:>12.2} {:>10.2} {:>5}/{:<2} | {:>14.1} {:>5}/{:<2}",
+            scene.name,
+            quantile(&ms(&f), 0.5),
+            quantile(&ms(&f), 0.9),
+            ok(&f),
+            f.len(),
+            quantile(&ms(&r), 0.5),
+            ok(&r),
+            r.len()
+        );
     }
 }

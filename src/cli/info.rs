@@ -48,6 +48,19 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
             json!({"name": o.name, "parts": parts})
         })
         .collect();
+    // self pairs the fast checker proved never to collide within the joint limits
+    let pruned: Vec<String> = checker
+        .compiled
+        .pruned
+        .iter()
+        .map(|&(a, b)| {
+            format!(
+                "{}-{}",
+                checker.model.bodies[a].name, checker.model.bodies[b].name
+            )
+        })
+        .collect();
+    let spheres = checker.compiled.spheres.len();
     if as_json {
         let out = json!({
             "scene": scene.name,
@@ -58,6 +71,8 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
                 "links": robot.links.iter().map(|l| &l.name).collect::<Vec<_>>(),
                 "collision_bodies": checker.model.bodies.iter().map(|b| &b.name).collect::<Vec<_>>(),
                 "self_collision_pairs": checker.model.self_pairs.len(),
+                "self_collision_pairs_pruned": pruned,
+                "bounding_spheres": spheres,
             },
             "object": {"shape": scene.object.primitive.kind(), "length": scene.object.length, "half_width": scene.object.half_width, "geometry": format!("{:?}", scene.object.primitive)},
             "obstacles": obstacles,
@@ -88,9 +103,16 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
             );
         }
         println!(
-            "  {} collision bodies, {} self-collision pairs checked",
+            "  {} collision bodies ({} bounding spheres), {} self-collision pairs, {} of them proven never to collide within the limits{}",
             checker.model.bodies.len(),
-            checker.model.self_pairs.len()
+            spheres,
+            checker.model.self_pairs.len(),
+            pruned.len(),
+            if pruned.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", pruned.join(", "))
+            }
         );
         println!(
             "object    {:?}, length {:.3} m",
