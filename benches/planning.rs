@@ -2,34 +2,18 @@
 //! planning`): for TAPOM and RRT-Connect on every bundled scene, over a few seeds, the mean
 //! planning time, state checks per planning second, and the split per stage (high level,
 //! keyframes, local trees, connection or search, smoothing, re-check). Then RRT-Connect's
-//! search alone (what VAMP and OMPL time) over 30 seeds per scene: median and p90 on the fast
-//! checker, beside 3 seeds on the parry reference checker. A plain `main`, not criterion:
-//! each run is a full planning query.
+//! search alone (what VAMP and OMPL time: no smoothing, no re-check) over 30 seeds per scene:
+//! median and p90. A plain `main`, not criterion: each run is a full planning query.
 
 use rand::SeedableRng;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
-use tapom::collision::{reference::Reference, MotionCheck};
+use tapom::collision::MotionCheck;
 use tapom::events::NullObserver;
-use tapom::planning::validity::{CheckerSpace, MotionValidity, StateValidity};
+use tapom::planning::validity::CheckerSpace;
 use tapom::planning::{self, rrt_connect, Budget, PlanOptions, PlannerKind, Problem, Settings};
 use tapom::Scene;
-
-/// The parry reference checker as a planner's validity checker.
-struct ReferenceSpace<'a>(Reference<'a>);
-
-impl StateValidity for ReferenceSpace<'_> {
-    fn is_valid(&self, q: &[f64]) -> bool {
-        self.0.is_valid(q)
-    }
-}
-
-impl MotionValidity for ReferenceSpace<'_> {
-    fn motion_valid(&self, a: &[f64], b: &[f64]) -> bool {
-        self.0.motion_valid(a, b, MotionCheck::CERTIFIED)
-    }
-}
 
 /// Milliseconds of RRT-Connect's search per seed, with the search's success.
 fn search_ms<V: tapom::planning::validity::Validity>(
@@ -128,8 +112,8 @@ fn main() {
     }
     println!();
     println!(
-        "{:<14} {:>12} {:>10} {:>8} | {:>14} {:>8}  (RRT-Connect search only, ms)",
-        "scene", "fast median", "fast p90", "solved", "parry median", "solved"
+        "{:<14} {:>10} {:>10} {:>8}  (RRT-Connect search only, ms, 30 seeds)",
+        "scene", "median", "p90", "solved"
     );
     for path in paths_for_search {
         let Ok(scene) = Scene::load(&path) else {
@@ -147,25 +131,15 @@ fn main() {
             bounds: scene.robot.limits(),
         };
         let f = search_ms(&fast, &settings, 30);
-        let slow = Problem {
-            validity: ReferenceSpace(checker.reference()),
-            start: scene.start.clone(),
-            goal: scene.goal.clone(),
-            bounds: scene.robot.limits(),
-        };
-        let r = search_ms(&slow, &settings, 3);
-        let ms = |v: &[(f64, bool)]| v.iter().map(|x| x.0).collect::<Vec<_>>();
-        let ok = |v: &[(f64, bool)]| v.iter().filter(|x| x.1).count();
+        let ms: Vec<f64> = f.iter().map(|x| x.0).collect();
+        let ok = f.iter().filter(|x| x.1).count();
         println!(
-            "{:<14} {:>12.2} {:>10.2} {:>5}/{:<2} | {:>14.1} {:>5}/{:<2}",
+            "{:<14} {:>10.2} {:>10.2} {:>5}/{:<2}",
             scene.name,
-            quantile(&ms(&f), 0.5),
-            quantile(&ms(&f), 0.9),
-            ok(&f),
-            f.len(),
-            quantile(&ms(&r), 0.5),
-            ok(&r),
-            r.len()
+            quantile(&ms, 0.5),
+            quantile(&ms, 0.9),
+            ok,
+            f.len()
         );
     }
 }

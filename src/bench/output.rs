@@ -128,11 +128,11 @@ pub fn summary_md(info: &BenchInfo, cells: &[Cell]) -> String {
     );
     for scene in scenes {
         s.push_str(&format!(
-            "\n## {scene}\n\n| planner | success | avg time (s) | avg successful time (s) | median (s) | p90 (s) | cpu (s) | collision checks | path length (rad) |\n|---|---|---|---|---|---|---|---|---|\n"
+            "\n## {scene}\n\n| planner | success | avg time (s) | avg successful time (s) | median (s) | p90 (s) | cpu (s) | collision checks | checks/s | path length (rad) |\n|---|---|---|---|---|---|---|---|---|---|\n"
         ));
         for c in cells.iter().filter(|c| c.scene == scene) {
             s.push_str(&format!(
-                "| {} | {}/{} ({:.0} %) | {:.2} | {} | {:.2} | {:.2} | {:.2} | {:.0} | {} |\n",
+                "| {} | {}/{} ({:.0} %) | {:.2} | {} | {:.2} | {:.2} | {:.2} | {:.0} | {:.2} M | {} |\n",
                 c.planner,
                 c.successes,
                 c.trials,
@@ -143,6 +143,7 @@ pub fn summary_md(info: &BenchInfo, cells: &[Cell]) -> String {
                 c.p90_time_s,
                 c.avg_cpu_s,
                 c.avg_collision_checks,
+                c.median_checks_per_s / 1e6,
                 opt(c.avg_joint_path_length),
             ));
         }

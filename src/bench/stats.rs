@@ -21,6 +21,9 @@ pub struct Cell {
     pub p90_time_s: f64,
     pub avg_cpu_s: f64,
     pub avg_collision_checks: f64,
+    /// Median over the trials of each run's state checks per second (`Run::checks_per_s`).
+    #[serde(default)]
+    pub median_checks_per_s: f64,
     /// Mean joint path length (rad) of the successful trials.
     pub avg_joint_path_length: Option<f64>,
     /// Time limits of the cell's runs (one value unless shards were run differently).
@@ -104,6 +107,10 @@ pub fn cells(runs: &[Run]) -> Vec<Cell> {
                 avg_cpu_s: mean(rs.iter().map(|r| r.cpu_s)).unwrap_or(f64::NAN),
                 avg_collision_checks: mean(rs.iter().map(|r| r.collision_checks as f64))
                     .unwrap_or(f64::NAN),
+                median_checks_per_s: percentile(
+                    &rs.iter().map(|r| r.checks_per_s).collect::<Vec<_>>(),
+                    0.5,
+                ),
                 avg_joint_path_length: mean(ok.iter().filter_map(|r| r.joint_path_length)),
                 time_limit_s: rs.iter().map(|r| r.time_limit_s).fold(0.0, f64::max),
             });
