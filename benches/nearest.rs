@@ -16,7 +16,9 @@ const DIM: usize = 6;
 fn points(n: usize, seed: u64) -> Vec<[f64; DIM]> {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     (0..n)
-        .map(|_| std::array::from_fn(|_| rng.random_range(-6.28..6.28)))
+        .map(|_| {
+            std::array::from_fn(|_| rng.random_range(-std::f64::consts::TAU..std::f64::consts::TAU))
+        })
         .collect()
 }
 

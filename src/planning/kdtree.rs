@@ -130,7 +130,7 @@ impl KdTree {
     }
 
     fn search(&self, node: usize, depth: usize, q: &[f64], best: &mut (usize, f64)) {
-        let d = Self::d2(q, &self.point(node));
+        let d = Self::d2(q, self.point(node));
         if d < best.1 {
             *best = (node, d);
         }
@@ -160,7 +160,7 @@ impl KdTree {
         k: usize,
         best: &mut Vec<(f64, usize)>,
     ) {
-        let d = Self::d2(q, &self.point(node));
+        let d = Self::d2(q, self.point(node));
         if best.len() < k || d < best[best.len() - 1].0 {
             let pos = best.partition_point(|e| e.0 <= d);
             best.insert(pos, (d, node));
@@ -185,7 +185,7 @@ impl KdTree {
     }
 
     fn search_r(&self, node: usize, depth: usize, q: &[f64], r2: f64, out: &mut Vec<usize>) {
-        if Self::d2(q, &self.point(node)) <= r2 {
+        if Self::d2(q, self.point(node)) <= r2 {
             out.push(node);
         }
         let (near, far, diff) = self.sides(node, depth, q);

@@ -327,7 +327,7 @@ mod tests {
         let mut rewired = 0;
         for i in 1..t.tree.len() {
             let par = t.tree.parent(i).unwrap();
-            let want = t.cost[par] + distance(&t.tree.node(par), &t.tree.node(i));
+            let want = t.cost[par] + distance(t.tree.node(par), t.tree.node(i));
             assert!(
                 (t.cost[i] - want).abs() < 1e-9,
                 "node {i}: cost {} vs {want}",
@@ -335,7 +335,7 @@ mod tests {
             );
             assert_eq!(t.children[par].iter().filter(|&&c| c == i).count(), 1);
             assert!(
-                p.edge_valid(&t.tree.node(par), &t.tree.node(i)),
+                p.edge_valid(t.tree.node(par), t.tree.node(i)),
                 "tree edge {par}-{i} invalid"
             );
             if par > i {
