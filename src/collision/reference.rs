@@ -107,41 +107,49 @@ impl Reference<'_> {
         self.check_state(q).is_valid()
     }
 
-    /// parry's distance between two of the parties a collision names (the smallest over
-    /// their shape pairs), at `q`. The distance query and the intersection test are
-    /// separate algorithms in parry; tests use this to see where they disagree.
-    pub fn distance_between(&self, q: &[f64], a: &Who, b: &Who) -> Option<f64> {
+    /// The world poses and shapes of one of the parties a collision names, at `q` (an
+    /// obstacle's parts, or a body's shapes), posed as this checker poses them.
+    pub fn posed_shapes(
+        &self,
+        q: &[f64],
+        who: &Who,
+    ) -> Vec<(parry3d::math::Pose, parry3d::shape::SharedShape)> {
+        if let Who::Obstacle(n) = who {
+            return self
+                .c
+                .model
+                .obstacles
+                .iter()
+                .filter(|o| &o.name == n)
+                .map(|o| (o.pose, o.shape.clone()))
+                .collect();
+        }
         let posed = self.pose_bodies(q);
-        let body = |w: &Who| -> Option<usize> {
-            self.c.model.bodies.iter().position(|bd| match w {
+        self.c
+            .model
+            .bodies
+            .iter()
+            .enumerate()
+            .filter(|(_, bd)| match who {
                 Who::Object => bd.is_object,
                 Who::Link(n) => !bd.is_object && &bd.name == n,
                 Who::Obstacle(_) => false,
             })
-        };
-        let shapes_of = |w: &Who| -> Vec<(parry3d::math::Pose, parry3d::shape::SharedShape)> {
-            match w {
-                Who::Obstacle(n) => self
-                    .c
-                    .model
-                    .obstacles
+            .flat_map(|(i, bd)| {
+                bd.shapes
                     .iter()
-                    .filter(|o| &o.name == n)
-                    .map(|o| (o.pose, o.shape.clone()))
-                    .collect(),
-                _ => body(w)
-                    .map(|i| {
-                        self.c.model.bodies[i]
-                            .shapes
-                            .iter()
-                            .zip(&posed.shapes[i])
-                            .map(|(s, p)| (*p, s.shape.clone()))
-                            .collect()
-                    })
-                    .unwrap_or_default(),
-            }
-        };
-        let (sa, sb) = (shapes_of(a), shapes_of(b));
+                    .zip(&posed.shapes[i])
+                    .map(|(s, p)| (*p, s.shape.clone()))
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    }
+
+    /// parry's distance between two of the parties a collision names (the smallest over
+    /// their shape pairs), at `q`. The distance query and the intersection test are
+    /// separate algorithms in parry; tests use this to see where they disagree.
+    pub fn distance_between(&self, q: &[f64], a: &Who, b: &Who) -> Option<f64> {
+        let (sa, sb) = (self.posed_shapes(q, a), self.posed_shapes(q, b));
         let mut best: Option<f64> = None;
         for (pa, a) in &sa {
             for (pb, b) in &sb {

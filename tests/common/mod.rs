@@ -156,34 +156,7 @@ pub fn independent_distance(
             }
             None
         };
-    let frames = c.link_poses(q);
-    let shapes = |w: &Who| -> Vec<(parry3d::math::Pose, parry3d::shape::SharedShape)> {
-        match w {
-            Who::Obstacle(n) => c
-                .model
-                .obstacles
-                .iter()
-                .filter(|o| &o.name == n)
-                .map(|o| (o.pose, o.shape.clone()))
-                .collect(),
-            _ => c
-                .model
-                .bodies
-                .iter()
-                .filter(|bd| match w {
-                    Who::Object => bd.is_object,
-                    Who::Link(n) => !bd.is_object && &bd.name == n,
-                    Who::Obstacle(_) => false,
-                })
-                .flat_map(|bd| {
-                    let bp = tapom::math::to_parry(&(frames[bd.link] * bd.offset));
-                    bd.shapes
-                        .iter()
-                        .map(move |s| (bp * s.local, s.shape.clone()))
-                })
-                .collect(),
-        }
-    };
+    let shapes = |w: &Who| c.reference().posed_shapes(q, w);
     let point_to = |p: &V, c: &C| -> f64 {
         match c {
             C::P(x) => (p - x).norm(),
