@@ -168,6 +168,13 @@ pub(crate) fn discrete_edge(
     None
 }
 
+/// Is the finite value `v` within `joint`'s limits (continuous joints have none)?
+#[inline]
+fn in_limits(joint: &crate::robot::Joint, v: f64) -> bool {
+    joint.kind == crate::robot::JointKind::Continuous
+        || (v >= joint.limits.0 - 1e-12 && v <= joint.limits.1 + 1e-12)
+}
+
 impl Checker {
     pub fn new(robot: Robot, model: CollisionModel, object_grasp: Pose) -> Checker {
         let compiled = Compiled::new(&model, &robot);
@@ -233,33 +240,29 @@ impl Checker {
                     joint: joint.name.clone(),
                 };
             }
-            let (lo, hi) = joint.limits;
-            if joint.kind != crate::robot::JointKind::Continuous
-                && (v < lo - 1e-12 || v > hi + 1e-12)
-            {
+            if !in_limits(joint, v) {
                 return StateStatus::OutOfLimits {
                     joint: joint.name.clone(),
                     value: v,
-                    lower: lo,
-                    upper: hi,
+                    lower: joint.limits.0,
+                    upper: joint.limits.1,
                 };
             }
         }
         StateStatus::Valid
     }
 
-    /// Within limits, without building a status (the hot path).
+    /// [`Checker::limits_status`] as a yes or no, without building a status (the hot path:
+    /// a status that names its joint is slower to make and drop, measurably so per check).
     #[inline]
     fn within_limits(&self, q: &[f64]) -> bool {
-        if q.len() != self.robot.dof() {
-            return false;
-        }
-        self.robot.active.iter().zip(q).all(|(&j, &v)| {
-            let joint = &self.robot.joints[j];
-            v.is_finite()
-                && (joint.kind == crate::robot::JointKind::Continuous
-                    || (v >= joint.limits.0 - 1e-12 && v <= joint.limits.1 + 1e-12))
-        })
+        q.len() == self.robot.dof()
+            && self
+                .robot
+                .active
+                .iter()
+                .zip(q)
+                .all(|(&j, &v)| v.is_finite() && in_limits(&self.robot.joints[j], v))
     }
 
     fn first_hit(&self, q: &[f64]) -> Option<Hit> {

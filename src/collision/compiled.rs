@@ -7,9 +7,10 @@
 //! touch go to the exact test (closed-form kernels, parry in the band around contact). Self
 //! collision runs the same ladder over the pairs left after pruning.
 //!
-//! The answer is the reference checker's (parry on every pair): the spheres contain their
-//! shapes, so they only decide what needs the exact test, and the exact test is parry's
-//! wherever the kernels are not sure by a margin (`narrow::BAND`).
+//! The answer is exact for the model's shapes: the spheres contain their shapes, so they
+//! only decide what needs the exact test; the exact test is closed form, and parry's (behind
+//! a distance certificate) wherever the kernels are not sure by a margin (`narrow::BAND`).
+//! It differs from the reference checker only near contact, where parry's GJK is off.
 
 use super::kinematics::{Chain, Frame};
 use super::model::CollisionModel;
@@ -250,23 +251,9 @@ impl Compiled {
         c
     }
 
-    /// [`Compiled::placed`] for the pruning proof.
-    pub(crate) fn placed_of(&self, ws: &mut Workspace, s: usize) -> Placed {
-        self.placed(ws, s)
-    }
-
-    /// [`Compiled::parry_pose`] for the pruning proof.
-    pub(crate) fn parry_pose_of(&self, ws: &mut Workspace, s: usize) -> parry3d::math::Pose {
-        self.parry_pose(ws, s)
-    }
-
-    /// [`Compiled::shapes_touch`] for the pruning proof.
-    pub(crate) fn touch(&self, ws: &mut Workspace, a: usize, b: usize) -> bool {
-        self.shapes_touch(ws, a, b)
-    }
-
     /// Sets up `ws` for configuration `q`: link frames now, each shape's frame (and
     /// bounding centre) when first asked, so a state that needs two shapes poses two.
+    #[inline]
     pub fn pose(&self, ws: &mut Workspace, q: &[f64]) {
         self.chain.world(q, &mut ws.frames);
         let n = self.shapes.len();
@@ -310,6 +297,7 @@ impl Compiled {
         })
     }
 
+    #[inline]
     fn sphere_centres(&self, ws: &mut Workspace, s: usize) {
         if ws.sphere_ready[s] {
             return;
@@ -334,6 +322,7 @@ impl Compiled {
     }
 
     /// Does shape `s` touch obstacle `o` at the posed state?
+    #[inline]
     fn shape_hits_obstacle(&self, ws: &mut Workspace, s: usize, o: usize) -> bool {
         let sh = &self.shapes[s];
         let ob = &self.obstacles.parts[o];
@@ -357,7 +346,8 @@ impl Compiled {
     }
 
     /// Do shapes `a` and `b` touch at the posed state?
-    fn shapes_touch(&self, ws: &mut Workspace, a: usize, b: usize) -> bool {
+    #[inline]
+    pub(crate) fn shapes_touch(&self, ws: &mut Workspace, a: usize, b: usize) -> bool {
         let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
         let reach = sa.bound.r + sb.bound.r + BAND;
         self.frame(ws, a);
@@ -388,8 +378,51 @@ impl Compiled {
         fallback_intersects(&qa, &sa.shape, &qb, &sb.shape)
     }
 
+    /// A lower bound on the distance from shape `s` to obstacle `o` at the posed state: the
+    /// kernels' bound, raised by a certificate from parry where that can matter (below
+    /// `horizon`, and within the kernels' slack: near a cylinder's end or a hull).
+    fn obstacle_lower_bound(&self, ws: &mut Workspace, s: usize, o: usize, horizon: f32) -> f32 {
+        let ob = &self.obstacles.parts[o];
+        let pl = self.placed(ws, s);
+        let lb = lower_bound(&pl, &ob.placed).unwrap_or(f32::NEG_INFINITY);
+        if lb < horizon && lb < slack(&pl, &ob.placed) {
+            let p = self.parry_pose(ws, s);
+            lb.max(parry_lower_bound(
+                &p,
+                &self.shapes[s].shape,
+                &ob.pose,
+                &ob.shape,
+            ))
+        } else {
+            lb
+        }
+    }
+
+    /// A lower bound on the distance between shapes `a` and `b` at the posed state, at least
+    /// `floor` (a bound already known): the kernels', raised by a certificate as in
+    /// [`Compiled::obstacle_lower_bound`].
+    pub(crate) fn pair_lower_bound(
+        &self,
+        ws: &mut Workspace,
+        a: usize,
+        b: usize,
+        floor: f32,
+        horizon: f32,
+    ) -> f32 {
+        let (pa, pb) = (self.placed(ws, a), self.placed(ws, b));
+        let lb = floor.max(lower_bound(&pa, &pb).unwrap_or(f32::NEG_INFINITY));
+        if lb < horizon && lb < slack(&pa, &pb) {
+            let (qa, qb) = (self.parry_pose(ws, a), self.parry_pose(ws, b));
+            let (sa, sb) = (&self.shapes[a].shape, &self.shapes[b].shape);
+            lb.max(parry_lower_bound(&qa, sa, &qb, sb))
+        } else {
+            lb
+        }
+    }
+
     /// The first collision at the posed state: bodies against obstacles first, then the
     /// self-collision pairs.
+    #[inline]
     pub fn first_hit(&self, ws: &mut Workspace) -> Option<Hit> {
         for s in 0..self.shapes.len() {
             self.frame(ws, s);
@@ -617,7 +650,6 @@ impl Compiled {
             });
             if !cands.is_empty() {
                 self.sphere_centres(ws, s);
-                let pl = self.placed(ws, s);
                 let first = sh.spheres.start;
                 let mut d = [0.0f32; super::spheres::MAX_SPHERES];
                 for &o in &cands {
@@ -633,12 +665,7 @@ impl Compiled {
                     if !near {
                         continue;
                     }
-                    let mut lb = lower_bound(&pl, &ob.placed).unwrap_or(f32::NEG_INFINITY);
-                    // the certificate only where it can matter: near a cylinder's end or a hull
-                    if lb < horizon && lb < slack(&pl, &ob.placed) {
-                        let p = self.parry_pose(ws, s);
-                        lb = lb.max(parry_lower_bound(&p, &sh.shape, &ob.pose, &ob.shape));
-                    }
+                    let lb = self.obstacle_lower_bound(ws, s, o as usize, horizon);
                     if lb <= BAND && self.shape_hits_obstacle(ws, s, o as usize) {
                         hit = true;
                         break;
@@ -670,12 +697,7 @@ impl Compiled {
             self.frame(ws, p.b);
             let mut lb = (ws.bound_c[p.a] - ws.bound_c[p.b]).length() - sa.bound.r - sb.bound.r;
             if lb < horizon {
-                let (pa, pb) = (self.placed(ws, p.a), self.placed(ws, p.b));
-                lb = lb.max(lower_bound(&pa, &pb).unwrap_or(f32::NEG_INFINITY));
-                if lb < horizon && lb < slack(&pa, &pb) {
-                    let (qa, qb) = (self.parry_pose(ws, p.a), self.parry_pose(ws, p.b));
-                    lb = lb.max(parry_lower_bound(&qa, &sa.shape, &qb, &sb.shape));
-                }
+                lb = self.pair_lower_bound(ws, p.a, p.b, lb, horizon);
                 if lb <= BAND && self.shapes_touch(ws, p.a, p.b) {
                     return Err(());
                 }

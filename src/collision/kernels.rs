@@ -56,6 +56,7 @@ pub fn point_segment(p: Vec3A, a: Vec3A, b: Vec3A) -> f32 {
 
 /// Distance between segments p0-p1 and q0-q1 (closest points of two segments, clamped;
 /// Ericson, Real-Time Collision Detection 5.1.9).
+#[inline]
 pub fn segment_segment(p0: Vec3A, p1: Vec3A, q0: Vec3A, q1: Vec3A) -> f32 {
     let d1 = p1 - p0;
     let d2 = q1 - q0;
@@ -102,6 +103,7 @@ pub fn segment_segment(p0: Vec3A, p1: Vec3A, q0: Vec3A, q1: Vec3A) -> f32 {
 /// Exact distance from the segment a-b (in the box frame) to the box of half extents `h`:
 /// the squared distance along the segment is convex and piecewise quadratic, with a break
 /// wherever a coordinate crosses a face plane, so it is minimised piece by piece.
+#[inline]
 pub fn segment_box_local(a: Vec3A, b: Vec3A, h: Vec3A) -> f32 {
     let d = b - a;
     let (aa, dd, hh) = (a.to_array(), d.to_array(), h.to_array());
@@ -172,6 +174,7 @@ pub fn segment_box_local(a: Vec3A, b: Vec3A, h: Vec3A) -> f32 {
 /// Separation of two boxes: the largest gap over the 15 separating axes. Positive: the boxes
 /// are apart by at least this much (a lower bound on their distance). Zero or negative: no
 /// axis separates them, so they overlap (the separating axis theorem is complete for boxes).
+#[inline]
 pub fn box_box(a: &Obb, b: &Obb) -> f32 {
     // rotation of b in a's frame, with a small term against parallel edges
     let at = a.axes.transpose();
@@ -222,6 +225,7 @@ pub fn box_box(a: &Obb, b: &Obb) -> f32 {
 }
 
 /// Distance between two cores: exact for every pair but box-box (see [`box_box`]).
+#[inline]
 pub fn core_distance(a: &Core, b: &Core) -> f32 {
     match (a, b) {
         (Core::Point(p), Core::Point(q)) => (*p - *q).length(),

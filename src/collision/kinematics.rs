@@ -9,51 +9,51 @@
 
 use crate::math::Pose;
 use crate::robot::{JointKind, Robot};
-use glam::{Mat3A as DMat3, Vec3A as DVec3};
+use glam::{Mat3A, Vec3A};
 
 #[derive(Clone, Copy, Debug)]
 enum Axis {
     /// Coordinate axis 0, 1, 2, with a sign.
     Coord(usize, f32),
-    General(DVec3),
+    General(Vec3A),
 }
 
 #[derive(Clone, Copy, Debug)]
 enum Motion {
     Fixed,
     Revolute { dof: usize, axis: Axis },
-    Prismatic { dof: usize, axis: DVec3 },
+    Prismatic { dof: usize, axis: Vec3A },
 }
 
 #[derive(Clone, Copy, Debug)]
 struct Step {
     parent: Option<usize>,
     /// The joint origin in the parent link frame.
-    rot: DMat3,
-    trans: DVec3,
+    rot: Mat3A,
+    trans: Vec3A,
     motion: Motion,
 }
 
 /// A link frame in the world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Frame {
-    pub rot: DMat3,
-    pub pos: DVec3,
+    pub rot: Mat3A,
+    pub pos: Vec3A,
 }
 
 impl Frame {
     pub const IDENTITY: Frame = Frame {
-        rot: DMat3::IDENTITY,
-        pos: DVec3::ZERO,
+        rot: Mat3A::IDENTITY,
+        pos: Vec3A::ZERO,
     };
 
     pub fn from_pose(p: &Pose) -> Frame {
         let r = p.rotation.to_rotation_matrix();
         let m = r.matrix();
         let t = p.translation.vector;
-        let v = |x: f64, y: f64, z: f64| DVec3::new(x as f32, y as f32, z as f32);
+        let v = |x: f64, y: f64, z: f64| Vec3A::new(x as f32, y as f32, z as f32);
         Frame {
-            rot: DMat3::from_cols(
+            rot: Mat3A::from_cols(
                 v(m[(0, 0)], m[(1, 0)], m[(2, 0)]),
                 v(m[(0, 1)], m[(1, 1)], m[(2, 1)]),
                 v(m[(0, 2)], m[(1, 2)], m[(2, 2)]),
@@ -91,8 +91,8 @@ impl Chain {
                 anchor.push((steps.len(), Frame::IDENTITY));
                 steps.push(Step {
                     parent: None,
-                    rot: DMat3::IDENTITY,
-                    trans: DVec3::ZERO,
+                    rot: Mat3A::IDENTITY,
+                    trans: Vec3A::ZERO,
                     motion: Motion::Fixed,
                 });
                 continue;
@@ -102,7 +102,7 @@ impl Chain {
             let (key, offset) = anchor[joint.parent];
             let origin = offset.mul(&Frame::from_pose(&joint.origin));
             let a = joint.axis.into_inner();
-            let a = DVec3::new(a.x as f32, a.y as f32, a.z as f32);
+            let a = Vec3A::new(a.x as f32, a.y as f32, a.z as f32);
             let motion = match (joint.kind, robot.joint_dof[j]) {
                 (JointKind::Fixed, _) | (_, None) => Motion::Fixed,
                 (JointKind::Prismatic, Some(dof)) => Motion::Prismatic { dof, axis: a },
@@ -141,6 +141,7 @@ impl Chain {
 
     /// World frame of every key link for configuration `q` (the base pose included); link
     /// `l` is at `out[anchor(l).0] * anchor(l).1`.
+    #[inline]
     pub fn world(&self, q: &[f64], out: &mut Vec<Frame>) {
         out.clear();
         for s in &self.steps {
@@ -176,7 +177,7 @@ impl Chain {
                         }
                     }
                     Axis::General(a) => {
-                        rot *= DMat3::from_axis_angle(a.into(), q[dof] as f32);
+                        rot *= Mat3A::from_axis_angle(a.into(), q[dof] as f32);
                     }
                 },
                 Motion::Prismatic { dof, axis } => {

@@ -11,7 +11,7 @@
 //! cached per robot and object (the app rebuilds its checker on every obstacle edit).
 
 use super::compiled::{Compiled, Workspace};
-use super::narrow::{lower_bound, parry_lower_bound, slack, BAND};
+use super::narrow::BAND;
 use crate::robot::Robot;
 use std::collections::HashMap;
 use std::sync::Mutex;
@@ -78,8 +78,8 @@ fn never_collide(c: &Compiled, ws: &mut Workspace, limits: &[(f64, f64)], i: usi
             q[j] = 0.5 * (bx[k].0 + bx[k].1);
         }
         c.pose(ws, &q);
-        let lb = c.pair_lower_bound(ws, i);
-        if lb <= BAND && c.pair_touches(ws, i) {
+        let lb = c.pair_lower_bound(ws, pair.a, pair.b, f32::NEG_INFINITY, f32::INFINITY);
+        if lb <= BAND && c.shapes_touch(ws, pair.a, pair.b) {
             return false; // a colliding configuration exists
         }
         let travel: Vec<f64> = moving
@@ -105,29 +105,4 @@ fn never_collide(c: &Compiled, ws: &mut Workspace, limits: &[(f64, f64)], i: usi
         stack.push(hi);
     }
     true
-}
-
-impl Compiled {
-    /// A lower bound on the distance of self pair `i` at the posed state.
-    pub(crate) fn pair_lower_bound(&self, ws: &mut Workspace, i: usize) -> f32 {
-        let p = &self.pairs[i];
-        let (pa, pb) = (self.placed_of(ws, p.a), self.placed_of(ws, p.b));
-        let mut lb = lower_bound(&pa, &pb).unwrap_or(f32::NEG_INFINITY);
-        if lb < slack(&pa, &pb) {
-            let (qa, qb) = (self.parry_pose_of(ws, p.a), self.parry_pose_of(ws, p.b));
-            lb = lb.max(parry_lower_bound(
-                &qa,
-                &self.shapes[p.a].shape,
-                &qb,
-                &self.shapes[p.b].shape,
-            ));
-        }
-        lb
-    }
-
-    /// Do the shapes of self pair `i` touch at the posed state?
-    pub(crate) fn pair_touches(&self, ws: &mut Workspace, i: usize) -> bool {
-        let p = &self.pairs[i];
-        self.touch(ws, p.a, p.b)
-    }
 }
