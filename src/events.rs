@@ -6,6 +6,18 @@
 use crate::topology::{LoopStatus, NodeId};
 use serde::Serialize;
 
+/// A channel's free aperture, in the world.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ApertureInfo {
+    /// Outer boundary.
+    pub polygon: Vec<[f64; 3]>,
+    pub area: f64,
+    /// Centre of the inscribed circle.
+    pub center: [f64; 3],
+    pub inscribed_radius: f64,
+    pub thickness: f64,
+}
+
 /// Something a stage did that a user may want to see.
 #[derive(Clone, Debug, Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
@@ -44,6 +56,8 @@ pub enum Event {
         area: f64,
         inscribed_radius: f64,
         thickness: f64,
+        /// The free opening the loop goes around (what the planner aims at).
+        aperture: ApertureInfo,
     },
     /// A channel's node weight.
     ChannelWeight {

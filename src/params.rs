@@ -27,8 +27,6 @@ pub struct PlannerParams {
     pub min_channel_area: f64,
     /// Non-planar when max point-plane distance > planarity_tol * polygon diameter.
     pub planarity_tol: f64,
-    /// Blocked when less than this fraction of the shrunk polygon is free.
-    pub min_open_fraction: f64,
     /// Sampled channel poses per channel for w_reach.
     pub reach_samples: usize,
     /// Sampled point pairs per channel-graph edge for xi.
@@ -88,7 +86,6 @@ impl Default for PlannerParams {
             max_loop_len: 8,
             min_channel_area: 1e-4,
             planarity_tol: 0.05,
-            min_open_fraction: 0.5,
             reach_samples: 32,
             edge_samples: 16,
             pose_tilt: 0.15,
@@ -158,13 +155,6 @@ impl PlannerParams {
         }
         if !(self.goal_bias.is_finite() && (0.0..=1.0).contains(&self.goal_bias)) {
             return Err(("goal_bias", self.goal_bias, "must be in [0, 1]"));
-        }
-        if !(self.min_open_fraction.is_finite() && (0.0..=1.0).contains(&self.min_open_fraction)) {
-            return Err((
-                "min_open_fraction",
-                self.min_open_fraction,
-                "must be in [0, 1]",
-            ));
         }
         if !self.kappa.is_finite() || self.kappa < 1.0 {
             return Err(("kappa", self.kappa, "must be >= 1 (the paper's kappa >= 1)"));

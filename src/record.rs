@@ -514,8 +514,9 @@ impl Observer for Recorder {
                 area,
                 inscribed_radius,
                 thickness,
+                aperture,
             } => {
-                self.nodes.insert(NodeId::Channel(*id), a3(*center));
+                self.nodes.insert(NodeId::Channel(*id), a3(aperture.center));
                 let mut strip: Vec<[f32; 3]> = polygon.iter().map(|p| a3(*p)).collect();
                 if let Some(f) = strip.first().copied() {
                     strip.push(f);
@@ -535,6 +536,25 @@ impl Observer for Recorder {
                 let _ = rec.log(
                     format!("topology/channels/{id}/normal"),
                     &rerun::Arrows3D::from_vectors([n]).with_origins([a3(*center)]),
+                );
+                // the free opening beside the paper's contact polygon
+                let mut ring: Vec<[f32; 3]> = aperture.polygon.iter().map(|p| a3(*p)).collect();
+                if let Some(f) = ring.first().copied() {
+                    ring.push(f);
+                }
+                let label = format!(
+                    "aperture {id}: area {:.4} m2, r_in {:.3} m",
+                    aperture.area, aperture.inscribed_radius
+                );
+                let _ = rec.log(
+                    format!("topology/channels/{id}/aperture"),
+                    &rerun::LineStrips3D::new([ring])
+                        .with_colors([rerun::Color::from_rgb(250, 200, 60)])
+                        .with_labels([label]),
+                );
+                let _ = rec.log(
+                    format!("topology/channels/{id}/aperture/center"),
+                    &rerun::Points3D::new([a3(aperture.center)]).with_radii([0.01]),
                 );
             }
             Event::ChannelWeight {

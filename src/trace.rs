@@ -24,6 +24,7 @@ pub struct TraceChannel {
     pub area: f64,
     pub inscribed_radius: f64,
     pub thickness: f64,
+    pub aperture: crate::events::ApertureInfo,
     pub w_reach: Option<f64>,
     pub w_pass: Option<f64>,
     pub weight: Option<f64>,
@@ -225,6 +226,7 @@ impl Observer for Trace {
                 area,
                 inscribed_radius,
                 thickness,
+                aperture,
             } => self.channels.push(TraceChannel {
                 id: *id,
                 center: *center,
@@ -233,6 +235,7 @@ impl Observer for Trace {
                 area: *area,
                 inscribed_radius: *inscribed_radius,
                 thickness: *thickness,
+                aperture: aperture.clone(),
                 ..Default::default()
             }),
             Event::ChannelWeight {

@@ -72,6 +72,8 @@ fn window_has_one_channel_of_the_right_size_and_normal() {
     );
     assert!((ch.inscribed_radius - 0.2).abs() < 1e-6);
     assert!((ch.thickness - 0.05).abs() < 1e-6);
+    // the free opening between the bars' inner faces: 0.40 x 0.40
+    assert_aperture(ch, 0.16, 0.2, [0.55, 0.0, 0.45]);
     // a 0.04 x 0.04 rod: the channel is far larger than its cross-section
     assert_eq!(t.w_pass[0], 1.0);
     assert!(t.w_reach[0] > 0.0 && t.w_reach[0] <= 1.0);
@@ -111,7 +113,7 @@ fn grid_of_windows_gives_four_channels_and_composites() {
     }
     for l in t.loops.iter().filter(|l| l.status == LoopStatus::Composite) {
         assert!(
-            l.reason.contains("contains the centre of channel"),
+            l.reason.contains("contains the opening of channel"),
             "{}",
             l.reason
         );
@@ -204,6 +206,182 @@ fn shelf_has_two_openings() {
         );
         assert!((c.center.x - 0.65).abs() < 1e-6);
     }
+    // the free openings between the boards' and sides' inner faces: 0.50 wide, 0.40 (lower,
+    // z 0.25-0.65) and 0.32 (upper, z 0.68-1.00) high
+    let mut by_height: Vec<_> = t.channels.iter().collect();
+    by_height.sort_by(|a, b| a.aperture.center.z.total_cmp(&b.aperture.center.z));
+    assert_aperture(by_height[0], 0.5 * 0.4, 0.2, [0.65, 0.0, 0.45]);
+    assert_aperture(by_height[1], 0.5 * 0.32, 0.16, [0.65, 0.0, 0.84]);
+}
+
+/// The aperture's area and inscribed radius within 1 % of the hand-computed hole, and its
+/// inscribed circle's centre in the plane of the hole (only checked along the plane's
+/// normal and where the circle is unique).
+fn assert_aperture(c: &topology::Channel, area: f64, radius: f64, centre: [f64; 3]) {
+    let a = &c.aperture;
+    assert!(
+        (a.area - area).abs() <= 0.01 * area,
+        "aperture area {} != {area}",
+        a.area
+    );
+    assert!(
+        (a.inscribed_radius - radius).abs() <= 0.01 * radius,
+        "inscribed radius {} != {radius}",
+        a.inscribed_radius
+    );
+    let off = a.center - Vector3::from(centre);
+    assert!(
+        off.dot(&c.plane.normal).abs() < 1e-6,
+        "centre {:?} off the plane of {centre:?}",
+        a.center
+    );
+    // a square hole has one inscribed circle; a slot or rectangle a segment of them
+    let along = off - c.plane.normal * off.dot(&c.plane.normal);
+    let slack = (a.extents.0.max(a.extents.1) - radius).max(0.0) + 0.01 * radius;
+    assert!(along.norm() <= slack, "centre {:?} vs {centre:?}", a.center);
+}
+
+/// A scene with window.toml's robot, object and query, and these obstacles.
+fn scene_with(obstacles: &str) -> Scene {
+    let text = std::fs::read_to_string(common::scene_path("window.toml")).unwrap();
+    let head = &text[..text.find("[[obstacles]]").unwrap()];
+    let tail = &text[text.find("[query]").unwrap()..];
+    let full = format!("{head}{obstacles}\n{tail}").replace(
+        "../assets",
+        &common::root().join("assets").to_string_lossy(),
+    );
+    let dir = common::temp_files(&[("s.toml", &full)]);
+    Scene::load(dir.path().join("s.toml")).unwrap()
+}
+
+fn parts(list: &[(&str, &str)]) -> String {
+    let mut s = String::from("[[obstacles]]\nname = \"o\"\n");
+    for (name, body) in list {
+        s += &format!("[[obstacles.parts]]\nname = \"{name}\"\n{body}\n");
+    }
+    s
+}
+
+/// Four big boxes around a 0.2 m square hole, built the natural way: they touch at the
+/// centres of their shared faces, far out in the wall, so the paper's contact polygon
+/// (0.7 x 0.2) is mostly wall. The aperture is the hole.
+#[test]
+fn a_wall_of_big_boxes_around_a_small_hole_is_one_channel_of_the_holes_size() {
+    let scene = scene_with(&parts(&[
+        (
+            "top",
+            "shape = \"box\"\nsize = [0.1, 1.2, 0.5]\nxyz = [0.55, 0.0, 0.8]",
+        ),
+        (
+            "bottom",
+            "shape = \"box\"\nsize = [0.1, 1.2, 0.5]\nxyz = [0.55, 0.0, 0.1]",
+        ),
+        (
+            "left",
+            "shape = \"box\"\nsize = [0.1, 0.5, 0.2]\nxyz = [0.55, 0.35, 0.45]",
+        ),
+        (
+            "right",
+            "shape = \"box\"\nsize = [0.1, 0.5, 0.2]\nxyz = [0.55, -0.35, 0.45]",
+        ),
+    ]));
+    let t = run(&scene, 1);
+    assert_eq!(
+        statuses(&t),
+        vec![LoopStatus::Channel],
+        "{:?}",
+        t.loops[0].reason
+    );
+    let c = &t.channels[0];
+    assert!(
+        (c.area - 0.7 * 0.2).abs() < 1e-6,
+        "contact polygon {}",
+        c.area
+    );
+    assert!(close(c.plane.normal, [1.0, 0.0, 0.0], 1e-6));
+    assert!((c.thickness - 0.1).abs() < 1e-6);
+    assert_aperture(c, 0.04, 0.1, [0.55, 0.0, 0.45]);
+    assert!(close(c.aperture.center, [0.55, 0.0, 0.45], 1e-3));
+    // the rod (0.04 square) fits with room: full passability
+    assert_eq!(t.w_pass[0], 1.0);
+    assert_eq!(
+        t.best_path().unwrap().nodes,
+        vec![NodeId::Start, NodeId::Channel(0), NodeId::Goal]
+    );
+}
+
+/// A square frame of four cylinders (radius 0.03): the uprights' end caps rest on the
+/// rails. The hole between the surfaces is 0.3 x 0.3.
+#[test]
+fn a_frame_of_cylinders_has_the_holes_aperture() {
+    let rail = |z: f64| {
+        format!(
+            "shape = \"cylinder\"\nradius = 0.03\nlength = 0.42\nxyz = [0.55, 0.0, {z}]\nrpy = [1.5707963267948966, 0, 0]"
+        )
+    };
+    let post = |y: f64| {
+        format!("shape = \"cylinder\"\nradius = 0.03\nlength = 0.3\nxyz = [0.55, {y}, 0.45]")
+    };
+    let scene = scene_with(&parts(&[
+        ("top", &rail(0.63)),
+        ("bottom", &rail(0.27)),
+        ("left", &post(0.18)),
+        ("right", &post(-0.18)),
+    ]));
+    let t = run(&scene, 1);
+    assert_eq!(t.contacts.contacts.len(), 4);
+    assert_eq!(
+        statuses(&t),
+        vec![LoopStatus::Channel],
+        "{:?}",
+        t.loops[0].reason
+    );
+    let c = &t.channels[0];
+    assert!(
+        close(c.plane.normal, [1.0, 0.0, 0.0], 1e-3),
+        "{:?}",
+        c.plane.normal
+    );
+    assert_aperture(c, 0.09, 0.15, [0.55, 0.0, 0.45]);
+}
+
+/// The bundled shelf with a back panel that touches all five boards: every board, side and
+/// the back meet at corners, giving six board-side-back triangles. Three parts with a common
+/// point bound no hole, so those are artifacts, and they no longer make the two real
+/// compartment openings "composite".
+#[test]
+fn a_shelf_with_a_back_panel_gives_exactly_its_two_openings() {
+    let text = std::fs::read_to_string(common::scene_path("shelf.toml")).unwrap();
+    let back = "[[obstacles.parts]]\nname = \"back\"\nshape = \"box\"\nsize = [0.03, 0.56, 0.81]\nxyz = [0.815, 0.0, 0.625]\n\n[query]";
+    let text = text.replacen("[query]", back, 1).replace(
+        "../assets",
+        &common::root().join("assets").to_string_lossy(),
+    );
+    let dir = common::temp_files(&[("s.toml", &text)]);
+    let scene = Scene::load(dir.path().join("s.toml")).unwrap();
+    let t = run(&scene, 1);
+    assert_eq!(t.segment_names.len(), 6);
+    assert_eq!(count(&t, LoopStatus::Artifact), 6, "{:?}", statuses(&t));
+    for l in t.loops.iter().filter(|l| l.status == LoopStatus::Artifact) {
+        assert_eq!(l.segments.len(), 3);
+        assert!(l.reason.contains("no hole"), "{}", l.reason);
+    }
+    assert_eq!(t.channels.len(), 2, "{:?}", statuses(&t));
+    assert_eq!(
+        count(&t, LoopStatus::Composite),
+        1,
+        "the union of both compartments"
+    );
+    for c in &t.channels {
+        assert!(
+            close(c.plane.normal, [1.0, 0.0, 0.0], 1e-6)
+                || close(c.plane.normal, [-1.0, 0.0, 0.0], 1e-6)
+        );
+    }
+    let mut by_height: Vec<_> = t.channels.iter().collect();
+    by_height.sort_by(|a, b| a.aperture.center.z.total_cmp(&b.aperture.center.z));
+    assert_aperture(by_height[0], 0.5 * 0.4, 0.2, [0.65, 0.0, 0.45]);
+    assert_aperture(by_height[1], 0.5 * 0.32, 0.16, [0.65, 0.0, 0.84]);
 }
 
 #[test]
@@ -219,6 +397,8 @@ fn slot_is_one_thin_wide_channel() {
     assert!((c.inscribed_radius - 0.05).abs() < 1e-6);
     assert!((c.thickness - 0.1).abs() < 1e-6);
     assert!(close(c.center, [0.55, 0.0, 0.45], 1e-6));
+    // the free slot between the blocks' inner faces: 0.6 x 0.1
+    assert_aperture(c, 0.06, 0.05, [0.55, 0.0, 0.45]);
     assert_eq!(t.w_pass[0], 1.0, "0.05 m >= the rod's 0.02 m half-width");
 }
 
@@ -244,14 +424,20 @@ fn a_loop_around_a_filled_panel_is_blocked() {
         .find(|l| l.segments.len() == 4)
         .expect("the four bars still form a loop");
     assert_eq!(frame.status, LoopStatus::Blocked);
-    assert!(frame.reason.contains("free"), "{}", frame.reason);
-    // the panel touches every bar: bar-panel-bar triangles, all blocked too
-    assert_eq!(t.loops.iter().filter(|l| l.segments.len() == 3).count(), 4);
-    assert!(t.loops.iter().all(|l| l.status == LoopStatus::Blocked));
+    assert!(frame.reason.contains("fill the hole"), "{}", frame.reason);
+    // the panel touches every bar: bar-panel-bar triangles, whose three parts share the
+    // panel's corner, so they bound no hole (artifacts)
+    let triangles: Vec<_> = t.loops.iter().filter(|l| l.segments.len() == 3).collect();
+    assert_eq!(triangles.len(), 4);
+    assert!(
+        triangles.iter().all(|l| l.status == LoopStatus::Artifact),
+        "{:?}",
+        statuses(&t)
+    );
 }
 
 #[test]
-fn too_narrow_for_the_object_means_no_passability() {
+fn too_narrow_for_the_object_is_blocked() {
     // a 0.03 m slot for a 0.04 m rod: the inscribed radius 0.015 < 0.02 half-width
     let text = std::fs::read_to_string(common::scene_path("slot.toml"))
         .unwrap()
@@ -277,9 +463,16 @@ fn too_narrow_for_the_object_means_no_passability() {
     )]);
     let scene = Scene::load(dir.path().join("s.toml")).unwrap();
     let t = run(&scene, 1);
-    assert_eq!(t.channels.len(), 1);
-    assert!((t.channels[0].inscribed_radius - 0.015).abs() < 1e-6);
-    assert_eq!(t.w_pass[0], 0.0);
+    // no free circle of the rod's half-width fits: the loop is blocked, not a channel
+    assert!(t.channels.is_empty(), "{:?}", statuses(&t));
+    assert_eq!(t.loops.len(), 1);
+    assert_eq!(t.loops[0].status, LoopStatus::Blocked);
+    assert!(
+        t.loops[0].reason.contains("radius 0.0150 m")
+            && t.loops[0].reason.contains("half-width 0.0200 m"),
+        "{}",
+        t.loops[0].reason
+    );
 }
 
 #[test]

@@ -24,7 +24,7 @@ macro_rules! overrides {
 
 overrides! {
     alpha: f64, beta: f64, gamma: f64, l_max: usize, epsilon: f64, contact_tolerance: f64,
-    max_loop_len: usize, min_channel_area: f64, planarity_tol: f64, min_open_fraction: f64,
+    max_loop_len: usize, min_channel_area: f64, planarity_tol: f64,
     reach_samples: usize, edge_samples: usize, pose_tilt: f64, loop_steps: usize, max_paths: usize,
     n_key: usize, n_select: usize, local_pad: f64, local_iters: usize, kappa: f64, b_min: f64,
     time_limit: f64, motion_resolution: f64, b_min_iters: usize, max_hl_paths: usize,

@@ -74,18 +74,31 @@ pub fn run(
     }
     println!("\nchannels:");
     println!(
-        "  {:>3} {:>26} {:>22} {:>8} {:>7} {:>7} {:>7} {:>6} {:>7}",
-        "id", "centre", "normal", "area", "r_in", "thick", "w_reach", "w_pass", "weight"
+        "  {:>3} {:>26} {:>22} {:>8} {:>7} {:>8} {:>7} {:>7} {:>7} {:>6} {:>7}",
+        "id",
+        "opening centre",
+        "normal",
+        "area",
+        "r_in",
+        "open",
+        "open r",
+        "thick",
+        "w_reach",
+        "w_pass",
+        "weight"
     );
+    println!("  (area and r_in: the paper's contact polygon; open, open r: the free aperture)");
     for c in &topo.channels {
         let f = |v: nalgebra::Vector3<f64>| format!("[{:.3}, {:.3}, {:.3}]", v.x, v.y, v.z);
         println!(
-            "  {:>3} {:>26} {:>22} {:>8.4} {:>7.4} {:>7.4} {:>7.3} {:>6.3} {:>7.3}",
+            "  {:>3} {:>26} {:>22} {:>8.4} {:>7.4} {:>8.4} {:>7.4} {:>7.4} {:>7.3} {:>6.3} {:>7.3}",
             c.id,
-            f(c.center),
+            f(c.aperture.center),
             f(c.plane.normal),
             c.area,
             c.inscribed_radius,
+            c.aperture.area,
+            c.aperture.inscribed_radius,
             c.thickness,
             topo.w_reach[c.id],
             topo.w_pass[c.id],

@@ -242,13 +242,14 @@ pub const PALETTE_SRGB: [[u8; 3]; 8] = [
     [156, 117, 95],
 ];
 
-/// A loop's colour by status, sRGB: green channel, grey degenerate, orange non-planar, red
-/// blocked, purple composite, blue-grey duplicate.
+/// A loop's colour by status, sRGB: green channel, grey degenerate, orange non-planar, olive
+/// artifact, red blocked, purple composite, blue-grey duplicate.
 pub fn loop_color_srgb(s: LoopStatus) -> [u8; 3] {
     match s {
         LoopStatus::Channel => [40, 200, 80],
         LoopStatus::Degenerate => [150, 150, 150],
         LoopStatus::NonPlanar => [220, 130, 40],
+        LoopStatus::Artifact => [120, 120, 90],
         LoopStatus::Blocked => [230, 60, 60],
         LoopStatus::Composite => [140, 100, 220],
         LoopStatus::Duplicate => [110, 140, 170],
@@ -316,7 +317,10 @@ pub fn node_position(scene: &Scene, trace: &Trace, n: NodeId) -> Vec3 {
     match n {
         NodeId::Start => v(crate::topology::object_center(scene, &scene.start).into()),
         NodeId::Goal => v(crate::topology::object_center(scene, &scene.goal).into()),
-        NodeId::Channel(i) => trace.channel(i).map(|c| v(c.center)).unwrap_or(Vec3::ZERO),
+        NodeId::Channel(i) => trace
+            .channel(i)
+            .map(|c| v(c.aperture.center))
+            .unwrap_or(Vec3::ZERO),
     }
 }
 
@@ -553,6 +557,14 @@ impl DrawList {
                 let n = v(c.normal).normalize_or_zero();
                 let len = (c.inscribed_radius as f32).max(0.05) * 1.2;
                 self.arrow(centre, n * len, [0.45, 0.8, 1.0, 1.0], 2.5);
+                // the free opening the planner aims at, over the paper's contact polygon
+                let open: Vec<Vec3> = c.aperture.polygon.iter().map(|p| v(*p)).collect();
+                self.polyline(
+                    &open,
+                    true,
+                    [0.98, 0.78, 0.24, 1.0],
+                    if on { 3.0 } else { 2.0 },
+                );
             }
         }
         if layers.graph {
@@ -568,7 +580,7 @@ impl DrawList {
                 self.sphere(node_position(scene, trace, n), 0.02, [0.95, 0.6, 0.2, 1.0]);
             }
             for c in &trace.channels {
-                self.sphere(v(c.center), 0.015, [0.95, 0.6, 0.2, 1.0]);
+                self.sphere(v(c.aperture.center), 0.015, [0.95, 0.6, 0.2, 1.0]);
             }
         }
         if layers.paths {

@@ -1,4 +1,5 @@
-//! Channels: the planar region bounded by a loop's contact points. A least-squares plane
+//! Channels: the planar region bounded by a loop's contact points (the paper's channel),
+//! with the free aperture beside it (`aperture.rs`). A least-squares plane
 //! through the points (SVD), the 2-D convex hull of their projections, and the numbers the
 //! weights need: area centroid, area, inscribed radius (centre to nearest hull edge),
 //! diameter and planarity.
@@ -166,12 +167,31 @@ pub struct Channel {
     pub inscribed_radius: f64,
     pub thickness: f64,
     pub diameter: f64,
+    /// The free opening the loop goes around: what w_pass, keyframes and the channel graph
+    /// use (the fields above stay the paper's contact polygon).
+    pub aperture: super::aperture::Aperture,
+    /// Free pieces the opening's hole falls into once other parts are taken out (1 for a
+    /// clear opening).
+    pub pieces: usize,
 }
 
 impl Channel {
     /// Polygon vertices in the world.
     pub fn polygon_world(&self) -> Vec<Vector3<f64>> {
         self.polygon.iter().map(|q| self.plane.lift(q)).collect()
+    }
+
+    /// The aperture as the event stream and `tapom topology --json` report it.
+    pub fn aperture_info(&self) -> crate::events::ApertureInfo {
+        let a = &self.aperture;
+        let w = |v: Vector3<f64>| [v.x, v.y, v.z];
+        crate::events::ApertureInfo {
+            polygon: a.polygon_world(&self.plane).into_iter().map(w).collect(),
+            area: a.area,
+            center: w(a.center),
+            inscribed_radius: a.inscribed_radius,
+            thickness: a.thickness,
+        }
     }
 
     /// Half-length of the polygon along the plane's u axis and v axis (its bounding box).

@@ -200,18 +200,27 @@ fn contact_of(
         return Some((patch_centroid(&pts), depth.min(d as f64)));
     }
     // no manifold (unsupported pair or only touching within tolerance): closest points
-    match parry3d::query::closest_points(&a.pose, a.shape.as_ref(), &b.pose, b.shape.as_ref(), tol)
-        .ok()?
-    {
-        parry3d::query::ClosestPoints::WithinMargin(p1, p2) => {
+    let closest =
+        parry3d::query::closest_points(&a.pose, a.shape.as_ref(), &b.pose, b.shape.as_ref(), tol);
+    let point = match closest {
+        Ok(parry3d::query::ClosestPoints::WithinMargin(p1, p2)) => {
             Some(((to_na(p1) + to_na(p2)) * 0.5, d as f64))
         }
-        parry3d::query::ClosestPoints::Intersecting => {
-            let c =
-                parry3d::query::contact(&a.pose, a.shape.as_ref(), &b.pose, b.shape.as_ref(), tol)
-                    .ok()??;
-            Some(((to_na(c.point1) + to_na(c.point2)) * 0.5, c.dist as f64))
+        Ok(parry3d::query::ClosestPoints::Intersecting) => {
+            parry3d::query::contact(&a.pose, a.shape.as_ref(), &b.pose, b.shape.as_ref(), tol)
+                .ok()
+                .flatten()
+                .map(|c| ((to_na(c.point1) + to_na(c.point2)) * 0.5, c.dist as f64))
         }
-        parry3d::query::ClosestPoints::Disjoint => None,
-    }
+        _ => None,
+    };
+    // the pair is within tolerance (the distance said so): it keeps its edge even when no
+    // query above gives a point (e.g. two cylinders touching by a cap's rim), with the point
+    // where each part's projection of the other's nearest point meets
+    point.or_else(|| {
+        let pb = b.pose.translation;
+        let on_a = a.shape.project_point(&a.pose, pb, true).point;
+        let on_b = b.shape.project_point(&b.pose, on_a, true).point;
+        Some(((to_na(on_a) + to_na(on_b)) * 0.5, d as f64))
+    })
 }

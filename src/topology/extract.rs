@@ -1,10 +1,16 @@
 //! ExtractChannels: turn candidate loops into channels, or reject each with a reason.
 //! Loops are processed smallest first (node count, then polygon area), so a union of windows
 //! meets the windows it contains after they were accepted.
+//!
+//! The paper's contact polygon gives the loop's plane; whether the loop is a passage is
+//! decided by its free aperture (`aperture.rs`): a loop whose parts enclose no hole in that
+//! plane is a multi-contact artifact, one whose hole other parts fill, or that no circle of
+//! the object's smallest half-width fits, is blocked.
 
+use super::aperture::{self, NoAperture};
 use super::channel::{self, Channel, Plane};
 use super::contact::ContactGraph;
-use crate::collision::Checker;
+use super::nerve::Nerve;
 use crate::geometry::Primitive;
 use crate::math::Pose;
 use crate::params::PlannerParams;
@@ -17,6 +23,9 @@ pub enum LoopStatus {
     Channel,
     Degenerate,
     NonPlanar,
+    /// The parts' cuts with the loop plane enclose no hole (e.g. three parts with a common
+    /// point): the paper's multi-contact artifact.
+    Artifact,
     Blocked,
     Composite,
     Duplicate,
@@ -28,6 +37,7 @@ impl LoopStatus {
             LoopStatus::Channel => "channel",
             LoopStatus::Degenerate => "degenerate",
             LoopStatus::NonPlanar => "non_planar",
+            LoopStatus::Artifact => "artifact",
             LoopStatus::Blocked => "blocked",
             LoopStatus::Composite => "composite",
             LoopStatus::Duplicate => "duplicate",
@@ -113,56 +123,36 @@ fn candidate(cycle: Vec<usize>, g: &ContactGraph, start_point: &Vector3<f64>) ->
     }
 }
 
-/// Fraction of a grid of points in the polygon shrunk by `shrink` about its centre that lie
-/// outside every sub-obstacle.
-fn open_fraction(c: &Candidate, checker: &Checker, shrink: f64) -> f64 {
-    let c2 = c.plane.project(&c.center);
-    let poly: Vec<Vector2<f64>> = c.polygon.iter().map(|p| c2 + (p - c2) * shrink).collect();
-    let (mut lo, mut hi) = (
-        Vector2::repeat(f64::INFINITY),
-        Vector2::repeat(f64::NEG_INFINITY),
-    );
-    for p in &poly {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    let k = 9;
-    let (mut inside, mut free) = (0usize, 0usize);
-    for i in 0..k {
-        for j in 0..k {
-            let q = Vector2::new(
-                lo.x + (hi.x - lo.x) * (i as f64 + 0.5) / k as f64,
-                lo.y + (hi.y - lo.y) * (j as f64 + 0.5) / k as f64,
-            );
-            if !channel::contains(&poly, &q) {
-                continue;
-            }
-            inside += 1;
-            if checker.point_free(&c.plane.lift(&q)) {
-                free += 1;
-            }
+/// Radius of a ball about the part's origin that holds the whole part.
+fn bounding_radius(prim: &Primitive) -> f64 {
+    match prim {
+        Primitive::Box { size } => {
+            0.5 * (size[0].powi(2) + size[1].powi(2) + size[2].powi(2)).sqrt()
         }
+        Primitive::Cylinder { radius, length } => (radius.powi(2) + 0.25 * length.powi(2)).sqrt(),
+        Primitive::Sphere { radius } => *radius,
+        Primitive::Capsule { radius, length } => radius + 0.5 * length,
+        Primitive::ConvexHull { points } => points
+            .iter()
+            .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
+            .fold(0.0, f64::max),
     }
-    if inside == 0 {
-        // a sliver: test its centre alone
-        return if checker.point_free(&c.center) {
-            1.0
-        } else {
-            0.0
-        };
-    }
-    free as f64 / inside as f64
 }
 
 /// Classifies every cycle; returns the loop records and the accepted channels.
 pub fn extract(
     cycles: Vec<Vec<usize>>,
     g: &ContactGraph,
+    nerve: &Nerve,
     parts: &[(Primitive, Pose)],
-    checker: &Checker,
     start_point: &Vector3<f64>,
+    object_half_width: f64,
     p: &PlannerParams,
 ) -> (Vec<LoopRecord>, Vec<Channel>) {
+    let radii: Vec<f64> = parts
+        .iter()
+        .map(|(prim, _)| bounding_radius(prim))
+        .collect();
     let mut cands: Vec<Candidate> = cycles
         .into_iter()
         .map(|c| candidate(c, g, start_point))
@@ -194,6 +184,7 @@ pub fn extract(
             .map(|&s| extent_along(&parts[s].0, &parts[s].1, &c.plane.normal))
             .sum::<f64>()
             / c.cycle.len() as f64;
+        let mut opening = None;
         let (status, reason) = if c.polygon.len() < 3 || c.area < p.min_channel_area {
             (
                 LoopStatus::Degenerate,
@@ -211,41 +202,89 @@ pub fn extract(
                 ),
             )
         } else {
-            let open = open_fraction(&c, checker, 0.8);
-            if open < p.min_open_fraction {
-                (
+            let c2 = c.plane.project(&c.center);
+            let cut = |s: usize| aperture::section(&parts[s].0, &parts[s].1, &c.plane);
+            let cuts: Vec<_> = c.cycle.iter().filter_map(|&s| cut(s)).collect();
+            // other parts whose bounding ball reaches the plane
+            let others: Vec<_> = (0..parts.len())
+                .filter(|s| !c.cycle.contains(s))
+                .filter(|&s| c.plane.distance(&parts[s].1.translation.vector).abs() < radii[s])
+                .filter_map(cut)
+                .collect();
+            match aperture::find(
+                &cuts,
+                &others,
+                p.contact_tolerance,
+                &c2,
+                &c.plane,
+                thickness,
+            ) {
+                Err(NoAperture::NoHole) => (
+                    LoopStatus::Artifact,
+                    "the parts' cuts with the loop plane enclose no hole (parts that share a \
+                     common point bound no opening)"
+                        .to_string(),
+                ),
+                Err(NoAperture::Filled) => (
+                    LoopStatus::Blocked,
+                    "other parts fill the hole the loop goes around".to_string(),
+                ),
+                Ok(o) if o.aperture.inscribed_radius < object_half_width => (
                     LoopStatus::Blocked,
                     format!(
-                        "only {:.0} % of the polygon is free < min_open_fraction {:.0} %",
-                        open * 100.0,
-                        p.min_open_fraction * 100.0
+                        "the widest free circle of the opening has radius {:.4} m < the object's \
+                         smallest half-width {:.4} m",
+                        o.aperture.inscribed_radius, object_half_width
                     ),
-                )
-            } else if let Some(d) = channels.iter().find(|k| {
-                // the same opening found through another loop: same plane, same centre and
-                // same size (the size test keeps a union of three windows, centred on the
-                // middle one, a composite rather than a duplicate)
-                k.plane.normal.dot(&c.plane.normal).abs() >= 5f64.to_radians().cos()
-                    && (k.center - c.center).norm() < 0.01
-                    && (k.area - c.area).abs() <= 0.1 * k.area.max(c.area)
-            }) {
-                (
-                    LoopStatus::Duplicate,
-                    format!("same plane and centre as channel {}", d.id),
-                )
-            } else if let Some(k) = channels.iter().find(|k| {
-                c.plane.distance(&k.center).abs() <= 0.5 * thickness + 1e-9
-                    && channel::contains(&c.polygon, &c.plane.project(&k.center))
-            }) {
-                (
-                    LoopStatus::Composite,
-                    format!(
-                        "contains the centre of channel {}: a union of smaller loops",
-                        k.id
-                    ),
-                )
-            } else {
-                (LoopStatus::Channel, String::new())
+                ),
+                // a free pocket in the plane, but the three parts meet at one corner (e.g. a
+                // shelf's board, side and back)
+                Ok(_) if nerve.fills(&c.cycle) => (
+                    LoopStatus::Artifact,
+                    "its three parts share a common point (a corner): a filled triangle of the \
+                     parts' nerve, which goes around no hole"
+                        .to_string(),
+                ),
+                Ok(o) => {
+                    let ap = &o.aperture;
+                    // an accepted opening inside this loop's hole (in its plane and band)
+                    let inside = channels.iter().find(|k| {
+                        c.plane.distance(&k.aperture.center).abs() <= 0.5 * thickness + 1e-9
+                            && aperture::inside_ring(&o.hole, &c.plane.project(&k.aperture.center))
+                    });
+                    let composite = |k: &Channel| {
+                        (
+                            LoopStatus::Composite,
+                            format!(
+                                "its hole contains the opening of channel {}: a union of smaller \
+                                 loops",
+                                k.id
+                            ),
+                        )
+                    };
+                    if let (true, Some(k)) = (o.pieces > 1, inside) {
+                        // other parts split the hole, and an accepted opening is one piece
+                        composite(k)
+                    } else if let Some(d) = channels.iter().find(|k| {
+                        // the same opening found through another loop: same plane, same centre
+                        // and same size (the size test keeps a union of three windows, centred
+                        // on the middle one, a composite rather than a duplicate)
+                        k.plane.normal.dot(&c.plane.normal).abs() >= 5f64.to_radians().cos()
+                            && (k.aperture.center - ap.center).norm() < 0.01
+                            && (k.aperture.area - ap.area).abs()
+                                <= 0.1 * k.aperture.area.max(ap.area)
+                    }) {
+                        (
+                            LoopStatus::Duplicate,
+                            format!("same plane and opening as channel {}", d.id),
+                        )
+                    } else if let Some(k) = inside {
+                        composite(k)
+                    } else {
+                        opening = Some(o);
+                        (LoopStatus::Channel, String::new())
+                    }
+                }
             }
         };
         let mut rec = LoopRecord {
@@ -255,7 +294,7 @@ pub fn extract(
             reason,
             channel: None,
         };
-        if status == LoopStatus::Channel {
+        if let Some(o) = opening {
             let id = channels.len();
             let c2 = c.plane.project(&c.center);
             rec.channel = Some(id);
@@ -271,6 +310,8 @@ pub fn extract(
                 area: c.area,
                 thickness,
                 diameter,
+                aperture: o.aperture,
+                pieces: o.pieces,
             });
         }
         loops.push(rec);

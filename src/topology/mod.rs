@@ -2,11 +2,13 @@
 //! obstacles, its loops, the channels they bound, node and edge weights, the channel graph
 //! and the scored BFS paths. Every stage reports through the observer.
 
+pub mod aperture;
 pub mod channel;
 pub mod contact;
 pub mod extract;
 pub mod graph;
 pub mod loops;
+pub mod nerve;
 pub mod sampling;
 pub mod weights;
 
@@ -114,7 +116,16 @@ pub fn analyze(
             .iter()
             .map(|p| (p.primitive.clone(), p.pose))
             .collect();
-        let (loops, channels) = extract::extract(cycles, &contacts, &parts, checker, &start_c, p);
+        let nerve = nerve::Nerve::build(&contacts, &checker.model.obstacles, p.contact_tolerance);
+        let (loops, channels) = extract::extract(
+            cycles,
+            &contacts,
+            &nerve,
+            &parts,
+            &start_c,
+            scene.object.min_half_width(),
+            p,
+        );
         for (i, l) in loops.iter().enumerate() {
             obs.event(&Event::Loop {
                 index: i,
@@ -134,6 +145,7 @@ pub fn analyze(
                 area: c.area,
                 inscribed_radius: c.inscribed_radius,
                 thickness: c.thickness,
+                aperture: c.aperture_info(),
             });
         }
         (loops, channels, truncated)
@@ -175,7 +187,8 @@ pub fn analyze(
         nodes.extend(channels.iter().map(|c| graph::GraphNode {
             id: NodeId::Channel(c.id),
             weight: node_w[c.id],
-            center: c.center,
+            // the graph's distances run between openings, not contact-polygon centres
+            center: c.aperture.center,
         }));
         nodes.push(graph::GraphNode {
             id: NodeId::Goal,
@@ -289,10 +302,11 @@ impl Topology {
                 "w_reach": self.w_reach[c.id], "w_pass": self.w_pass[c.id], "weight": self.weights[c.id],
                 "segments": c.segments.iter().map(|&s| name(s)).collect::<Vec<_>>(),
                 "polygon": c.polygon_world().iter().map(arr).collect::<Vec<_>>(),
+                "aperture": c.aperture_info(),
+                "pieces": c.pieces,
             })).collect::<Vec<_>>(),
             "edges": self.graph.edges,
             "paths": self.paths,
-            "paths_truncated": self.paths_truncated,
             "paths_truncated": self.paths_truncated,
             "best_path": self.best_path().map(|p| json!(p.nodes)).unwrap_or(Value::Null),
             "timings": self.timings.iter().map(|(k, v)| json!({"stage": k, "seconds": v})).collect::<Vec<_>>(),

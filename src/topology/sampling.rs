@@ -1,5 +1,6 @@
 //! Channel pose sampling, shared by w_reach (high level) and keyframes (low level): a position
-//! uniform in the channel polygon and its thickness band, and an object orientation that
+//! in the channel's free aperture (half in its inscribed disc, half uniform) and its
+//! thickness band, and an object orientation that
 //! either goes "through" the channel (long axis along the normal, either sign) or lies
 //! "along" it (long axis on the polygon's major axis, for slots wider than the object is long),
 //! with a little tilt noise and a random roll about the long axis. A pose is kept only when
@@ -57,14 +58,20 @@ fn x_onto(dir: &Vector3<f64>) -> UnitQuaternion<f64> {
 
 /// One candidate object pose in the channel (not yet checked).
 pub fn candidate_pose<R: Rng>(ch: &Channel, s: &PoseSampling, rng: &mut R) -> Pose {
-    let p2 = sample_polygon(&ch.polygon, rng);
+    // half the positions in the aperture's inscribed disc (where the object fits best),
+    // half anywhere in the opening (slots, corners)
+    let p2 = if rng.random_bool(0.5) {
+        ch.aperture.sample_disc(rng)
+    } else {
+        ch.aperture.sample(rng)
+    };
     let offset = if ch.thickness > 0.0 {
         rng.random_range(-0.5..=0.5) * ch.thickness
     } else {
         0.0
     };
     let pos = ch.plane.lift(&p2) + ch.plane.normal * offset;
-    let (eu, _) = ch.extents();
+    let (eu, _) = ch.aperture.extents;
     let along_ok = 2.0 * eu > s.object_length;
     let mut dir = if along_ok && rng.random_bool(0.5) {
         if rng.random_bool(0.5) {

@@ -1,5 +1,5 @@
 //! Node and edge weights of the channel graph.
-//! - w_pass: 0 when the inscribed radius is below the object's smallest half-width (it cannot
+//! - w_pass (of the free aperture): 0 when the inscribed radius is below the object's smallest half-width (it cannot
 //!   fit), else min(1, area / cross-section area).
 //! - w_reach: fraction of `reach_samples` channel poses (object free) for which some IK branch
 //!   puts robot and object collision-free.
@@ -7,7 +7,7 @@
 //!   two nodes that a sphere of the object's smallest half-width sweeps freely; w_e = xi / d.
 
 use super::channel::Channel;
-use super::sampling::{sample_channel_poses, sample_polygon, PoseSampling};
+use super::sampling::{sample_channel_poses, PoseSampling};
 use crate::collision::Checker;
 use crate::scene::Scene;
 use nalgebra::Vector3;
@@ -23,11 +23,13 @@ pub fn object_cross_section(scene: &Scene) -> f64 {
     }
 }
 
+/// Passability of the free aperture (not of the contact polygon, which for walls of big
+/// boxes is mostly wall).
 pub fn w_pass(ch: &Channel, min_half_width: f64, cross_section: f64) -> f64 {
-    if ch.inscribed_radius < min_half_width {
+    if ch.aperture.inscribed_radius < min_half_width {
         0.0
     } else {
-        (ch.area / cross_section.max(1e-12)).min(1.0)
+        (ch.aperture.area / cross_section.max(1e-12)).min(1.0)
     }
 }
 
@@ -64,7 +66,7 @@ impl Endpoint<'_> {
     fn sample<R: Rng>(&self, rng: &mut R) -> Vector3<f64> {
         match self {
             Endpoint::Point(p) => *p,
-            Endpoint::Channel(c) => c.plane.lift(&sample_polygon(&c.polygon, rng)),
+            Endpoint::Channel(c) => c.plane.lift(&c.aperture.sample(rng)),
         }
     }
 }

@@ -922,10 +922,18 @@ impl App {
             .show(ui, |ui| {
                 egui::Grid::new("channel table")
                     .striped(true)
-                    .num_columns(7)
+                    .num_columns(9)
                     .show(ui, |ui| {
                         for h in [
-                            "id", "area m^2", "r_in m", "thick m", "w_reach", "w_pass", "weight",
+                            "id",
+                            "area m^2",
+                            "r_in m",
+                            "open m^2",
+                            "open r_in m",
+                            "thick m",
+                            "w_reach",
+                            "w_pass",
+                            "weight",
                         ] {
                             ui.strong(h);
                         }
@@ -937,6 +945,8 @@ impl App {
                             }
                             ui.label(format!("{:.4}", c.area));
                             ui.label(format!("{:.3}", c.inscribed_radius));
+                            ui.label(format!("{:.4}", c.aperture.area));
+                            ui.label(format!("{:.3}", c.aperture.inscribed_radius));
                             ui.label(format!("{:.3}", c.thickness));
                             ui.label(fmt_opt(c.w_reach));
                             ui.label(fmt_opt(c.w_pass));
