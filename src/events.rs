@@ -90,16 +90,26 @@ pub enum Event {
         index: usize,
         q: Vec<f64>,
     },
+    /// A passage: the Cartesian push from keyframe `index` of a channel through the opening
+    /// (joint states, entry first); `full` when the object got entirely through.
+    Push {
+        channel: usize,
+        index: usize,
+        points: Vec<Vec<f64>>,
+        full: bool,
+    },
     /// Select kept these keyframe indices of a channel.
     Selected { channel: usize, indices: Vec<usize> },
-    /// A local RRT grown from a keyframe: its nodes and parent links.
+    /// A local RRT grown from a keyframe (a passage has two: at its entry and its exit):
+    /// its nodes and parent links. `tree` numbers the channel's trees (what `Merge` names).
     LocalTree {
         channel: usize,
         keyframe: usize,
+        tree: usize,
         nodes: Vec<Vec<f64>>,
         parents: Vec<Option<usize>>,
     },
-    /// Two local trees of a channel connected and were merged.
+    /// Two local trees (by `tree` number) of a channel connected and were merged.
     Merge { channel: usize, a: usize, b: usize },
     /// A keyframe's priority (node count of its merged tree).
     Priority {

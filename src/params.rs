@@ -58,6 +58,9 @@ pub struct PlannerParams {
     /// When > 0, segment budgets count iterations (B_min = this many), which makes runs
     /// reproducible; otherwise they are seconds (`b_min`).
     pub b_min_iters: usize,
+    /// Iterations of the start -> goal BiRRT that TAPOM runs before its high level (0: none);
+    /// the same search then continues beside the keyframe passes.
+    pub direct_probe_iters: usize,
     /// High-level paths tried, best first, before giving up (P* and its fallbacks).
     pub max_hl_paths: usize,
     // --- sampling-based planners (TAPOM's trees and the baselines) ---
@@ -98,7 +101,8 @@ impl Default for PlannerParams {
             kappa: 2.0,
             b_min: 0.5,
             time_limit: 600.0,
-            b_min_iters: 0,
+            b_min_iters: 300,
+            direct_probe_iters: 1000,
             max_hl_paths: 3,
             range: 0.2,
             goal_bias: 0.05,

@@ -634,9 +634,32 @@ impl Observer for Recorder {
                     false,
                 );
             }
+            Event::Push {
+                channel,
+                index,
+                points,
+                full,
+            } => {
+                let strip: Vec<[f32; 3]> = points
+                    .iter()
+                    .map(|q| object_centre(&self.scene, q))
+                    .collect();
+                let _ = rec.log(
+                    format!("low_level/pushes/c{channel}/k{index}"),
+                    &rerun::LineStrips3D::new([strip])
+                        .with_radii([0.004])
+                        .with_colors([rerun::Color::from_rgb(60, 220, 120)])
+                        .with_labels([format!(
+                            "push k{index}: {} states{}",
+                            points.len(),
+                            if *full { ", all the way" } else { "" }
+                        )]),
+                );
+            }
             Event::LocalTree {
                 channel,
                 keyframe,
+                tree,
                 nodes,
                 parents,
             } => {
@@ -647,7 +670,7 @@ impl Observer for Recorder {
                     .filter_map(|(q, p)| p.map(|p| vec![centre(&nodes[p]), centre(q)]))
                     .collect();
                 let _ = rec.log(
-                    format!("low_level/trees/c{channel}/k{keyframe}"),
+                    format!("low_level/trees/c{channel}/k{keyframe}/t{tree}"),
                     &rerun::LineStrips3D::new(strips)
                         .with_radii([0.002])
                         .with_colors([palette(*keyframe)]),

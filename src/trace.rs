@@ -35,6 +35,8 @@ pub struct TraceTree {
     pub channel: usize,
     /// Index among the channel's *selected* keyframes (as the LocalTree event numbers them).
     pub keyframe: usize,
+    /// The channel's tree number (a passage has two trees: entry and exit).
+    pub tree: usize,
     pub nodes: Vec<Vec<f64>>,
     pub parents: Vec<Option<usize>>,
 }
@@ -59,6 +61,8 @@ pub struct Trace {
     pub segment_names: Vec<String>,
     pub contacts: Vec<(String, String, [f64; 3])>,
     pub loops: Vec<TraceLoop>,
+    /// Passages' pushes: (channel, keyframe, joint states).
+    pub pushes: Vec<(usize, usize, Vec<Vec<f64>>)>,
     pub channels: Vec<TraceChannel>,
     pub graph_edges: Vec<(NodeId, NodeId, f64)>,
     /// Ranked high-level paths with their scores; `paths[0]` is P*.
@@ -150,6 +154,16 @@ pub fn describe(e: &Event) -> String {
             format!("low level on path #{rank}: {}", fmt_nodes(nodes))
         }
         Event::Keyframe { channel, index, .. } => format!("keyframe {index} in channel {channel}"),
+        Event::Push {
+            channel,
+            index,
+            points,
+            full,
+        } => format!(
+            "push from keyframe {index} through channel {channel}: {} states{}",
+            points.len(),
+            if *full { ", all the way" } else { "" }
+        ),
         Event::Selected { channel, indices } => {
             format!(
                 "select kept {} keyframes of channel {channel}",
@@ -258,21 +272,29 @@ impl Observer for Trace {
             Event::Keyframe { channel, index, q } => {
                 self.keyframes.push((*channel, *index, q.clone()))
             }
+            Event::Push {
+                channel,
+                index,
+                points,
+                ..
+            } => self.pushes.push((*channel, *index, points.clone())),
             Event::Selected { channel, indices } => {
                 self.selected.insert(*channel, indices.clone());
             }
             Event::LocalTree {
                 channel,
                 keyframe,
+                tree,
                 nodes,
                 parents,
             } => {
                 // a tree is re-reported as it grows: keep the newest
                 self.trees
-                    .retain(|t| !(t.channel == *channel && t.keyframe == *keyframe));
+                    .retain(|t| !(t.channel == *channel && t.tree == *tree));
                 self.trees.push(TraceTree {
                     channel: *channel,
                     keyframe: *keyframe,
+                    tree: *tree,
                     nodes: nodes.clone(),
                     parents: parents.clone(),
                 });

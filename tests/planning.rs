@@ -25,10 +25,13 @@ fn opts(planner: PlannerKind, seed: u64) -> PlanOptions {
 
 /// Iteration budgets so runs are reproducible; an overall limit these easy scenes never hit
 /// (they solve in about a second).
+/// The scene's parameters with the direct probe off, so that TAPOM's own stages (high level,
+/// keyframes, passages, connection) are what these tests exercise.
 fn params(scene: &Scene) -> PlannerParams {
     let mut p = scene.params.clone();
     p.b_min_iters = 300;
     p.time_limit = 30.0;
+    p.direct_probe_iters = 0;
     p
 }
 
@@ -132,7 +135,11 @@ fn select_keeps_the_two_farthest() {
 fn merged_trees_pool_their_nodes_and_budgets_grow_by_kappa() {
     let (_, r, obs) = run("window_grid.toml", PlannerKind::Tapom, 2);
     assert!(r.success);
-    let mut sizes: HashMap<(usize, usize), usize> = HashMap::new();
+    // connected through keyframes, not by the start -> goal search beside them
+    let route = r.info["high_level_path"]
+        .as_array()
+        .expect("a keyframe route");
+    let mut sizes: HashMap<(usize, usize), (usize, usize)> = HashMap::new(); // (channel, tree)
     let mut merges: Vec<(usize, usize, usize)> = Vec::new();
     let mut prio: HashMap<(usize, usize), usize> = HashMap::new();
     let mut budgets: Vec<(String, String, String, bool)> = Vec::new();
@@ -141,11 +148,12 @@ fn merged_trees_pool_their_nodes_and_budgets_grow_by_kappa() {
             Event::LocalTree {
                 channel,
                 keyframe,
+                tree,
                 nodes,
                 parents,
             } => {
                 assert_eq!(nodes.len(), parents.len());
-                sizes.insert((*channel, *keyframe), nodes.len());
+                sizes.insert((*channel, *tree), (*keyframe, nodes.len()));
             }
             Event::Merge { channel, a, b } => merges.push((*channel, *a, *b)),
             Event::Priority {
@@ -161,21 +169,25 @@ fn merged_trees_pool_their_nodes_and_budgets_grow_by_kappa() {
                 budget,
                 success,
                 ..
-            } => budgets.push((from.clone(), to.clone(), budget.clone(), *success)),
+            } if !budget.contains("fallback") => {
+                budgets.push((from.clone(), to.clone(), budget.clone(), *success))
+            }
             _ => {}
         }
     }
     assert!(!sizes.is_empty());
-    // priority = node count of the keyframe's merged component
-    let channels: Vec<usize> = sizes.keys().map(|k| k.0).collect();
+    // priority = node count of the merged components the keyframe's trees belong to
+    let mut channels: Vec<usize> = sizes.keys().map(|k| k.0).collect();
+    channels.sort_unstable();
+    channels.dedup();
     for &c in &channels {
-        let keys: Vec<usize> = sizes.keys().filter(|k| k.0 == c).map(|k| k.1).collect();
-        let mut comp: HashMap<usize, usize> = keys.iter().map(|&k| (k, k)).collect();
-        fn root(comp: &HashMap<usize, usize>, mut k: usize) -> usize {
-            while comp[&k] != k {
-                k = comp[&k];
+        let trees: Vec<usize> = sizes.keys().filter(|k| k.0 == c).map(|k| k.1).collect();
+        let mut comp: HashMap<usize, usize> = trees.iter().map(|&t| (t, t)).collect();
+        fn root(comp: &HashMap<usize, usize>, mut t: usize) -> usize {
+            while comp[&t] != t {
+                t = comp[&t];
             }
-            k
+            t
         }
         for &(mc, a, b) in &merges {
             if mc == c {
@@ -183,27 +195,42 @@ fn merged_trees_pool_their_nodes_and_budgets_grow_by_kappa() {
                 comp.insert(rb, ra);
             }
         }
+        let keys: std::collections::BTreeSet<usize> =
+            trees.iter().map(|&t| sizes[&(c, t)].0).collect();
         for &k in &keys {
-            let want: usize = keys
+            let mut roots: Vec<usize> = trees
                 .iter()
-                .filter(|&&o| root(&comp, o) == root(&comp, k))
-                .map(|&o| sizes[&(c, o)])
+                .filter(|&&t| sizes[&(c, t)].0 == k)
+                .map(|&t| root(&comp, t))
+                .collect();
+            roots.sort_unstable();
+            roots.dedup();
+            let want: usize = roots
+                .iter()
+                .map(|&rt| {
+                    trees
+                        .iter()
+                        .filter(|&&t| root(&comp, t) == rt)
+                        .map(|&t| sizes[&(c, t)].1)
+                        .sum::<usize>()
+                })
                 .sum();
             assert_eq!(prio[&(c, k)], want, "channel {c} keyframe {k}");
         }
     }
-    // the winning sequence's segments: 300, 600, 1200 iterations (kappa = 2)
+    // the winning sequence: one segment per gap between start, the route's channels and the
+    // goal, with budgets 300, 600, 1200, ... iterations (kappa = 2)
     let last_start = budgets.iter().rposition(|b| b.0 == "start").unwrap();
     let winning: Vec<&String> = budgets[last_start..].iter().map(|b| &b.2).collect();
-    assert!(budgets[last_start..].iter().all(|b| b.3));
-    let want = [
-        "300 iterations",
-        "600 iterations",
-        "1200 iterations",
-        "2400 iterations",
-    ];
-    for (got, want) in winning.iter().zip(want) {
-        assert_eq!(got.as_str(), want);
+    assert!(budgets[last_start..].iter().all(|b| b.3), "{budgets:?}");
+    assert_eq!(
+        winning.len(),
+        route.len() - 1,
+        "{winning:?} for route {route:?}"
+    );
+    assert_eq!(budgets.last().unwrap().1, "goal");
+    for (i, got) in winning.iter().enumerate() {
+        assert_eq!(got.as_str(), format!("{} iterations", 300 << i));
     }
 }
 
@@ -287,12 +314,15 @@ fn cli_plan_writes_a_trajectory_that_check_accepts() {
         "4",
         "--b-min-iters",
         "300",
+        // TAPOM's own route (the probe would connect this easy window directly)
+        "--direct-probe-iters",
+        "0",
         "--out",
     ]
     .map(Into::into)
     .to_vec();
     args.push(traj.clone().into());
-    args.push(common::scene_path("slot.toml").into());
+    args.push(common::scene_path("window.toml").into());
     let v = common::tapom_json(args);
     for k in [
         "scene",
@@ -314,11 +344,28 @@ fn cli_plan_writes_a_trajectory_that_check_accepts() {
     let best = v["high_level"]["best_path"].as_array().unwrap();
     assert_eq!(best.first(), Some(&serde_json::json!("start")));
     assert_eq!(best.last(), Some(&serde_json::json!("goal")));
-    // the high-level path the low level connected is one of the ranked ones
-    assert!(v["info"]["high_level_path"].is_array());
+    // the high-level path the low level connected is one of the ranked ones (the same seed's
+    // topology lists them)
+    let route = v["info"]["high_level_path"].clone();
+    assert!(route.is_array(), "{}", v["info"]);
+    let window = common::scene_path("window.toml");
+    let topo = common::tapom_json([
+        std::ffi::OsStr::new("topology"),
+        "--json".as_ref(),
+        "--seed".as_ref(),
+        "4".as_ref(),
+        window.as_os_str(),
+    ]);
+    let ranked: Vec<&serde_json::Value> = topo["paths"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| &p["nodes"])
+        .collect();
+    assert!(ranked.contains(&&route), "{route} not in {ranked:?}");
     let out = common::tapom()
         .arg("check")
-        .arg(common::scene_path("slot.toml"))
+        .arg(common::scene_path("window.toml"))
         .arg(&traj)
         .output()
         .unwrap();

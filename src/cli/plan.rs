@@ -150,8 +150,10 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
                 hl["channels"], hl["best_path"]
             );
         }
-        if let Some(f) = report.info.get("fallback") {
-            println!("  {}", f.as_str().unwrap_or(""));
+        for key in ["high_level_fallback", "fallback"] {
+            if let Some(f) = report.info.get(key) {
+                println!("  {key}: {}", f.as_str().unwrap_or(""));
+            }
         }
         println!(
             "  time per stage: {}",

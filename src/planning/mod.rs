@@ -7,6 +7,7 @@ pub mod est;
 pub mod kdtree;
 pub mod prm;
 pub mod problem;
+pub mod push;
 pub mod rrt;
 pub mod rrt_connect;
 pub mod rrt_star;
@@ -169,15 +170,63 @@ pub fn plan(
     };
     let mut topo: Option<Topology> = None;
     let raw = if opts.planner.uses_high_level() {
-        let t = topology::analyze(scene, checker, params, opts.seed, &mut timing);
-        let variant = tapom::Variant {
-            prioritize: opts.planner != PlannerKind::TapomNoPrioritize,
-        };
-        let r = crate::events::stage(&mut timing, "low_level", |o| {
-            tapom::plan(scene, &t, &problem, params, variant, &overall, &mut rng, o)
-        });
-        topo = Some(t);
-        r
+        // the direct probe: a few iterations of the start -> goal BiRRT before anything
+        // else. Where the passage is not narrow this is all it takes (the high level,
+        // keyframes and pushes would cost more than the search); where it is, it costs one
+        // small budget, and the same search continues beside the keyframe passes.
+        let mut direct = tapom::Direct::new(&problem);
+        let mut probe_iters = 0u64;
+        let probe = Budget::iterations(params.direct_probe_iters as u64).within(&overall);
+        let probed = (params.direct_probe_iters > 0)
+            .then(|| {
+                direct.run(
+                    &problem,
+                    params,
+                    &probe,
+                    &mut probe_iters,
+                    &mut rng,
+                    &mut timing,
+                )
+            })
+            .flatten();
+        if let Some(path) = probed {
+            let mut info = serde_json::Map::new();
+            info.insert(
+                "fallback".into(),
+                format!(
+                    "the direct probe ({} iterations of the start -> goal BiRRT, before the high level) connected",
+                    params.direct_probe_iters
+                )
+                .into(),
+            );
+            RawPlan {
+                path: Some(path),
+                iterations: probe_iters,
+                failed_stage: None,
+                info,
+            }
+        } else {
+            let t = topology::analyze(scene, checker, params, opts.seed, &mut timing);
+            let variant = tapom::Variant {
+                prioritize: opts.planner != PlannerKind::TapomNoPrioritize,
+            };
+            let mut r = crate::events::stage(&mut timing, "low_level", |o| {
+                tapom::plan(
+                    scene,
+                    &t,
+                    &problem,
+                    params,
+                    variant,
+                    &overall,
+                    &mut direct,
+                    &mut rng,
+                    o,
+                )
+            });
+            r.iterations += probe_iters;
+            topo = Some(t);
+            r
+        }
     } else {
         crate::events::stage(&mut timing, "search", |_| match opts.planner {
             PlannerKind::TapomNoHighlevel | PlannerKind::RrtConnect => {

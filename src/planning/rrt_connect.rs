@@ -62,6 +62,93 @@ fn connect<V: Validity>(
     }
 }
 
+/// A BiRRT search that can be resumed: its two trees survive between calls, so a segment
+/// that failed within one budget continues from where it stopped when given a larger one
+/// (TAPOM's retries and its start -> goal fallback spend nothing twice).
+pub struct BiRrt {
+    ta: Tree,
+    tb: Tree,
+    swapped: bool,
+    /// Iterations run so far, over every call.
+    pub iterations: u64,
+    /// The direct edge was tried (once per search).
+    direct_tried: bool,
+    scratch: (Config, Config, Config),
+}
+
+impl BiRrt {
+    pub fn new(a: &[f64], b: &[f64]) -> BiRrt {
+        BiRrt {
+            ta: Tree::new(a),
+            tb: Tree::new(b),
+            swapped: false,
+            iterations: 0,
+            direct_tried: false,
+            scratch: (Vec::new(), Vec::new(), Vec::new()),
+        }
+    }
+
+    /// Tree sizes (from a, from b).
+    pub fn sizes(&self) -> (usize, usize) {
+        if self.swapped {
+            (self.tb.len(), self.ta.len())
+        } else {
+            (self.ta.len(), self.tb.len())
+        }
+    }
+
+    /// Grows the trees until they meet or `budget` ends; its iteration count is this call's
+    /// (not the total). Returns the path a -> b.
+    pub fn run<V: Validity, R: Rng>(
+        &mut self,
+        p: &Problem<V>,
+        s: &Settings,
+        bounds: &[(f64, f64)],
+        budget: &Budget,
+        rng: &mut R,
+    ) -> Option<Vec<Config>> {
+        if !self.direct_tried {
+            self.direct_tried = true;
+            let (a, b) = (self.ta.node(0).to_vec(), self.tb.node(0).to_vec());
+            if p.edge_valid(&a, &b) {
+                return Some(if self.swapped { vec![b, a] } else { vec![a, b] });
+            }
+        }
+        let mut iters = 0u64;
+        let (qr, qn, scratch) = &mut self.scratch;
+        let result = loop {
+            if budget.done(iters) {
+                break None;
+            }
+            iters += 1;
+            sample_into(bounds, rng, qr);
+            let new = match extend(p, s.range, &mut self.ta, qr, scratch) {
+                Step::Trapped => None,
+                Step::Advanced(i) | Step::Reached(i) => Some(i),
+            };
+            if let Some(i) = new {
+                qn.clear();
+                qn.extend_from_slice(self.ta.node(i));
+                if let Some(j) = connect(p, s.range, &mut self.tb, qn, budget, &mut iters, scratch)
+                {
+                    let mut pa = self.ta.path_to(i);
+                    let mut pb = self.tb.path_to(j);
+                    pb.reverse();
+                    pa.extend(pb.into_iter().skip(1));
+                    if self.swapped {
+                        pa.reverse();
+                    }
+                    break Some(pa);
+                }
+            }
+            std::mem::swap(&mut self.ta, &mut self.tb);
+            self.swapped = !self.swapped;
+        };
+        self.iterations += iters;
+        result
+    }
+}
+
 /// Grows trees from `a` and `b` until they meet or the budget ends; samples in `bounds`.
 /// Returns the path a -> b and the iteration count; also the final tree sizes.
 pub fn bi_rrt<V: Validity, R: Rng>(
@@ -73,49 +160,9 @@ pub fn bi_rrt<V: Validity, R: Rng>(
     budget: &Budget,
     rng: &mut R,
 ) -> (Option<Vec<Config>>, u64, (usize, usize)) {
-    if p.edge_valid(a, b) {
-        return (Some(vec![a.to_vec(), b.to_vec()]), 0, (1, 1));
-    }
-    let mut ta = Tree::new(a);
-    let mut tb = Tree::new(b);
-    let mut swapped = false;
-    let mut iters = 0u64;
-    let (mut qr, mut qn, mut scratch) = (Vec::new(), Vec::new(), Vec::new());
-    while !budget.done(iters) {
-        iters += 1;
-        sample_into(bounds, rng, &mut qr);
-        let new = match extend(p, s.range, &mut ta, &qr, &mut scratch) {
-            Step::Trapped => None,
-            Step::Advanced(i) | Step::Reached(i) => Some(i),
-        };
-        if let Some(i) = new {
-            qn.clear();
-            qn.extend_from_slice(ta.node(i));
-            if let Some(j) = connect(p, s.range, &mut tb, &qn, budget, &mut iters, &mut scratch) {
-                let mut pa = ta.path_to(i);
-                let mut pb = tb.path_to(j);
-                pb.reverse();
-                pa.extend(pb.into_iter().skip(1));
-                if swapped {
-                    pa.reverse();
-                }
-                let sizes = if swapped {
-                    (tb.len(), ta.len())
-                } else {
-                    (ta.len(), tb.len())
-                };
-                return (Some(pa), iters, sizes);
-            }
-        }
-        std::mem::swap(&mut ta, &mut tb);
-        swapped = !swapped;
-    }
-    let sizes = if swapped {
-        (tb.len(), ta.len())
-    } else {
-        (ta.len(), tb.len())
-    };
-    (None, iters, sizes)
+    let mut search = BiRrt::new(a, b);
+    let path = search.run(p, s, bounds, budget, rng);
+    (path, search.iterations, search.sizes())
 }
 
 /// The baseline: RRT-Connect from start to goal over the whole joint space.

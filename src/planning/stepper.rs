@@ -102,6 +102,9 @@ impl Stepper {
     pub fn spawn(scene: Scene, params: PlannerParams, mut opts: PlanOptions) -> Result<Stepper> {
         let mut params = params.with_iteration_budgets();
         params.time_limit = UNLIMITED_S;
+        // a stepped run is for watching TAPOM's stages: the direct probe would end most runs
+        // before the high level is shown
+        params.direct_probe_iters = 0;
         params
             .validate()
             .map_err(|(k, v, r)| crate::Error::field(&scene.path, format!("planner.{k}"), v, r))?;
@@ -253,6 +256,7 @@ mod tests {
         let checker = scene.checker();
         let mut params = params;
         params.b_min_iters = 300;
+        params.direct_probe_iters = 0;
         let direct = plan(&scene, &checker, &params, &opts(), &mut c);
         assert!(direct.success);
         assert_eq!(n, c.events.len());

@@ -6,7 +6,8 @@
 
 use super::budget::Budget;
 use super::problem::{Problem, RawPlan, Settings};
-use super::rrt_connect::bi_rrt;
+use super::push::{sample_passage, Passage, PushSettings};
+use super::rrt_connect::BiRrt;
 use super::space::{distance, padded_box, sample_into, Config};
 use super::tree::Tree;
 use super::validity::CheckerSpace;
@@ -103,6 +104,36 @@ pub fn keyframes<R: Rng>(
     out
 }
 
+/// Passages through one channel: up to `n_key` pushed through, within `n_key * 4` samples
+/// (each an entry keyframe and a push), the first entry seeded by `hint`.
+#[allow(clippy::too_many_arguments)]
+pub fn passages<R: Rng>(
+    scene: &Scene,
+    p: &Problem<CheckerSpace<'_>>,
+    ch: &crate::topology::Channel,
+    sign: f64,
+    hint: &[f64],
+    params: &PlannerParams,
+    overall: &Budget,
+    rng: &mut R,
+) -> Vec<Passage> {
+    let settings = PushSettings::default();
+    let mut out: Vec<Passage> = Vec::new();
+    let mut hint = hint.to_vec();
+    for _ in 0..params.n_key * 4 {
+        if out.len() >= params.n_key || overall.expired() {
+            break;
+        }
+        if let Some(pass) = sample_passage(scene, p, ch, sign, &hint, &settings, rng) {
+            if !out.iter().any(|k| distance(k.entry(), pass.entry()) < 1e-6) {
+                hint = pass.entry().clone();
+                out.push(pass);
+            }
+        }
+    }
+    out
+}
+
 /// Local RRT rooted at `root`, sampling in `bounds`, for `iters` iterations of steps of
 /// at most `range`.
 pub fn local_tree<R: Rng>(
@@ -158,10 +189,12 @@ fn trees_connect(p: &Problem<CheckerSpace<'_>>, a: &Tree, b: &Tree) -> bool {
     best.2.is_finite() && p.edge_valid(small.node(best.0), big.node(best.1))
 }
 
-/// Keyframes with their priority for one channel.
+/// Keyframes with their priority for one channel. Each key is a passage (entry keyframe,
+/// push, exit keyframe), or a plain keyframe (a passage of one state) where no push got
+/// through.
 struct ChannelKeys {
     channel: usize,
-    keys: Vec<Config>,
+    keys: Vec<Passage>,
     /// Merged tree size per key (the priority).
     score: Vec<usize>,
 }
@@ -209,31 +242,74 @@ fn prepare<R: Rng>(
             }
         })
         .collect();
+    // where the route comes from and goes to, for the direction of each push
+    let position = |n: &NodeId| match n {
+        NodeId::Start => crate::topology::object_center(scene, &p.start),
+        NodeId::Goal => crate::topology::object_center(scene, &p.goal),
+        NodeId::Channel(i) => topo.channels[*i].aperture.center,
+    };
     let mut per_channel: Vec<ChannelKeys> = Vec::new();
     stage(obs, "keyframes", |obs| {
-        for &c in &channels {
-            let all = keyframes(scene, p, topo, c, params, rng);
-            for (i, q) in all.iter().enumerate() {
+        let mut hint = p.start.clone();
+        for (pos, &c) in channels.iter().enumerate() {
+            let ch = &topo.channels[c];
+            // hl.nodes[pos + 1] is this channel; its neighbours on the route set the side
+            let (prev, next) = (position(&hl.nodes[pos]), position(&hl.nodes[pos + 2]));
+            let sign = if (next - prev).dot(&ch.plane.normal) >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
+            let mut all = passages(scene, p, ch, sign, &hint, params, overall, rng);
+            let pushed = all.len();
+            if all.is_empty() {
+                all = keyframes(scene, p, topo, c, params, rng)
+                    .into_iter()
+                    .map(|q| Passage {
+                        path: vec![q],
+                        full: false,
+                    })
+                    .collect();
+            }
+            for (i, k) in all.iter().enumerate() {
                 obs.event(&Event::Keyframe {
                     channel: c,
                     index: i,
-                    q: q.clone(),
+                    q: k.entry().clone(),
                 });
+                if k.path.len() > 1 {
+                    obs.event(&Event::Push {
+                        channel: c,
+                        index: i,
+                        points: k.path.clone(),
+                        full: k.full,
+                    });
+                }
             }
             if all.is_empty() {
                 return Err(format!(
-                    "channel {c}: no collision-free keyframe in {} channel-pose samples",
+                    "channel {c}: no push through it and no collision-free keyframe in {} \
+                     channel-pose samples",
                     params.n_key * 40
                 ));
             }
-            let kept = select(&all, params.n_select);
+            obs.event(&Event::Message {
+                text: format!(
+                    "channel {c}: {pushed} passage(s) pushed through, {} key(s)",
+                    all.len()
+                ),
+            });
+            let entries: Vec<Config> = all.iter().map(|k| k.entry().clone()).collect();
+            let kept = select(&entries, params.n_select);
             obs.event(&Event::Selected {
                 channel: c,
                 indices: kept.clone(),
             });
+            let keys: Vec<Passage> = kept.iter().map(|&i| all[i].clone()).collect();
+            hint = keys[0].exit().clone();
             per_channel.push(ChannelKeys {
                 channel: c,
-                keys: kept.iter().map(|&i| all[i].clone()).collect(),
+                keys,
                 score: vec![],
             });
         }
@@ -241,26 +317,33 @@ fn prepare<R: Rng>(
     })?;
     stage(obs, "local_trees", |obs| {
         for ck in &mut per_channel {
-            let bounds = padded_box(&ck.keys, params.local_pad, &p.bounds);
-            let trees: Vec<Tree> = ck
-                .keys
+            // one tree at each entry, and one at each exit of a pushed passage
+            let mut roots: Vec<(usize, &Config)> = Vec::new();
+            for (k, key) in ck.keys.iter().enumerate() {
+                roots.push((k, key.entry()));
+                if key.path.len() > 1 {
+                    roots.push((k, key.exit()));
+                }
+            }
+            let ends: Vec<Config> = roots.iter().map(|(_, q)| (*q).clone()).collect();
+            let bounds = padded_box(&ends, params.local_pad, &p.bounds);
+            // a passage's two trees share the keyframe's iterations
+            let per_tree = |k: usize| {
+                if ck.keys[k].path.len() > 1 {
+                    params.local_iters.div_ceil(2)
+                } else {
+                    params.local_iters
+                }
+            };
+            let trees: Vec<Tree> = roots
                 .iter()
-                .map(|k| {
-                    local_tree(
-                        p,
-                        k,
-                        &bounds,
-                        params.local_iters,
-                        params.range,
-                        overall,
-                        rng,
-                    )
-                })
+                .map(|(k, q)| local_tree(p, q, &bounds, per_tree(*k), params.range, overall, rng))
                 .collect();
-            for (k, t) in trees.iter().enumerate() {
+            for (t_i, t) in trees.iter().enumerate() {
                 obs.event(&Event::LocalTree {
                     channel: ck.channel,
-                    keyframe: k,
+                    keyframe: roots[t_i].0,
+                    tree: t_i,
                     nodes: t.configs(),
                     parents: t.parents(),
                 });
@@ -282,10 +365,21 @@ fn prepare<R: Rng>(
                 }
             }
             let mut size: HashMap<usize, usize> = HashMap::new();
-            for (k, t) in trees.iter().enumerate() {
-                *size.entry(find(&mut uf, k)).or_default() += t.len();
+            for (t_i, t) in trees.iter().enumerate() {
+                *size.entry(find(&mut uf, t_i)).or_default() += t.len();
             }
-            ck.score = (0..trees.len()).map(|k| size[&find(&mut uf, k)]).collect();
+            // a key's priority: the merged components its trees belong to
+            ck.score = (0..ck.keys.len())
+                .map(|k| {
+                    let mut comps: Vec<usize> = (0..trees.len())
+                        .filter(|&t_i| roots[t_i].0 == k)
+                        .map(|t_i| find(&mut uf, t_i))
+                        .collect();
+                    comps.sort_unstable();
+                    comps.dedup();
+                    comps.iter().map(|c| size[c]).sum()
+                })
+                .collect();
             for (k, &s) in ck.score.iter().enumerate() {
                 obs.event(&Event::Priority {
                     channel: ck.channel,
@@ -322,9 +416,16 @@ fn prepare<R: Rng>(
     })
 }
 
+/// A segment's BiRRT: connected, or its trees and the budget (units) it has had so far, to
+/// resume when a later pass grants it more.
+enum SegmentState {
+    Connected(Vec<Config>),
+    Open { search: BiRrt, granted: u64 },
+}
+
 /// Segment results by (high-level rank, from, to): keyframes are sampled per high-level path,
 /// so a label like `c0k1` only names the same configuration within one path.
-type SegmentCache = HashMap<(usize, String, String), Result<Vec<Config>, u64>>;
+type SegmentCache = HashMap<(usize, String, String), SegmentState>;
 
 /// One pass of BiRRT connection over the sequences of a prepared path; budgets start at
 /// `base` units (iterations or milliseconds) and grow by kappa per connected segment.
@@ -344,19 +445,23 @@ fn connect_pass<R: Rng>(
         if overall.expired() {
             return None;
         }
-        let mut points: Vec<(Option<(usize, usize)>, Config)> = vec![(None, p.start.clone())];
+        // stops in route order: start, each key's passage (entry .. exit), goal
+        let start_stop = vec![p.start.clone()];
+        let goal_stop = vec![p.goal.clone()];
+        let mut stops: Vec<(Option<(usize, usize)>, &[Config])> = vec![(None, &start_stop)];
         for (ci, &k) in seq.iter().enumerate() {
-            points.push((
+            stops.push((
                 Some((prep.channels[ci].channel, k)),
-                prep.channels[ci].keys[k].clone(),
+                &prep.channels[ci].keys[k].path,
             ));
         }
-        points.push((None, p.goal.clone()));
+        stops.push((None, &goal_stop));
         let mut level = 0i32;
         let mut path: Vec<Config> = vec![p.start.clone()];
         let mut ok = true;
-        for w in points.windows(2) {
+        for w in stops.windows(2) {
             let (from, to) = (label(w[0].0, "start"), label(w[1].0, "goal"));
+            let (a, b) = (&w[0].1[w[0].1.len() - 1], &w[1].1[0]);
             let units = (base * params.kappa.powi(level)).round() as u64;
             let (budget, text) = if params.b_min_iters > 0 {
                 (
@@ -370,13 +475,26 @@ fn connect_pass<R: Rng>(
                 )
             };
             let key = (prep.rank, from.clone(), to.clone());
-            let seg = match cache.get(&key) {
-                Some(Ok(s)) => Some(s.clone()),
-                Some(Err(spent)) if *spent >= units => None,
-                _ => {
+            let state = cache.entry(key).or_insert_with(|| SegmentState::Open {
+                search: BiRrt::new(a, b),
+                granted: 0,
+            });
+            let seg = match state {
+                SegmentState::Connected(s) => Some(s.clone()),
+                // it failed with at least this budget already
+                SegmentState::Open { granted, .. } if *granted >= units => None,
+                SegmentState::Open { search, granted } => {
+                    // iteration budgets resume the same trees with only what is new; time
+                    // budgets (b_min_iters = 0) grant the whole new budget again
+                    let budget = if params.b_min_iters > 0 {
+                        Budget::iterations(units - *granted).within(overall)
+                    } else {
+                        budget
+                    };
+                    let before = search.iterations;
                     let settings = Settings::of(params);
-                    let (res, it, _) =
-                        bi_rrt(p, &settings, &w[0].1, &w[1].1, &p.bounds, &budget, rng);
+                    let res = search.run(p, &settings, &p.bounds, &budget, rng);
+                    let it = search.iterations - before;
                     *iterations += it;
                     obs.event(&Event::Segment {
                         from: from.clone(),
@@ -386,8 +504,11 @@ fn connect_pass<R: Rng>(
                         iterations: it,
                     });
                     // a failure cut short by the overall limit says nothing about the segment
-                    if res.is_some() || !overall.expired() {
-                        cache.insert(key, res.clone().ok_or(units));
+                    if !overall.expired() {
+                        *granted = units;
+                    }
+                    if let Some(r) = &res {
+                        *state = SegmentState::Connected(r.clone());
                     }
                     res
                 }
@@ -395,6 +516,8 @@ fn connect_pass<R: Rng>(
             match seg {
                 Some(s) => {
                     path.extend(s.into_iter().skip(1));
+                    // then through the next key's passage
+                    path.extend(w[1].1.iter().skip(1).cloned());
                     level += 1;
                 }
                 None => {
@@ -410,10 +533,58 @@ fn connect_pass<R: Rng>(
     None
 }
 
+/// The start -> goal BiRRT that keeps TAPOM from ever solving less than RRT-Connect: its
+/// trees persist, so each call (the probe before the high level, then one share after every
+/// failed pass) continues the same search.
+pub struct Direct {
+    search: BiRrt,
+}
+
+impl Direct {
+    pub fn new(p: &Problem<CheckerSpace<'_>>) -> Direct {
+        Direct {
+            search: BiRrt::new(&p.start, &p.goal),
+        }
+    }
+
+    /// Grows the direct search within `budget`; reports it as a segment start -> goal.
+    pub fn run<R: Rng>(
+        &mut self,
+        p: &Problem<CheckerSpace<'_>>,
+        params: &PlannerParams,
+        budget: &Budget,
+        iterations: &mut u64,
+        rng: &mut R,
+        obs: &mut dyn Observer,
+    ) -> Option<Vec<Config>> {
+        stage(obs, "fallback", |obs| {
+            let before = self.search.iterations;
+            let res = self
+                .search
+                .run(p, &Settings::of(params), &p.bounds, budget, rng);
+            let it = self.search.iterations - before;
+            *iterations += it;
+            obs.event(&Event::Segment {
+                from: "start".into(),
+                to: "goal".into(),
+                budget: match budget.max_iters {
+                    Some(n) => format!("{n} iterations (fallback)"),
+                    None => "the time left (fallback)".into(),
+                },
+                success: res.is_some(),
+                iterations: it,
+            });
+            res
+        })
+    }
+}
+
 /// Runs the low level on the ranked high-level paths of `topo`: P* first, then its fallbacks.
-/// When a full pass over all of them connects nothing and time is left, another pass runs
-/// with every budget multiplied by kappa (segments that failed are retried only with a larger
-/// budget), until the overall limit.
+/// `direct` is the start -> goal search the caller probed before the high level. When a full pass over all of them connects nothing, the start -> goal BiRRT gets as many
+/// iterations as that pass used (so TAPOM solves whatever RRT-Connect solves, at worst at
+/// about half its speed), then another pass runs with every budget multiplied by kappa
+/// (segments resume their trees with only the new iterations), until the overall limit.
+/// With no high-level path, or no keyframes anywhere, all the time goes to the direct BiRRT.
 #[allow(clippy::too_many_arguments)]
 pub fn plan<R: Rng>(
     scene: &Scene,
@@ -422,23 +593,41 @@ pub fn plan<R: Rng>(
     params: &PlannerParams,
     variant: Variant,
     overall: &Budget,
+    direct: &mut Direct,
     rng: &mut R,
     obs: &mut dyn Observer,
 ) -> RawPlan {
     let mut iterations = 0u64;
     let mut info = serde_json::Map::new();
+    let fallback = |path: Option<Vec<Config>>,
+                    why: String,
+                    iterations: u64,
+                    mut info: serde_json::Map<String, serde_json::Value>| {
+        info.insert("fallback".into(), why.clone().into());
+        let failed = path.is_none();
+        if failed {
+            info.insert(
+                "failure".into(),
+                format!("{why}; the start -> goal BiRRT found no path within the time limit")
+                    .into(),
+            );
+        }
+        RawPlan {
+            path,
+            iterations,
+            failed_stage: failed.then(|| "fallback".into()),
+            info,
+        }
+    };
     let n_hl = topo.paths.len().min(params.max_hl_paths.max(1));
     if n_hl == 0 {
-        info.insert(
-            "failure".into(),
+        let path = direct.run(p, params, overall, &mut iterations, rng, obs);
+        return fallback(
+            path,
             "no high-level path joins start and goal (no channel-graph route)".into(),
-        );
-        return RawPlan {
-            path: None,
             iterations,
-            failed_stage: Some("high_level".into()),
             info,
-        };
+        );
     }
     let mut prepared: Vec<Option<Result<Prepared, String>>> = (0..n_hl).map(|_| None).collect();
     let mut cache = SegmentCache::new();
@@ -449,6 +638,7 @@ pub fn plan<R: Rng>(
     };
     let mut round = 0i32;
     loop {
+        let round_start = iterations;
         for (rank, slot) in prepared.iter_mut().enumerate() {
             if overall.expired() {
                 break;
@@ -492,7 +682,7 @@ pub fn plan<R: Rng>(
                 info.insert("sequences".into(), prep.sequences.len().into());
                 if prep.rank > 0 {
                     info.insert(
-                        "fallback".into(),
+                        "high_level_fallback".into(),
                         format!("P* did not connect; high-level path {} did", prep.rank).into(),
                     );
                 }
@@ -504,30 +694,55 @@ pub fn plan<R: Rng>(
                 };
             }
         }
+        info.insert("rounds".into(), (round + 1).into());
+        if overall.expired() {
+            break;
+        }
         let any_ready = prepared.iter().any(|x| matches!(x, Some(Ok(_))));
-        if overall.expired() || !any_ready || round > 30 {
+        if !any_ready {
+            // no high-level path has keyframes: everything left goes to the direct search
+            let why: Vec<String> = prepared
+                .iter()
+                .filter_map(|x| match x {
+                    Some(Err(e)) => Some(e.clone()),
+                    _ => None,
+                })
+                .collect();
+            let path = direct.run(p, params, overall, &mut iterations, rng, obs);
+            return fallback(
+                path,
+                format!("no keyframes on any high-level path ({})", why.join("; ")),
+                iterations,
+                info,
+            );
+        }
+        // as many direct iterations as this pass used
+        let spent = (iterations - round_start).max(base as u64);
+        let budget = Budget::iterations(spent).within(overall);
+        if let Some(path) = direct.run(p, params, &budget, &mut iterations, rng, obs) {
+            return fallback(
+                Some(path),
+                format!(
+                    "no keyframe sequence connected in {} pass(es); the start -> goal BiRRT did",
+                    round + 1
+                ),
+                iterations,
+                info,
+            );
+        }
+        if overall.expired() {
             break;
         }
         round += 1;
     }
-    info.insert("rounds".into(), (round + 1).into());
-    let keyframe_failures: Vec<String> = prepared
-        .iter()
-        .filter_map(|x| match x {
-            Some(Err(e)) => Some(e.clone()),
-            _ => None,
-        })
-        .collect();
-    let (stage_name, why) = if prepared.iter().all(|x| matches!(x, Some(Err(_)))) {
-        ("keyframes", keyframe_failures.join("; "))
-    } else {
-        ("connection", format!("no keyframe sequence connected end to end within the time limit ({} pass(es) with growing budgets)", round + 1))
-    };
-    info.insert("failure".into(), why.into());
+    info.insert(
+        "failure".into(),
+        format!("no keyframe sequence connected end to end within the time limit ({} pass(es) with growing budgets), nor the start -> goal BiRRT beside them", round + 1).into(),
+    );
     RawPlan {
         path: None,
         iterations,
-        failed_stage: Some(stage_name.into()),
+        failed_stage: Some("connection".into()),
         info,
     }
 }

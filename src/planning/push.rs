@@ -1,0 +1,204 @@
+//! Passages: keyframes that split a narrow passage in two. The object is placed in the
+//! opening, lined up with the channel's normal and aimed inside the aperture's inscribed
+//! circle; a straight Cartesian push moves it along the normal until it is through the wall
+//! (the exit keyframe), and a pull back the other way until it is out before the wall (the
+//! entry keyframe). Each step is tracked by IK (the solution nearest the last one) and
+//! checked by the certified edge check. Starting in the wall, not before it, matters for an
+//! arm close to the wall: it cannot hold a long object entirely before the wall, so the pull
+//! back stops where the arm does, and the entry is then inside the opening. BiRRT then
+//! only has to join passages through open space, which is what it is good at; the narrow
+//! part, where random sampling almost never lands, is crossed by construction.
+//!
+//! The held end trails: the object's long axis points along the push when the gripper holds
+//! its -x end, against it otherwise, so the gripper reaches the wall last. A push that cannot
+//! go all the way still counts once the object's centre is through the wall (an arm cannot
+//! always follow a long rod through a small hole; the rest of the way is BiRRT's). Plates
+//! (one cross-section side at least twice the other) are rolled so that their wide side lies
+//! along the opening's long side: their plane contains the normal.
+
+use super::problem::Problem;
+use super::space::{distance, Config};
+use super::validity::CheckerSpace;
+use crate::scene::Scene;
+use crate::topology::Channel;
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
+use rand::Rng;
+
+/// An entry keyframe, the push from it and the exit keyframe it reached.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Passage {
+    /// Entry first, exit last; every edge passed the certified check.
+    pub path: Vec<Config>,
+    /// The push went all the way (the object entirely beyond the wall).
+    pub full: bool,
+}
+
+impl Passage {
+    pub fn entry(&self) -> &Config {
+        &self.path[0]
+    }
+
+    pub fn exit(&self) -> &Config {
+        &self.path[self.path.len() - 1]
+    }
+}
+
+/// How pushes are made.
+#[derive(Clone, Copy, Debug)]
+pub struct PushSettings {
+    /// Cartesian step of the object (m).
+    pub step: f64,
+    /// Largest joint-space jump (rad, Euclidean) between two IK-tracked steps: a larger one
+    /// is a branch switch, not a push.
+    pub max_joint_step: f64,
+    /// Clearance (m) between the object and the wall at the entry and the full exit.
+    pub margin: f64,
+}
+
+impl Default for PushSettings {
+    fn default() -> Self {
+        PushSettings {
+            step: 0.01,
+            max_joint_step: 0.25,
+            margin: 0.02,
+        }
+    }
+}
+
+/// Where along the normal the gripper holds the object (object-frame x of the tip).
+fn grip_x(scene: &Scene) -> f64 {
+    (scene.object.grasp.inverse() * Point3::origin()).x
+}
+
+/// The object's orientation for a push along `d` through `ch`.
+fn push_rotation<R: Rng>(
+    scene: &Scene,
+    ch: &Channel,
+    d: &Vector3<f64>,
+    rng: &mut R,
+) -> UnitQuaternion<f64> {
+    // long axis along d with the held end trailing
+    let x = if grip_x(scene) <= 0.0 { *d } else { -*d };
+    let base = UnitQuaternion::rotation_between(&Vector3::x(), &x).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+    });
+    let [hy, hz] = scene.object.half_width;
+    let plate = hy.max(hz) >= 2.0 * hy.min(hz);
+    let roll = if plate {
+        // the wide side (local y or z) along the aperture's long side (plane u or v)
+        let (eu, ev) = ch.aperture.extents;
+        let long = if eu >= ev { ch.plane.u } else { ch.plane.v };
+        let wide_local = if hy >= hz { Vector3::y() } else { Vector3::z() };
+        let w = base * wide_local;
+        // the roll about x that turns w onto `long` (either sign of it)
+        let angle = w.cross(&long).dot(&x).atan2(w.dot(&long));
+        if rng.random_bool(0.5) {
+            angle
+        } else {
+            angle + std::f64::consts::PI
+        }
+    } else {
+        rng.random_range(0.0..std::f64::consts::TAU)
+    };
+    UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(x), roll) * base
+}
+
+/// The IK solution for `target` nearest `from` within `max_step`, valid along the edge.
+fn track(
+    scene: &Scene,
+    p: &Problem<CheckerSpace<'_>>,
+    object: &Isometry3<f64>,
+    from: &[f64],
+    max_step: f64,
+    rng: &mut impl Rng,
+) -> Option<Config> {
+    let target = scene.tip_target_for_object(object);
+    let mut sols = scene.ik.solve(&scene.robot, &target, Some(from), rng);
+    sols.sort_by(|a, b| distance(a, from).total_cmp(&distance(b, from)));
+    let q = sols.into_iter().next()?;
+    (distance(&q, from) <= max_step && p.edge_valid(from, &q)).then_some(q)
+}
+
+/// Samples one passage through `ch` in direction `sign` (+1: along the normal, from the
+/// start side), its entry IK seeded by `hint`. None when no entry keyframe is valid or the
+/// push does not get the object's centre through the wall.
+pub fn sample_passage<R: Rng>(
+    scene: &Scene,
+    p: &Problem<CheckerSpace<'_>>,
+    ch: &Channel,
+    sign: f64,
+    hint: &[f64],
+    s: &PushSettings,
+    rng: &mut R,
+) -> Option<Passage> {
+    let ap = &ch.aperture;
+    let d = ch.plane.normal * sign;
+    let [hy, hz] = scene.object.half_width;
+    // aim inside the inscribed circle, leaving the object's cross-section room
+    let room = (ap.inscribed_radius - (hy * hy + hz * hz).sqrt())
+        .max(0.25 * (ap.inscribed_radius - hy.min(hz)))
+        .max(0.0);
+    let r = room * rng.random::<f64>().sqrt();
+    let a = rng.random_range(0.0..std::f64::consts::TAU);
+    let aim = ch
+        .plane
+        .lift(&(ap.center2 + Vector2::new(a.cos(), a.sin()) * r));
+    let rot = push_rotation(scene, ch, &d, rng);
+    let half_len = 0.5 * scene.object.length;
+    let t = ap.thickness;
+    // object centre offset along d: entry (leading end `margin` before the near face),
+    // centre through (past the far face), full exit (trailing end `margin` past it)
+    let entry = -(0.5 * t + half_len + s.margin);
+    let through = 0.5 * t;
+    let full = 0.5 * t + half_len + s.margin;
+    let pose_at = |off: f64| Isometry3::from_parts(Translation3::from(aim + d * off), rot);
+    // start in the middle of the wall (an arm close to the wall cannot hold a long object
+    // entirely before it), then push forward to the exit and pull back to the entry
+    let target = scene.tip_target_for_object(&pose_at(0.0));
+    let mut mids = scene.ik.solve(&scene.robot, &target, Some(hint), rng);
+    mids.sort_by(|a, b| distance(a, hint).total_cmp(&distance(b, hint)));
+    let q0 = mids.into_iter().find(|q| p.valid(q))?;
+    let walk = |to: f64, rng: &mut R| {
+        let mut states = vec![q0.clone()];
+        let mut reached = 0.0;
+        let steps = (to.abs() / s.step).ceil() as usize;
+        for k in 1..=steps {
+            let off = (k as f64 * s.step).min(to.abs()) * to.signum();
+            let last = states.last().expect("the middle state is in the walk");
+            match track(scene, p, &pose_at(off), last, s.max_joint_step, rng) {
+                Some(q) => {
+                    states.push(q);
+                    reached = off;
+                }
+                None => break,
+            }
+        }
+        (states, reached)
+    };
+    let (ahead, reached) = walk(full, rng);
+    if reached < through {
+        return None;
+    }
+    let (mut back, _) = walk(entry, rng);
+    back.reverse();
+    back.extend(ahead.into_iter().skip(1));
+    Some(Passage {
+        path: back,
+        full: reached >= full - 1e-9,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_held_end_trails_the_push() {
+        let scene = crate::Scene::load(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/window.toml"),
+        )
+        .unwrap();
+        // window.toml holds the rod 0.05 m off its -x end
+        assert!((grip_x(&scene) + 0.25).abs() < 1e-9, "{}", grip_x(&scene));
+    }
+}
