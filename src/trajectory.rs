@@ -134,6 +134,54 @@ pub struct CheckReport {
 /// Re-checks every state along the path, in order, at most `resolution` radians apart on any
 /// joint, and reports the first invalid one.
 pub fn dense_check(checker: &Checker, points: &[Vec<f64>], resolution: f64) -> CheckReport {
+    dense_check_until(checker, points, resolution, None)
+        .expect("without a deadline the re-check always finishes")
+}
+
+/// Re-checks the path edge by edge with the certified motion check (every state of every
+/// edge, proved by clearance bounds): what a planner's time limit leaves room for when the
+/// dense re-check would not finish in time. Reports the first invalid edge (`s` = 0: the
+/// certified check names the edge, not the state).
+pub fn certified_check(checker: &Checker, points: &[Vec<f64>]) -> CheckReport {
+    let fail = |segment: usize, q: &[f64], st: StateStatus| CheckReport {
+        valid: false,
+        states_checked: segment as u64 + 1,
+        resolution: 0.0,
+        first_invalid: Some(InvalidState {
+            segment,
+            s: 0.0,
+            q: q.to_vec(),
+            status: st,
+        }),
+    };
+    if let Some(first) = points.first() {
+        let st = checker.check_state(first);
+        if !st.is_valid() {
+            return fail(0, first, st);
+        }
+    }
+    for (i, w) in points.windows(2).enumerate() {
+        if !checker.motion_valid(&w[0], &w[1], crate::collision::MotionCheck::CERTIFIED) {
+            let st = checker.check_state(&w[1]);
+            return fail(i, &w[0], st);
+        }
+    }
+    CheckReport {
+        valid: true,
+        states_checked: points.len() as u64,
+        resolution: 0.0,
+        first_invalid: None,
+    }
+}
+
+/// [`dense_check`] that gives up (None) once `deadline` has passed, looking at the clock
+/// every 256 states.
+pub fn dense_check_until(
+    checker: &Checker,
+    points: &[Vec<f64>],
+    resolution: f64,
+    deadline: Option<std::time::Instant>,
+) -> Option<CheckReport> {
     let mut states = 0u64;
     let fail = |segment: usize, s: f64, q: &[f64], st: StateStatus| CheckReport {
         valid: false,
@@ -152,7 +200,7 @@ pub fn dense_check(checker: &Checker, points: &[Vec<f64>], resolution: f64) -> C
         if !st.is_valid() {
             let mut r = fail(0, 0.0, first, st);
             r.states_checked = states;
-            return r;
+            return Some(r);
         }
     }
     let mut q = Vec::new();
@@ -169,18 +217,21 @@ pub fn dense_check(checker: &Checker, points: &[Vec<f64>], resolution: f64) -> C
             q.clear();
             q.extend(a.iter().zip(b).map(|(x, y)| x + (y - x) * s));
             states += 1;
+            if states % 256 == 0 && deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+                return None;
+            }
             let st = checker.check_state(&q);
             if !st.is_valid() {
                 let mut r = fail(i, s, &q, st);
                 r.states_checked = states;
-                return r;
+                return Some(r);
             }
         }
     }
-    CheckReport {
+    Some(CheckReport {
         valid: true,
         states_checked: states,
         resolution,
         first_invalid: None,
-    }
+    })
 }

@@ -277,7 +277,7 @@ fn an_unreachable_goal_fails_with_its_stage() {
     let scene = Scene::load(dir.path().join("s.toml")).unwrap();
     let checker = scene.checker();
     let mut p = params(&scene);
-    p.time_limit = 5.0;
+    p.time_limit = 2.0;
     for planner in [PlannerKind::Tapom, PlannerKind::RrtConnect] {
         let r = planning::plan(&scene, &checker, &p, &opts(planner, 0), &mut NullObserver);
         assert!(!r.success);
@@ -290,6 +290,22 @@ fn an_unreachable_goal_fails_with_its_stage() {
                 "search"
             }),
             "{planner:?}"
+        );
+        if planner == PlannerKind::Tapom {
+            assert!(
+                r.info["failure"]
+                    .as_str()
+                    .is_some_and(|f| f.contains("nor the start -> goal BiRRT")),
+                "{:?}",
+                r.info
+            );
+        }
+        // it used its time and kept to it: the report's own clock, within 5 % of the limit
+        assert!(
+            r.time_s <= 1.05 * p.time_limit && r.time_s >= planning::SEARCH_SHARE * p.time_limit,
+            "{planner:?}: {} s for a {} s limit",
+            r.time_s,
+            p.time_limit
         );
     }
     // the CLI says so and exits 1
@@ -383,4 +399,172 @@ fn cli_plan_writes_a_trajectory_that_check_accepts() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("rrt-connect"));
+}
+
+/// A table has no loop, so no channel and no high-level route but start -> goal: TAPOM's
+/// keyframe passes have nothing to connect, and the start -> goal search solves it (the
+/// report says which happened).
+#[test]
+fn without_a_channel_tapom_still_solves_through_its_start_goal_search() {
+    let (scene, r, _) = run("table.toml", PlannerKind::Tapom, 1);
+    assert_solved(&scene, &r);
+    let how = r
+        .info
+        .get("fallback")
+        .and_then(|f| f.as_str())
+        .unwrap_or_default()
+        .to_string();
+    let route = r.info.get("high_level_path").cloned();
+    // either the route start -> goal (a BiRRT segment) or the search beside the passes
+    assert!(
+        how.contains("start -> goal BiRRT") || route == Some(serde_json::json!(["start", "goal"])),
+        "{:?}",
+        r.info
+    );
+}
+
+/// With the default parameters an easy scene ends in the direct probe, before the high
+/// level, within the probe's iterations.
+#[test]
+fn the_direct_probe_ends_easy_runs_before_the_high_level() {
+    let scene = Scene::load(common::scene_path("slot_h30.toml")).unwrap();
+    let mut p = scene.params.clone();
+    p.time_limit = 30.0;
+    assert_eq!(p.direct_probe_iters, 1000, "the documented default");
+    let mut obs = Collector::default();
+    let r = planning::plan(
+        &scene,
+        &scene.checker(),
+        &p,
+        &opts(PlannerKind::Tapom, 0),
+        &mut obs,
+    );
+    assert_solved(&scene, &r);
+    assert!(
+        r.info["fallback"]
+            .as_str()
+            .is_some_and(|f| f.contains("direct probe")),
+        "{:?}",
+        r.info
+    );
+    assert!(r.iterations <= 1000, "{}", r.iterations);
+    assert!(r.high_level.is_none());
+    assert!(!obs
+        .events
+        .iter()
+        .any(|e| matches!(e, Event::Segments { .. })));
+}
+
+/// The same seed gives a byte-identical trajectory file (segment budgets count iterations by
+/// default): the issue's `tapom plan scenes/bt.toml --seed 7`, twice.
+#[test]
+fn the_same_seed_writes_the_same_trajectory_bytes() {
+    let dir = common::temp_files(&[]);
+    let mut files = Vec::new();
+    for k in 0..2 {
+        let out = dir.path().join(format!("t{k}.json"));
+        let o = common::tapom()
+            .args(["plan", "--seed", "7", "--out"])
+            .arg(&out)
+            .arg(common::scene_path("bt.toml"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+        files.push(std::fs::read(&out).unwrap());
+    }
+    assert!(!files[0].is_empty());
+    assert!(files[0] == files[1], "two runs with seed 7 differ");
+}
+
+/// A passage through the window: the push moves the object straight along the channel's
+/// normal (its centre on one line, its long axis on the normal), from before the wall to
+/// through it, and every edge of it passes the dense re-check.
+#[test]
+fn a_passage_pushes_the_object_straight_through_the_window() {
+    use tapom::planning::push::{sample_passage, PushSettings};
+    let scene = Scene::load(common::scene_path("window.toml")).unwrap();
+    let checker = scene.checker();
+    let topo = tapom::topology::analyze(&scene, &checker, &scene.params, 0, &mut NullObserver);
+    let ch = &topo.channels[0];
+    let problem = planning::Problem {
+        validity: planning::validity::CheckerSpace {
+            checker: &checker,
+            motion: MotionCheck::CERTIFIED,
+        },
+        start: scene.start.clone(),
+        goal: scene.goal.clone(),
+        bounds: scene.robot.limits(),
+    };
+    let mut rng = rand_pcg::Pcg64::new(3, 5);
+    let s = PushSettings::default();
+    let mut found = None;
+    for _ in 0..40 {
+        if let Some(p) = sample_passage(&scene, &problem, ch, 1.0, &scene.start, None, &s, &mut rng)
+        {
+            found = Some(p);
+            break;
+        }
+    }
+    let pass = found.expect("a push through a 0.4 m window");
+    assert!(pass.path.len() > 10);
+    let n = ch.plane.normal;
+    let centres: Vec<_> = pass
+        .path
+        .iter()
+        .map(|q| scene.object_pose(q).translation.vector)
+        .collect();
+    let c0 = centres[0];
+    for (q, c) in pass.path.iter().zip(&centres) {
+        let off = c - c0;
+        // on the line through the first centre along the normal (IK to 1 mm)
+        assert!((off - n * off.dot(&n)).norm() < 1e-3, "{off:?}");
+        let axis = scene.object_pose(q).rotation * nalgebra::Vector3::x();
+        assert!(axis.dot(&n).abs() > 1.0 - 1e-6, "{axis:?}");
+    }
+    // the object goes from before the wall until its leading end is past the far face
+    let along = |c: &nalgebra::Vector3<f64>| ch.plane.distance(c);
+    let lead = along(&centres[centres.len() - 1]) + 0.5 * scene.object.length;
+    assert!(lead >= 0.5 * ch.aperture.thickness, "{lead}");
+    assert!(along(&centres[0]) < along(&centres[centres.len() - 1]));
+    let rep = dense_check(&checker, &pass.path, 1e-4);
+    assert!(rep.valid, "{:?}", rep.first_invalid);
+}
+
+/// The hard scenes are what TAPOM is for: at a fixed seed, with iteration budgets, it solves
+/// each one, and RRT-Connect given ten times TAPOM's iterations solves none of them in four
+/// seeds (it fails all 20 s runs in BENCHMARKS.md).
+#[test]
+fn tapom_solves_the_hard_scenes_where_rrt_connect_does_not() {
+    for name in ["deep_hole.toml", "double_wall.toml", "compartment.toml"] {
+        let (scene, r, _) = run(name, PlannerKind::Tapom, 0);
+        assert_solved(&scene, &r);
+        assert!(
+            r.info.contains_key("high_level_path"),
+            "{name}: {:?}",
+            r.info
+        );
+        let checker = scene.checker();
+        let problem = planning::Problem {
+            validity: planning::validity::CheckerSpace {
+                checker: &checker,
+                motion: MotionCheck::CERTIFIED,
+            },
+            start: scene.start.clone(),
+            goal: scene.goal.clone(),
+            bounds: scene.robot.limits(),
+        };
+        let settings = planning::Settings::of(&scene.params);
+        for seed in 0..4 {
+            let out = planning::rrt_connect::plan(
+                &problem,
+                &settings,
+                &planning::Budget::iterations(10 * r.iterations.max(1000)),
+                &mut <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(seed),
+            );
+            assert!(
+                out.path.is_none(),
+                "{name}: RRT-Connect seed {seed} solved it"
+            );
+        }
+    }
 }

@@ -25,6 +25,10 @@ const PAPER_SCENES: &[&str] = &[
     "slot_h15",
 ];
 
+/// The hard scenes beside the paper's (issue 14): a deep hole, two walls on one axis, and a
+/// compartment's front opening followed by a hole in its back.
+const HARD_SCENES: &[&str] = &["deep_hole", "double_wall", "compartment"];
+
 /// The scenes that existed before the paper scenes; they need witnesses too.
 const BASIC_SCENES: &[&str] = &[
     "window",
@@ -61,7 +65,7 @@ fn close(a: &[f64], b: &[f64]) -> bool {
 #[test]
 fn every_expected_scene_is_there() {
     let stems: Vec<String> = scenes().iter().map(|p| stem(p)).collect();
-    for name in PAPER_SCENES.iter().chain(BASIC_SCENES) {
+    for name in PAPER_SCENES.iter().chain(BASIC_SCENES).chain(HARD_SCENES) {
         assert!(
             stems.iter().any(|s| s == name),
             "scenes/{name}.toml is missing"
@@ -171,5 +175,49 @@ fn both_bundled_robots_are_used() {
             urdfs.iter().any(|u| u == robot),
             "no scene uses {robot}: {urdfs:?}"
         );
+    }
+}
+
+/// Each hard scene's openings, from its dimensions: (aperture area m^2, inscribed radius m,
+/// thickness m) of every channel the route needs, within 1 %.
+#[test]
+fn hard_scenes_have_their_openings_as_apertures() {
+    let want: &[(&str, &[(f64, f64, f64)])] = &[
+        ("deep_hole", &[(0.01, 0.05, 0.25)]),
+        ("double_wall", &[(0.01, 0.05, 0.05), (0.01, 0.05, 0.05)]),
+        // the back hole and the front opening (the compartment's other channels are loops
+        // around its inside, cut at a slant)
+        ("compartment", &[(0.01, 0.05, 0.12), (0.09, 0.15, 0.03)]),
+    ];
+    for (name, openings) in want {
+        let p = common::scene_path(&format!("{name}.toml"));
+        let scene = Scene::load(&p).unwrap();
+        let topo = topology::analyze(
+            &scene,
+            &scene.checker(),
+            &scene.params,
+            0,
+            &mut NullObserver,
+        );
+        for &(area, radius, thickness) in openings.iter() {
+            let hit = topo.channels.iter().any(|c| {
+                (c.aperture.area - area).abs() <= 0.01 * area
+                    && (c.aperture.inscribed_radius - radius).abs() <= 0.01 * radius
+                    && (c.thickness - thickness).abs() < 1e-6
+            });
+            assert!(
+                hit,
+                "{name}: no channel with aperture {area} m^2, r_in {radius} m, thickness {thickness} m"
+            );
+        }
+        assert_eq!(
+            topo.channels
+                .iter()
+                .filter(|c| c.plane.normal.x.abs() > 1.0 - 1e-9)
+                .count(),
+            openings.len(),
+            "{name}: openings facing the robot"
+        );
+        assert!(topo.best_path().is_some(), "{name}: no high-level path");
     }
 }

@@ -26,11 +26,17 @@ use crate::events::{Event, Observer};
 use crate::params::PlannerParams;
 use crate::scene::Scene;
 use crate::topology::{self, Topology};
-use crate::trajectory::{dense_check, Trajectory};
+use crate::trajectory::{certified_check, dense_check_until, Trajectory};
 use rand::SeedableRng;
 use serde::Serialize;
 use space::Config;
 use std::time::Instant;
+
+/// Share of the time limit the search may use (the high level, IK, keyframes and the planner
+/// itself); smoothing and the re-check have the rest.
+pub const SEARCH_SHARE: f64 = 0.97;
+/// Smoothing stops at this share of the time limit.
+pub const SMOOTH_SHARE: f64 = 0.98;
 
 /// Every planner `tapom plan` runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -152,7 +158,21 @@ pub fn plan(
 ) -> PlanReport {
     let t0 = Instant::now();
     checker.reset_counters();
-    let overall = Budget::seconds(params.time_limit).with_cancel(opts.cancel);
+    // The limit holds for the whole run: the search (high level and IK included) stops at
+    // SEARCH_SHARE of it, smoothing at SMOOTH_SHARE, and the re-check takes the rest (dense
+    // when it fits, certified per edge when it would not).
+    let limit = params.time_limit;
+    let until = |share: f64| {
+        Budget {
+            deadline: Some(t0 + std::time::Duration::from_secs_f64((limit * share).max(0.0))),
+            max_iters: None,
+            cancel: None,
+        }
+        .with_cancel(opts.cancel)
+    };
+    let overall = until(SEARCH_SHARE);
+    let smoothing_budget = until(SMOOTH_SHARE);
+    let end = t0 + std::time::Duration::from_secs_f64(limit.max(0.0));
     let mut rng = rand_pcg::Pcg64::seed_from_u64(opts.seed);
     let problem = Problem {
         validity: validity::CheckerSpace {
@@ -277,12 +297,23 @@ pub fn plan(
         let mut smoothed = None;
         if endpoints_ok && opts.smooth && params.shortcut_iters > 0 {
             smoothed = Some(crate::events::stage(&mut timing, "smoothing", |_| {
-                smooth::shortcut(&problem, &path, params.shortcut_iters, &overall, &mut rng)
+                smooth::shortcut(
+                    &problem,
+                    &path,
+                    params.shortcut_iters,
+                    &smoothing_budget,
+                    &mut rng,
+                )
             }));
         }
-        let recheck = |timing: &mut Timing, points: &[Config]| {
+        let mut certified_rechecks = 0u32;
+        let mut recheck = |timing: &mut Timing, points: &[Config]| {
             crate::events::stage(timing, "recheck", |_| {
-                dense_check(checker, points, opts.recheck_resolution)
+                dense_check_until(checker, points, opts.recheck_resolution, Some(end))
+                    .unwrap_or_else(|| {
+                        certified_rechecks += 1;
+                        certified_check(checker, points)
+                    })
             })
         };
         let mut final_path = None;
@@ -321,6 +352,12 @@ pub fn plan(
                 );
                 report.stage = Some("recheck".into());
             }
+        }
+        if certified_rechecks > 0 {
+            report.info.insert(
+                "recheck_mode".into(),
+                "certified per edge: the dense re-check would have run past the time limit".into(),
+            );
         }
         if let Some(final_path) = final_path {
             let vmax: Vec<f64> = scene

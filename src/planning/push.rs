@@ -11,8 +11,8 @@
 //!
 //! The held end trails: the object's long axis points along the push when the gripper holds
 //! its -x end, against it otherwise, so the gripper reaches the wall last. A push that cannot
-//! go all the way still counts once the object's centre is through the wall (an arm cannot
-//! always follow a long rod through a small hole; the rest of the way is BiRRT's). Plates
+//! go all the way still counts once the object's leading end is through the wall (an arm
+//! cannot follow a long rod through a small deep hole; the rest of the way is BiRRT's). Plates
 //! (one cross-section side at least twice the other) are rolled so that their wide side lies
 //! along the opening's long side: their plane contains the normal.
 
@@ -119,52 +119,80 @@ fn track(
     (distance(&q, from) <= max_step && p.edge_valid(from, &q)).then_some(q)
 }
 
+/// A query state that holds the object in the opening, lined up with it: the passage is
+/// made from that very state (the goal of an insertion, or the start of an extraction).
+#[derive(Clone, Copy, Debug)]
+pub enum Anchor<'a> {
+    /// The passage ends at this state: it is only pulled back from it.
+    Goal(&'a Config),
+    /// The passage begins at this state: it is only pushed on from it.
+    Start(&'a Config),
+}
+
 /// Samples one passage through `ch` in direction `sign` (+1: along the normal, from the
-/// start side), its entry IK seeded by `hint`. None when no entry keyframe is valid or the
-/// push does not get the object's centre through the wall.
+/// start side), its IK seeded by `hint`; with an anchor, from the anchor's own state.
+#[allow(clippy::too_many_arguments)]
 pub fn sample_passage<R: Rng>(
     scene: &Scene,
     p: &Problem<CheckerSpace<'_>>,
     ch: &Channel,
     sign: f64,
     hint: &[f64],
+    anchor: Option<Anchor<'_>>,
     s: &PushSettings,
     rng: &mut R,
 ) -> Option<Passage> {
     let ap = &ch.aperture;
     let d = ch.plane.normal * sign;
     let [hy, hz] = scene.object.half_width;
-    // aim inside the inscribed circle, leaving the object's cross-section room
-    let room = (ap.inscribed_radius - (hy * hy + hz * hz).sqrt())
-        .max(0.25 * (ap.inscribed_radius - hy.min(hz)))
-        .max(0.0);
-    let r = room * rng.random::<f64>().sqrt();
-    let a = rng.random_range(0.0..std::f64::consts::TAU);
-    let aim = ch
-        .plane
-        .lift(&(ap.center2 + Vector2::new(a.cos(), a.sin()) * r));
-    let rot = push_rotation(scene, ch, &d, rng);
     let half_len = 0.5 * scene.object.length;
     let t = ap.thickness;
-    // object centre offset along d: entry (leading end `margin` before the near face),
-    // centre through (past the far face), full exit (trailing end `margin` past it)
+    // object centre offset along d from the plane: entry (leading end `margin` before the
+    // near face), through (leading end `margin` past the far face), full exit (trailing end
+    // `margin` past it)
     let entry = -(0.5 * t + half_len + s.margin);
-    let through = 0.5 * t;
+    let through = 0.5 * t - half_len + s.margin;
     let full = 0.5 * t + half_len + s.margin;
+    // where the push line runs (`aim`, in the plane), the object's orientation, the first
+    // state and its offset
+    let (aim, rot, q0, off0) = match anchor {
+        Some(Anchor::Goal(q)) | Some(Anchor::Start(q)) => {
+            let pose = scene.object_pose(q);
+            let c = pose.translation.vector;
+            let off = ch.plane.distance(&c) * sign;
+            (c - d * off, pose.rotation, q.clone(), off)
+        }
+        None => {
+            // inside the inscribed circle, leaving the object's cross-section room
+            let room = (ap.inscribed_radius - (hy * hy + hz * hz).sqrt())
+                .max(0.25 * (ap.inscribed_radius - hy.min(hz)))
+                .max(0.0);
+            let r = room * rng.random::<f64>().sqrt();
+            let a = rng.random_range(0.0..std::f64::consts::TAU);
+            let aim = ch
+                .plane
+                .lift(&(ap.center2 + Vector2::new(a.cos(), a.sin()) * r));
+            let rot = push_rotation(scene, ch, &d, rng);
+            // start in the middle of the wall (an arm close to the wall cannot hold a long
+            // object entirely before it), then push on to the exit and pull back to the entry
+            let pose = Isometry3::from_parts(Translation3::from(aim), rot);
+            let target = scene.tip_target_for_object(&pose);
+            let mut mids = scene.ik.solve(&scene.robot, &target, Some(hint), rng);
+            mids.sort_by(|a, b| distance(a, hint).total_cmp(&distance(b, hint)));
+            let q0 = mids.into_iter().find(|q| p.valid(q))?;
+            (aim, rot, q0, 0.0)
+        }
+    };
     let pose_at = |off: f64| Isometry3::from_parts(Translation3::from(aim + d * off), rot);
-    // start in the middle of the wall (an arm close to the wall cannot hold a long object
-    // entirely before it), then push forward to the exit and pull back to the entry
-    let target = scene.tip_target_for_object(&pose_at(0.0));
-    let mut mids = scene.ik.solve(&scene.robot, &target, Some(hint), rng);
-    mids.sort_by(|a, b| distance(a, hint).total_cmp(&distance(b, hint)));
-    let q0 = mids.into_iter().find(|q| p.valid(q))?;
+    // IK-tracked steps from off0 towards `to`; returns the states and the offset reached
     let walk = |to: f64, rng: &mut R| {
         let mut states = vec![q0.clone()];
-        let mut reached = 0.0;
-        let steps = (to.abs() / s.step).ceil() as usize;
+        let mut reached = off0;
+        let span = to - off0;
+        let steps = (span.abs() / s.step).ceil() as usize;
         for k in 1..=steps {
-            let off = (k as f64 * s.step).min(to.abs()) * to.signum();
-            let last = states.last().expect("the middle state is in the walk");
+            let off = off0 + (k as f64 * s.step).min(span.abs()) * span.signum();
+            let last = states.last().expect("the first state is in the walk");
             match track(scene, p, &pose_at(off), last, s.max_joint_step, rng) {
                 Some(q) => {
                     states.push(q);
@@ -175,11 +203,20 @@ pub fn sample_passage<R: Rng>(
         }
         (states, reached)
     };
-    let (ahead, reached) = walk(full, rng);
+    let (ahead, reached) = match anchor {
+        Some(Anchor::Goal(_)) => (vec![q0.clone()], off0),
+        _ => walk(full, rng),
+    };
     if reached < through {
         return None;
     }
-    let (mut back, _) = walk(entry, rng);
+    // the pull back goes on for another half length where the arm can follow: the object is
+    // then clear of whatever stands before the wall on the same axis (a compartment's front
+    // opening before the hole in its back), not just out of this wall
+    let mut back = match anchor {
+        Some(Anchor::Start(_)) => vec![q0.clone()],
+        _ => walk(entry - half_len, rng).0,
+    };
     back.reverse();
     back.extend(ahead.into_iter().skip(1));
     Some(Passage {

@@ -88,6 +88,23 @@ impl BiRrt {
         }
     }
 
+    /// A search from `a` to the end of `chain`, whose second tree starts as the whole chain
+    /// (each state's parent the next one): it may join the chain anywhere, and its path then
+    /// follows the chain to its end. TAPOM joins a passage this way, wherever along its pull
+    /// back the open space reaches it.
+    pub fn to_chain(a: &[f64], chain: &[Config]) -> BiRrt {
+        let last = chain.len() - 1;
+        let mut tb = Tree::new(&chain[last]);
+        let mut parent = 0;
+        for q in chain[..last].iter().rev() {
+            parent = tb.add(q, parent);
+        }
+        BiRrt {
+            tb,
+            ..BiRrt::new(a, &chain[last])
+        }
+    }
+
     /// Tree sizes (from a, from b).
     pub fn sizes(&self) -> (usize, usize) {
         if self.swapped {

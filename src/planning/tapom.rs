@@ -6,7 +6,7 @@
 
 use super::budget::Budget;
 use super::problem::{Problem, RawPlan, Settings};
-use super::push::{sample_passage, Passage, PushSettings};
+use super::push::{sample_passage, Anchor, Passage, PushSettings};
 use super::rrt_connect::BiRrt;
 use super::space::{distance, padded_box, sample_into, Config};
 use super::tree::Tree;
@@ -77,6 +77,7 @@ pub fn keyframes<R: Rng>(
     topo: &Topology,
     channel: usize,
     params: &PlannerParams,
+    overall: &Budget,
     rng: &mut R,
 ) -> Vec<Config> {
     let ch = &topo.channels[channel];
@@ -85,7 +86,7 @@ pub fn keyframes<R: Rng>(
     let attempts = params.n_key * 40;
     let mut hint = scene.start.clone();
     for _ in 0..attempts {
-        if out.len() >= params.n_key {
+        if out.len() >= params.n_key || overall.expired() {
             break;
         }
         let poses = sampling::sample_channel_poses(ch, p.validity.checker, &s, 1, rng);
@@ -105,7 +106,8 @@ pub fn keyframes<R: Rng>(
 }
 
 /// Passages through one channel: up to `n_key` pushed through, within `n_key * 4` samples
-/// (each an entry keyframe and a push), the first entry seeded by `hint`.
+/// (each an entry keyframe and a push), the first entry seeded by `hint`; every other one
+/// runs through `target` when the route's start or goal holds the object in the opening.
 #[allow(clippy::too_many_arguments)]
 pub fn passages<R: Rng>(
     scene: &Scene,
@@ -113,6 +115,7 @@ pub fn passages<R: Rng>(
     ch: &crate::topology::Channel,
     sign: f64,
     hint: &[f64],
+    target: Option<Anchor<'_>>,
     params: &PlannerParams,
     overall: &Budget,
     rng: &mut R,
@@ -120,11 +123,12 @@ pub fn passages<R: Rng>(
     let settings = PushSettings::default();
     let mut out: Vec<Passage> = Vec::new();
     let mut hint = hint.to_vec();
-    for _ in 0..params.n_key * 4 {
+    for attempt in 0..params.n_key * 4 {
         if out.len() >= params.n_key || overall.expired() {
             break;
         }
-        if let Some(pass) = sample_passage(scene, p, ch, sign, &hint, &settings, rng) {
+        let along = target.filter(|_| attempt % 2 == 0);
+        if let Some(pass) = sample_passage(scene, p, ch, sign, &hint, along, &settings, rng) {
             if !out.iter().any(|k| distance(k.entry(), pass.entry()) < 1e-6) {
                 hint = pass.entry().clone();
                 out.push(pass);
@@ -222,11 +226,15 @@ fn prepare<R: Rng>(
     params: &PlannerParams,
     variant: Variant,
     rank: usize,
+    route: &[NodeId],
     overall: &Budget,
     rng: &mut R,
     obs: &mut dyn Observer,
 ) -> Result<Prepared, String> {
-    let hl = &topo.paths[rank];
+    let hl = crate::topology::ScoredPath {
+        nodes: route.to_vec(),
+        score: topo.paths.get(rank).map(|p| p.score).unwrap_or(0.0),
+    };
     obs.event(&Event::HighLevelPath {
         rank,
         nodes: hl.nodes.clone(),
@@ -260,10 +268,27 @@ fn prepare<R: Rng>(
             } else {
                 -1.0
             };
-            let mut all = passages(scene, p, ch, sign, &hint, params, overall, rng);
+            // a start or goal that holds the object in this opening, lined up with it (an
+            // insertion or an extraction): half the passages are made from that very state
+            let inserted = |n: &NodeId, q: &Config| {
+                let pose = scene.object_pose(q);
+                let axis = pose.rotation * nalgebra::Vector3::x();
+                let band = ch.plane.distance(&pose.translation.vector).abs()
+                    <= 0.5 * ch.aperture.thickness + 0.5 * scene.object.length;
+                let on_route = matches!(n, NodeId::Start | NodeId::Goal);
+                on_route && band && axis.dot(&ch.plane.normal).abs() > 10f64.to_radians().cos()
+            };
+            let target = if inserted(&hl.nodes[pos + 2], &p.goal) {
+                Some(Anchor::Goal(&p.goal))
+            } else if inserted(&hl.nodes[pos], &p.start) {
+                Some(Anchor::Start(&p.start))
+            } else {
+                None
+            };
+            let mut all = passages(scene, p, ch, sign, &hint, target, params, overall, rng);
             let pushed = all.len();
             if all.is_empty() {
-                all = keyframes(scene, p, topo, c, params, rng)
+                all = keyframes(scene, p, topo, c, params, overall, rng)
                     .into_iter()
                     .map(|q| Passage {
                         path: vec![q],
@@ -475,8 +500,14 @@ fn connect_pass<R: Rng>(
                 )
             };
             let key = (prep.rank, from.clone(), to.clone());
+            // a passage is joined anywhere along it (see `BiRrt::to_chain`): the segment ends
+            // at the passage's exit
             let state = cache.entry(key).or_insert_with(|| SegmentState::Open {
-                search: BiRrt::new(a, b),
+                search: if w[1].1.len() > 1 {
+                    BiRrt::to_chain(a, w[1].1)
+                } else {
+                    BiRrt::new(a, b)
+                },
                 granted: 0,
             });
             let seg = match state {
@@ -515,9 +546,8 @@ fn connect_pass<R: Rng>(
             };
             match seg {
                 Some(s) => {
+                    // it ends at the stop's last state (a passage's exit)
                     path.extend(s.into_iter().skip(1));
-                    // then through the next key's passage
-                    path.extend(w[1].1.iter().skip(1).cloned());
                     level += 1;
                 }
                 None => {
@@ -620,6 +650,21 @@ pub fn plan<R: Rng>(
         }
     };
     let n_hl = topo.paths.len().min(params.max_hl_paths.max(1));
+    // the routes tried: the best ranked paths, then each channel of P* alone (innermost
+    // first). A passage is one straight push, so the one through P*'s last opening often
+    // threads the openings before it too (a compartment's front and a hole in its back,
+    // two walls on one axis), where joining keyframes between them would be hard.
+    let mut routes: Vec<Vec<NodeId>> = topo.paths[..n_hl].iter().map(|p| p.nodes.clone()).collect();
+    if let Some(best) = topo.paths.first() {
+        for n in best.nodes.iter().rev() {
+            if let NodeId::Channel(_) = n {
+                let single = vec![NodeId::Start, *n, NodeId::Goal];
+                if !routes.contains(&single) {
+                    routes.push(single);
+                }
+            }
+        }
+    }
     if n_hl == 0 {
         let path = direct.run(p, params, overall, &mut iterations, rng, obs);
         return fallback(
@@ -629,7 +674,8 @@ pub fn plan<R: Rng>(
             info,
         );
     }
-    let mut prepared: Vec<Option<Result<Prepared, String>>> = (0..n_hl).map(|_| None).collect();
+    let mut prepared: Vec<Option<Result<Prepared, String>>> =
+        (0..routes.len()).map(|_| None).collect();
     let mut cache = SegmentCache::new();
     let base = if params.b_min_iters > 0 {
         params.b_min_iters as f64
@@ -645,7 +691,16 @@ pub fn plan<R: Rng>(
             }
             if slot.is_none() {
                 *slot = Some(prepare(
-                    scene, topo, p, params, variant, rank, overall, rng, obs,
+                    scene,
+                    topo,
+                    p,
+                    params,
+                    variant,
+                    rank,
+                    &routes[rank],
+                    overall,
+                    rng,
+                    obs,
                 ));
             }
             let Some(Ok(prep)) = slot else {
@@ -676,11 +731,16 @@ pub fn plan<R: Rng>(
                 info.insert("high_level_rank".into(), prep.rank.into());
                 info.insert(
                     "high_level_path".into(),
-                    serde_json::json!(topo.paths[prep.rank].nodes),
+                    serde_json::json!(routes[prep.rank]),
                 );
                 info.insert("rounds".into(), (round + 1).into());
                 info.insert("sequences".into(), prep.sequences.len().into());
-                if prep.rank > 0 {
+                if prep.rank >= n_hl {
+                    info.insert(
+                        "high_level_fallback".into(),
+                        "P* did not connect; one of its channels alone did".into(),
+                    );
+                } else if prep.rank > 0 {
                     info.insert(
                         "high_level_fallback".into(),
                         format!("P* did not connect; high-level path {} did", prep.rank).into(),

@@ -3,8 +3,10 @@
 //!   fit), else min(1, area / cross-section area).
 //! - w_reach: fraction of `reach_samples` channel poses (object free) for which some IK branch
 //!   puts robot and object collision-free.
-//! - edges: xi = fraction of `edge_samples` straight connections between uniform points of the
-//!   two nodes that a sphere of the object's smallest half-width sweeps freely; w_e = xi / d.
+//! - edges: xi = fraction of `edge_samples` straight connections between points of the two
+//!   nodes that a sphere of the object's smallest half-width sweeps freely; w_e = xi / d. A
+//!   channel's points are where the sphere fits in its aperture (the inscribed disc less the
+//!   radius), on the face of its thickness band that looks at the other node.
 
 use super::channel::Channel;
 use super::sampling::{sample_channel_poses, PoseSampling};
@@ -63,10 +65,30 @@ pub enum Endpoint<'a> {
 }
 
 impl Endpoint<'_> {
-    fn sample<R: Rng>(&self, rng: &mut R) -> Vector3<f64> {
+    fn center(&self) -> Vector3<f64> {
         match self {
             Endpoint::Point(p) => *p,
-            Endpoint::Channel(c) => c.plane.lift(&c.aperture.sample(rng)),
+            Endpoint::Channel(c) => c.aperture.center,
+        }
+    }
+
+    /// A point of the endpoint. A channel's is where a sphere of `radius` fits: in the
+    /// aperture's inscribed disc shrunk by the radius, on the face of the channel's
+    /// thickness band that looks towards `toward` (a thick wall's tunnel is not part of the
+    /// open space between two nodes, and a sphere centred on the rim of a hole is not in it).
+    fn sample<R: Rng>(&self, toward: &Vector3<f64>, radius: f64, rng: &mut R) -> Vector3<f64> {
+        match self {
+            Endpoint::Point(p) => *p,
+            Endpoint::Channel(c) => {
+                let a = &c.aperture;
+                let room = (a.inscribed_radius - radius).max(0.0);
+                let r = room * rng.random::<f64>().sqrt();
+                let t = rng.random_range(0.0..std::f64::consts::TAU);
+                let q = a.center2 + nalgebra::Vector2::new(t.cos(), t.sin()) * r;
+                let p = c.plane.lift(&q);
+                let side = (toward - c.aperture.center).dot(&c.plane.normal).signum();
+                p + c.plane.normal * (side * 0.5 * c.aperture.thickness)
+            }
         }
     }
 }
@@ -86,7 +108,12 @@ pub fn xi<R: Rng>(
     let n = samples.max(1);
     let mut free = 0usize;
     for k in 0..n {
-        if checker.segment_free(&a.sample(rng), &b.sample(rng), radius) {
+        let (ca, cb) = (a.center(), b.center());
+        if checker.segment_free(
+            &a.sample(&cb, radius, rng),
+            &b.sample(&ca, radius, rng),
+            radius,
+        ) {
             free += 1;
         }
         let best_possible = (free + n - k - 1) as f64 / n as f64;
