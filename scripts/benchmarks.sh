@@ -3,21 +3,23 @@
 # the ablations and a sweep of the path-score weights, then `bench merge` into one summary.
 # Copies bench-out/paper/all/summary.md and plots/all.png to benchmarks/ (committed, so the
 # document's images and tables match) and rewrites BENCHMARKS.md's measured tables
-# (scripts/benchmarks_table.py). Takes about 30 minutes on 2 cores.
+# (scripts/benchmarks_table.py), the issue-14 table of TAPOM beside RRT-Connect included.
+# Takes about 20 minutes on 2 cores with LIMIT=10 (most of it RRT-Connect and the single-tree
+# baselines failing on the hard scenes).
 #
 #   scripts/benchmarks.sh            # defaults below; override with environment variables
 #   LIMIT=60 TRIALS=10 JOBS=1 scripts/benchmarks.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS="${JOBS:-2}"              # parallel runs; more than the free cores inflates times
-LIMIT="${LIMIT:-20}"           # seconds per run
-TRIALS="${TRIALS:-5}"          # TAPOM, its ablations and RRT-Connect
+LIMIT="${LIMIT:-10}"           # seconds per run
+TRIALS="${TRIALS:-20}"         # TAPOM, its ablations and RRT-Connect (issue 14: 20 seeds)
 BASE_TRIALS="${BASE_TRIALS:-2}" # the baselines that rarely solve (each failure costs LIMIT)
 SWEEP_TRIALS="${SWEEP_TRIALS:-3}"
 OUT="${OUT:-bench-out/paper}"
 SCENES=(scenes/bt.toml scenes/pd.toml scenes/ci.toml scenes/rescue.toml scenes/ra.toml
         scenes/real_shelf.toml scenes/slot_h30.toml scenes/slot_h20.toml scenes/slot_h15.toml
-        scenes/slot.toml)
+        scenes/slot.toml scenes/deep_hole.toml scenes/double_wall.toml scenes/compartment.toml)
 SWEEP_SCENES=(scenes/pd.toml scenes/ra.toml scenes/bt.toml)
 
 cargo build --release --no-default-features

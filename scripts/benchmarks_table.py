@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Writes the measured tables of BENCHMARKS.md (between its `<!-- bench:... -->` markers) from
 the summary.json files of scripts/benchmarks.sh, next to the paper's numbers (robots.md)."""
+import csv
 import json
 import re
+import statistics
 import sys
 from pathlib import Path
 
@@ -100,8 +102,60 @@ def main():
     )
     if n != 1:
         sys.exit(f"{DOC}: expected one <!-- bench:begin --> ... <!-- bench:end --> block")
+    new = targets(new)
     DOC.write_text(new)
     print(f"{DOC}: measured tables rewritten from {OUT}")
+
+
+HARD = ["deep_hole", "double_wall", "compartment"]
+
+
+def targets(text):
+    """The issue-14 table: TAPOM beside RRT-Connect per scene over every trial of the main
+    bench (median and p90 with failures at the limit, success, the median ratio, and how
+    TAPOM's runs ended), between the <!-- bench14:... --> markers."""
+    runs = list(csv.DictReader((OUT / "main" / "runs.csv").open()))
+    by = {}
+    for r in runs:
+        t = float(r["time_s"]) if r["success"] == "true" else float(r["time_limit_s"])
+        by.setdefault((r["scene"], r["planner"]), []).append((r["success"] == "true", t, r.get("route", "")))
+    scenes = []
+    for r in runs:
+        if r["scene"] not in scenes:
+            scenes.append(r["scene"])
+    lines = ["", "| scene | kind | TAPOM success | TAPOM median (s) | TAPOM p90 (s) "
+             "| RRT-Connect success | RRT-Connect median (s) | RRT-Connect p90 (s) "
+             "| median ratio TAPOM / RRT-Connect | TAPOM runs by route: probe / keyframes / direct |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+
+    def q(v, f):
+        v = sorted(v)
+        return v[min(len(v) - 1, int(f * len(v)))]
+
+    for sc in scenes:
+        t = by.get((sc, "tapom"), [])
+        r = by.get((sc, "rrt-connect"), [])
+        if not t or not r:
+            continue
+        mt = statistics.median([x[1] for x in t])
+        mr = statistics.median([x[1] for x in r])
+        routes = [x[2] for x in t if x[0]]
+        lines.append(
+            f"| {sc} | {'hard' if sc in HARD else 'easy'} | {sum(x[0] for x in t)}/{len(t)} | {mt:.3f} "
+            f"| {q([x[1] for x in t], 0.9):.3f} | {sum(x[0] for x in r)}/{len(r)} | {mr:.3f} "
+            f"| {q([x[1] for x in r], 0.9):.3f} | {mt / max(mr, 1e-9):.2f} "
+            f"| {routes.count('probe')} / {routes.count('keyframes')} / {routes.count('direct')} |"
+        )
+    block = "\n".join(lines)
+    out, n = re.subn(
+        r"<!-- bench14:begin -->.*<!-- bench14:end -->",
+        lambda _: "<!-- bench14:begin -->\n" + block + "\n<!-- bench14:end -->",
+        text,
+        flags=re.S,
+    )
+    if n != 1:
+        sys.exit(f"{DOC}: expected one <!-- bench14:begin --> ... <!-- bench14:end --> block")
+    return out
 
 
 if __name__ == "__main__":

@@ -217,7 +217,9 @@ pub fn dense_check_until(
             q.clear();
             q.extend(a.iter().zip(b).map(|(x, y)| x + (y - x) * s));
             states += 1;
-            if states % 256 == 0 && deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+            if states.is_multiple_of(256)
+                && deadline.is_some_and(|d| std::time::Instant::now() >= d)
+            {
                 return None;
             }
             let st = checker.check_state(&q);

@@ -11,7 +11,7 @@ use tapom::bench::output::{read_runs, Summary};
 use tapom::bench::stats::percentile;
 use tapom::bench::Run;
 
-const COLUMNS: &str = "scene,planner,seed,success,time_s,cpu_s,collision_checks,waypoints,joint_path_length,failed_stage,trial,time_limit_s,total_s,simplify_s,iterations,raw_waypoints,recheck_s,checks_per_s";
+const COLUMNS: &str = "scene,planner,seed,success,time_s,cpu_s,collision_checks,waypoints,joint_path_length,failed_stage,trial,time_limit_s,total_s,simplify_s,iterations,raw_waypoints,recheck_s,checks_per_s,route";
 
 fn bench(out: &Path, extra: &[&str]) -> std::process::Output {
     let o = tapom()

@@ -182,7 +182,9 @@ fn both_bundled_robots_are_used() {
 /// thickness m) of every channel the route needs, within 1 %.
 #[test]
 fn hard_scenes_have_their_openings_as_apertures() {
-    let want: &[(&str, &[(f64, f64, f64)])] = &[
+    // (aperture area, inscribed radius, thickness) of one opening
+    type Opening = (f64, f64, f64);
+    let want: &[(&str, &[Opening])] = &[
         ("deep_hole", &[(0.01, 0.05, 0.25)]),
         ("double_wall", &[(0.01, 0.05, 0.05), (0.01, 0.05, 0.05)]),
         // the back hole and the front opening (the compartment's other channels are loops

@@ -595,10 +595,14 @@ fn cli_json_and_parameter_overrides() {
     assert!(v["best_path"].is_null());
     // a bad override is an input error that names the flag
     let out = common::tapom()
-        .args(["topology", "--min-open-fraction", "2"])
+        .args(["topology", "--goal-bias", "2"])
         .arg(common::scene_path("window.toml"))
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--min-open-fraction"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--goal-bias") && err.contains("must be in [0, 1]"),
+        "{err}"
+    );
 }

@@ -143,6 +143,11 @@ pub struct Run {
     /// checker's rate as planning uses it.
     #[serde(default)]
     pub checks_per_s: f64,
+    /// How a TAPOM run found its path: `probe` (the direct probe before the high level),
+    /// `keyframes` (a route through channels, or start -> goal as a route), `direct` (the
+    /// start -> goal search beside the passes); empty for the baselines and failures.
+    #[serde(default)]
+    pub route: String,
 }
 
 impl Run {
@@ -285,8 +290,23 @@ pub fn run_one(
         raw_waypoints: report.raw_waypoints,
         recheck_s: stage_time("recheck"),
         checks_per_s: report.collision_checks as f64 / report.time_s.max(1e-9),
+        route: route_of(&report),
     };
     (run, report)
+}
+
+/// The `route` column: how a successful TAPOM run ended, from its report's info.
+fn route_of(report: &PlanReport) -> String {
+    if !report.success {
+        return String::new();
+    }
+    let fallback = report.info.get("fallback").and_then(|f| f.as_str());
+    match fallback {
+        Some(f) if f.contains("direct probe") => "probe".into(),
+        Some(_) => "direct".into(),
+        None if report.info.contains_key("high_level_path") => "keyframes".into(),
+        None => String::new(),
+    }
 }
 
 /// CPU seconds the calling thread has used, where the platform reports it.

@@ -31,6 +31,12 @@ pub struct Passage {
     pub path: Vec<Config>,
     /// The push went all the way (the object entirely beyond the wall).
     pub full: bool,
+    /// The pull back got the object (all but its last `margin`) out before the wall: the
+    /// entry is in open space, not deep inside the opening.
+    pub clear_entry: bool,
+    /// Made from an anchor (the goal or start state in the opening): it ends (or begins)
+    /// exactly there.
+    pub anchored: bool,
 }
 
 impl Passage {
@@ -213,15 +219,18 @@ pub fn sample_passage<R: Rng>(
     // the pull back goes on for another half length where the arm can follow: the object is
     // then clear of whatever stands before the wall on the same axis (a compartment's front
     // opening before the hole in its back), not just out of this wall
-    let mut back = match anchor {
-        Some(Anchor::Start(_)) => vec![q0.clone()],
-        _ => walk(entry - half_len, rng).0,
+    let (mut back, backed) = match anchor {
+        Some(Anchor::Start(_)) => (vec![q0.clone()], off0),
+        _ => walk(entry - half_len, rng),
     };
     back.reverse();
     back.extend(ahead.into_iter().skip(1));
     Some(Passage {
         path: back,
         full: reached >= full - 1e-9,
+        // the leading end at most `margin` inside the near face: a short, straight start
+        clear_entry: backed <= -(0.5 * t + half_len) + s.margin + 1e-9,
+        anchored: anchor.is_some(),
     })
 }
 

@@ -250,6 +250,36 @@ fn prepare<R: Rng>(
             }
         })
         .collect();
+    let mut per_channel = stage(obs, "keyframes", |obs| {
+        route_keys(
+            scene, topo, p, params, &hl.nodes, &channels, overall, rng, obs,
+        )
+    })?;
+    stage(obs, "local_trees", |obs| {
+        local_trees_and_priorities(p, params, &mut per_channel, overall, rng, obs)
+    });
+    let sequences = key_sequences(&per_channel, variant.prioritize);
+    Ok(Prepared {
+        rank,
+        channels: per_channel,
+        sequences,
+    })
+}
+
+/// Keyframes stage: the keys of every channel of a route, in route order (passages, else the
+/// paper's keyframes), then Select. Err names a channel without keys.
+#[allow(clippy::too_many_arguments)]
+fn route_keys<R: Rng>(
+    scene: &Scene,
+    topo: &Topology,
+    p: &Problem<CheckerSpace<'_>>,
+    params: &PlannerParams,
+    route: &[NodeId],
+    channels: &[usize],
+    overall: &Budget,
+    rng: &mut R,
+    obs: &mut dyn Observer,
+) -> Result<Vec<ChannelKeys>, String> {
     // where the route comes from and goes to, for the direction of each push
     let position = |n: &NodeId| match n {
         NodeId::Start => crate::topology::object_center(scene, &p.start),
@@ -257,166 +287,194 @@ fn prepare<R: Rng>(
         NodeId::Channel(i) => topo.channels[*i].aperture.center,
     };
     let mut per_channel: Vec<ChannelKeys> = Vec::new();
-    stage(obs, "keyframes", |obs| {
-        let mut hint = p.start.clone();
-        for (pos, &c) in channels.iter().enumerate() {
-            let ch = &topo.channels[c];
-            // hl.nodes[pos + 1] is this channel; its neighbours on the route set the side
-            let (prev, next) = (position(&hl.nodes[pos]), position(&hl.nodes[pos + 2]));
-            let sign = if (next - prev).dot(&ch.plane.normal) >= 0.0 {
-                1.0
-            } else {
-                -1.0
-            };
-            // a start or goal that holds the object in this opening, lined up with it (an
-            // insertion or an extraction): half the passages are made from that very state
-            let inserted = |n: &NodeId, q: &Config| {
-                let pose = scene.object_pose(q);
-                let axis = pose.rotation * nalgebra::Vector3::x();
-                let band = ch.plane.distance(&pose.translation.vector).abs()
-                    <= 0.5 * ch.aperture.thickness + 0.5 * scene.object.length;
-                let on_route = matches!(n, NodeId::Start | NodeId::Goal);
-                on_route && band && axis.dot(&ch.plane.normal).abs() > 10f64.to_radians().cos()
-            };
-            let target = if inserted(&hl.nodes[pos + 2], &p.goal) {
-                Some(Anchor::Goal(&p.goal))
-            } else if inserted(&hl.nodes[pos], &p.start) {
-                Some(Anchor::Start(&p.start))
-            } else {
-                None
-            };
-            let mut all = passages(scene, p, ch, sign, &hint, target, params, overall, rng);
-            let pushed = all.len();
-            if all.is_empty() {
-                all = keyframes(scene, p, topo, c, params, overall, rng)
-                    .into_iter()
-                    .map(|q| Passage {
-                        path: vec![q],
-                        full: false,
-                    })
-                    .collect();
-            }
-            for (i, k) in all.iter().enumerate() {
-                obs.event(&Event::Keyframe {
+    let mut hint = p.start.clone();
+    for (pos, &c) in channels.iter().enumerate() {
+        let ch = &topo.channels[c];
+        // route[pos + 1] is this channel; its neighbours on the route set the side
+        let (prev, next) = (position(&route[pos]), position(&route[pos + 2]));
+        let sign = if (next - prev).dot(&ch.plane.normal) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        // a start or goal that holds the object in this opening, lined up with it (an
+        // insertion or an extraction): half the passages are made from that very state
+        let inserted = |n: &NodeId, q: &Config| {
+            let pose = scene.object_pose(q);
+            let axis = pose.rotation * nalgebra::Vector3::x();
+            let band = ch.plane.distance(&pose.translation.vector).abs()
+                <= 0.5 * ch.aperture.thickness + 0.5 * scene.object.length;
+            let on_route = matches!(n, NodeId::Start | NodeId::Goal);
+            on_route && band && axis.dot(&ch.plane.normal).abs() > 10f64.to_radians().cos()
+        };
+        let target = if inserted(&route[pos + 2], &p.goal) {
+            Some(Anchor::Goal(&p.goal))
+        } else if inserted(&route[pos], &p.start) {
+            Some(Anchor::Start(&p.start))
+        } else {
+            None
+        };
+        let mut all = passages(scene, p, ch, sign, &hint, target, params, overall, rng);
+        let pushed = all.len();
+        if all.is_empty() {
+            all = keyframes(scene, p, topo, c, params, overall, rng)
+                .into_iter()
+                .map(|q| Passage {
+                    path: vec![q],
+                    full: false,
+                    clear_entry: false,
+                    anchored: false,
+                })
+                .collect();
+        }
+        for (i, k) in all.iter().enumerate() {
+            obs.event(&Event::Keyframe {
+                channel: c,
+                index: i,
+                q: k.entry().clone(),
+            });
+            if k.path.len() > 1 {
+                obs.event(&Event::Push {
                     channel: c,
                     index: i,
-                    q: k.entry().clone(),
+                    points: k.path.clone(),
+                    full: k.full,
                 });
-                if k.path.len() > 1 {
-                    obs.event(&Event::Push {
-                        channel: c,
-                        index: i,
-                        points: k.path.clone(),
-                        full: k.full,
+            }
+        }
+        if all.is_empty() {
+            return Err(format!(
+                "channel {c}: no push through it and no collision-free keyframe in {} \
+                     channel-pose samples",
+                params.n_key * 40
+            ));
+        }
+        obs.event(&Event::Message {
+            text: format!(
+                "channel {c}: {pushed} passage(s) pushed through ({} with a clear entry), {} key(s)",
+                all.iter().filter(|k| k.clear_entry).count(),
+                all.len()
+            ),
+        });
+        // Select among the best passages there are: anchored ones with a clear entry (they
+        // end at the goal, or begin at the start, and BiRRT joins them in open space), else
+        // any with a clear entry (one whose pull back stopped inside the opening leaves
+        // BiRRT the narrow part again), else all
+        let tiers: [&dyn Fn(&Passage) -> bool; 2] =
+            [&|k: &Passage| k.anchored && k.clear_entry, &|k: &Passage| k.clear_entry];
+        let pool: Vec<usize> = tiers
+            .iter()
+            .map(|f| (0..all.len()).filter(|&i| f(&all[i])).collect::<Vec<_>>())
+            .find(|v| !v.is_empty())
+            .unwrap_or_else(|| (0..all.len()).collect());
+        let entries: Vec<Config> = pool.iter().map(|&i| all[i].entry().clone()).collect();
+        let kept: Vec<usize> = select(&entries, params.n_select)
+            .into_iter()
+            .map(|j| pool[j])
+            .collect();
+        obs.event(&Event::Selected {
+            channel: c,
+            indices: kept.clone(),
+        });
+        let keys: Vec<Passage> = kept.iter().map(|&i| all[i].clone()).collect();
+        hint = keys[0].exit().clone();
+        per_channel.push(ChannelKeys {
+            channel: c,
+            keys,
+            score: vec![],
+        });
+    }
+    Ok(per_channel)
+}
+
+/// Local trees stage: a local RRT at every entry and exit of a channel's keys, merged when
+/// they connect, and each key's priority (the node count of its trees' groups).
+fn local_trees_and_priorities<R: Rng>(
+    p: &Problem<CheckerSpace<'_>>,
+    params: &PlannerParams,
+    per_channel: &mut [ChannelKeys],
+    overall: &Budget,
+    rng: &mut R,
+    obs: &mut dyn Observer,
+) {
+    for ck in per_channel.iter_mut() {
+        // one tree at each entry, and one at each exit of a pushed passage
+        let mut roots: Vec<(usize, &Config)> = Vec::new();
+        for (k, key) in ck.keys.iter().enumerate() {
+            roots.push((k, key.entry()));
+            if key.path.len() > 1 {
+                roots.push((k, key.exit()));
+            }
+        }
+        let ends: Vec<Config> = roots.iter().map(|(_, q)| (*q).clone()).collect();
+        let bounds = padded_box(&ends, params.local_pad, &p.bounds);
+        // a passage's two trees share the keyframe's iterations
+        let per_tree = |k: usize| {
+            if ck.keys[k].path.len() > 1 {
+                params.local_iters.div_ceil(2)
+            } else {
+                params.local_iters
+            }
+        };
+        let trees: Vec<Tree> = roots
+            .iter()
+            .map(|(k, q)| local_tree(p, q, &bounds, per_tree(*k), params.range, overall, rng))
+            .collect();
+        for (t_i, t) in trees.iter().enumerate() {
+            obs.event(&Event::LocalTree {
+                channel: ck.channel,
+                keyframe: roots[t_i].0,
+                tree: t_i,
+                nodes: t.configs(),
+                parents: t.parents(),
+            });
+        }
+        let mut uf: Vec<usize> = (0..trees.len()).collect();
+        for a in 0..trees.len() {
+            for b in a + 1..trees.len() {
+                if find(&mut uf, a) != find(&mut uf, b) && trees_connect(p, &trees[a], &trees[b]) {
+                    let (ra, rb) = (find(&mut uf, a), find(&mut uf, b));
+                    uf[rb] = ra;
+                    obs.event(&Event::Merge {
+                        channel: ck.channel,
+                        a,
+                        b,
                     });
                 }
             }
-            if all.is_empty() {
-                return Err(format!(
-                    "channel {c}: no push through it and no collision-free keyframe in {} \
-                     channel-pose samples",
-                    params.n_key * 40
-                ));
-            }
-            obs.event(&Event::Message {
-                text: format!(
-                    "channel {c}: {pushed} passage(s) pushed through, {} key(s)",
-                    all.len()
-                ),
-            });
-            let entries: Vec<Config> = all.iter().map(|k| k.entry().clone()).collect();
-            let kept = select(&entries, params.n_select);
-            obs.event(&Event::Selected {
-                channel: c,
-                indices: kept.clone(),
-            });
-            let keys: Vec<Passage> = kept.iter().map(|&i| all[i].clone()).collect();
-            hint = keys[0].exit().clone();
-            per_channel.push(ChannelKeys {
-                channel: c,
-                keys,
-                score: vec![],
+        }
+        let mut size: HashMap<usize, usize> = HashMap::new();
+        for (t_i, t) in trees.iter().enumerate() {
+            *size.entry(find(&mut uf, t_i)).or_default() += t.len();
+        }
+        // a key's priority: the merged components its trees belong to
+        ck.score = (0..ck.keys.len())
+            .map(|k| {
+                let mut comps: Vec<usize> = (0..trees.len())
+                    .filter(|&t_i| roots[t_i].0 == k)
+                    .map(|t_i| find(&mut uf, t_i))
+                    .collect();
+                comps.sort_unstable();
+                comps.dedup();
+                comps.iter().map(|c| size[c]).sum()
+            })
+            .collect();
+        for (k, &s) in ck.score.iter().enumerate() {
+            obs.event(&Event::Priority {
+                channel: ck.channel,
+                keyframe: k,
+                score: s,
             });
         }
-        Ok(())
-    })?;
-    stage(obs, "local_trees", |obs| {
-        for ck in &mut per_channel {
-            // one tree at each entry, and one at each exit of a pushed passage
-            let mut roots: Vec<(usize, &Config)> = Vec::new();
-            for (k, key) in ck.keys.iter().enumerate() {
-                roots.push((k, key.entry()));
-                if key.path.len() > 1 {
-                    roots.push((k, key.exit()));
-                }
-            }
-            let ends: Vec<Config> = roots.iter().map(|(_, q)| (*q).clone()).collect();
-            let bounds = padded_box(&ends, params.local_pad, &p.bounds);
-            // a passage's two trees share the keyframe's iterations
-            let per_tree = |k: usize| {
-                if ck.keys[k].path.len() > 1 {
-                    params.local_iters.div_ceil(2)
-                } else {
-                    params.local_iters
-                }
-            };
-            let trees: Vec<Tree> = roots
-                .iter()
-                .map(|(k, q)| local_tree(p, q, &bounds, per_tree(*k), params.range, overall, rng))
-                .collect();
-            for (t_i, t) in trees.iter().enumerate() {
-                obs.event(&Event::LocalTree {
-                    channel: ck.channel,
-                    keyframe: roots[t_i].0,
-                    tree: t_i,
-                    nodes: t.configs(),
-                    parents: t.parents(),
-                });
-            }
-            let mut uf: Vec<usize> = (0..trees.len()).collect();
-            for a in 0..trees.len() {
-                for b in a + 1..trees.len() {
-                    if find(&mut uf, a) != find(&mut uf, b)
-                        && trees_connect(p, &trees[a], &trees[b])
-                    {
-                        let (ra, rb) = (find(&mut uf, a), find(&mut uf, b));
-                        uf[rb] = ra;
-                        obs.event(&Event::Merge {
-                            channel: ck.channel,
-                            a,
-                            b,
-                        });
-                    }
-                }
-            }
-            let mut size: HashMap<usize, usize> = HashMap::new();
-            for (t_i, t) in trees.iter().enumerate() {
-                *size.entry(find(&mut uf, t_i)).or_default() += t.len();
-            }
-            // a key's priority: the merged components its trees belong to
-            ck.score = (0..ck.keys.len())
-                .map(|k| {
-                    let mut comps: Vec<usize> = (0..trees.len())
-                        .filter(|&t_i| roots[t_i].0 == k)
-                        .map(|t_i| find(&mut uf, t_i))
-                        .collect();
-                    comps.sort_unstable();
-                    comps.dedup();
-                    comps.iter().map(|c| size[c]).sum()
-                })
-                .collect();
-            for (k, &s) in ck.score.iter().enumerate() {
-                obs.event(&Event::Priority {
-                    channel: ck.channel,
-                    keyframe: k,
-                    score: s,
-                });
-            }
-        }
-    });
+    }
+}
+
+/// Key sequences: one key per channel in route order, every combination (at most 20 000,
+/// the highest summed priorities kept), best summed priority first when `prioritize`.
+fn key_sequences(per_channel: &[ChannelKeys], prioritize: bool) -> Vec<Vec<usize>> {
     // keyframe sequences: one keyframe per channel, best summed score first
     let mut seqs: Vec<(usize, Vec<usize>)> = vec![(0, vec![])];
-    for ck in &per_channel {
+    for ck in per_channel {
         let mut next = Vec::new();
         for (s, seq) in &seqs {
             for k in 0..ck.keys.len() {
@@ -431,22 +489,22 @@ fn prepare<R: Rng>(
         }
         seqs = next;
     }
-    if variant.prioritize {
+    if prioritize {
         seqs.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     }
-    Ok(Prepared {
-        rank,
-        channels: per_channel,
-        sequences: seqs.into_iter().map(|(_, s)| s).collect(),
-    })
+    seqs.into_iter().map(|(_, s)| s).collect()
 }
 
 /// A segment's BiRRT: connected, or its trees and the budget (units) it has had so far, to
 /// resume when a later pass grants it more.
 enum SegmentState {
     Connected(Vec<Config>),
-    Open { search: BiRrt, granted: u64 },
+    Open { search: Box<BiRrt>, granted: u64 },
 }
+
+/// A stop of a route: its key (channel, index; none for start and goal) and its states (one,
+/// or a passage's).
+type Stop<'a> = (Option<(usize, usize)>, &'a [Config]);
 
 /// Segment results by (high-level rank, from, to): keyframes are sampled per high-level path,
 /// so a label like `c0k1` only names the same configuration within one path.
@@ -473,7 +531,7 @@ fn connect_pass<R: Rng>(
         // stops in route order: start, each key's passage (entry .. exit), goal
         let start_stop = vec![p.start.clone()];
         let goal_stop = vec![p.goal.clone()];
-        let mut stops: Vec<(Option<(usize, usize)>, &[Config])> = vec![(None, &start_stop)];
+        let mut stops: Vec<Stop<'_>> = vec![(None, &start_stop)];
         for (ci, &k) in seq.iter().enumerate() {
             stops.push((
                 Some((prep.channels[ci].channel, k)),
@@ -503,11 +561,11 @@ fn connect_pass<R: Rng>(
             // a passage is joined anywhere along it (see `BiRrt::to_chain`): the segment ends
             // at the passage's exit
             let state = cache.entry(key).or_insert_with(|| SegmentState::Open {
-                search: if w[1].1.len() > 1 {
+                search: Box::new(if w[1].1.len() > 1 {
                     BiRrt::to_chain(a, w[1].1)
                 } else {
                     BiRrt::new(a, b)
-                },
+                }),
                 granted: 0,
             });
             let seg = match state {

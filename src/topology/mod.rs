@@ -65,7 +65,8 @@ pub fn pose_sampling(scene: &Scene, p: &PlannerParams) -> sampling::PoseSampling
     }
 }
 
-/// Runs Algorithm 1 on `scene` with parameters `p`.
+/// Runs Algorithm 1 on `scene` with parameters `p`: one function per stage of the paper,
+/// each timed once (`Topology::timings`) and reported through the observer.
 pub fn analyze(
     scene: &Scene,
     checker: &Checker,
@@ -74,194 +75,44 @@ pub fn analyze(
     obs: &mut dyn Observer,
 ) -> Topology {
     let mut timings = Vec::new();
-    let mut timed = |name: &str, t: std::time::Instant| {
-        timings.push((name.to_string(), t.elapsed().as_secs_f64()))
-    };
     let names: Vec<String> = scene.parts.iter().map(|p| p.name.clone()).collect();
     obs.event(&Event::Segments {
         names: names.clone(),
     });
-
-    let t = std::time::Instant::now();
-    let contacts = stage(obs, "contact_graph", |obs| {
-        let g = ContactGraph::build(
-            &checker.model.obstacles,
-            &checker.model.bvh,
-            p.contact_tolerance,
-        );
-        for c in &g.contacts {
-            obs.event(&Event::Contact {
-                a: names[c.a].clone(),
-                b: names[c.b].clone(),
-                point: arr(&c.point),
-            });
-        }
-        g
+    let contacts = timed(&mut timings, "contact_graph", || {
+        stage(obs, "contact_graph", |obs| {
+            contact_graph(checker, p, &names, obs)
+        })
     });
-    timed("contact_graph", t);
-
     let start_c = object_center(scene, &scene.start);
     let goal_c = object_center(scene, &scene.goal);
-    let t = std::time::Instant::now();
-    let (loops, channels, truncated) = stage(obs, "loops", |obs| {
-        let (cycles, truncated) = loops::chordless_cycles(
-            &contacts,
-            loops::LoopSearch {
-                max_len: p.max_loop_len,
-                steps_per_node: p.loop_steps,
-            },
-        );
-        let parts: Vec<_> = scene
-            .parts
-            .iter()
-            .map(|p| (p.primitive.clone(), p.pose))
-            .collect();
-        let nerve = nerve::Nerve::build(&contacts, &checker.model.obstacles, p.contact_tolerance);
-        let (loops, channels) = extract::extract(
-            cycles,
-            &contacts,
-            &nerve,
-            &parts,
-            &start_c,
-            scene.object.min_half_width(),
-            p,
-        );
-        for (i, l) in loops.iter().enumerate() {
-            obs.event(&Event::Loop {
-                index: i,
-                segments: l.segments.iter().map(|&s| names[s].clone()).collect(),
-                points: l.points.iter().map(arr).collect(),
-                status: l.status,
-                reason: l.reason.clone(),
-                channel: l.channel,
-            });
-        }
-        for c in &channels {
-            obs.event(&Event::Channel {
-                id: c.id,
-                center: arr(&c.center),
-                normal: arr(&c.plane.normal),
-                polygon: c.polygon_world().iter().map(arr).collect(),
-                area: c.area,
-                inscribed_radius: c.inscribed_radius,
-                thickness: c.thickness,
-                aperture: c.aperture_info(),
-            });
-        }
-        (loops, channels, truncated)
+    let (loops, channels, truncated) = timed(&mut timings, "loops_and_channels", || {
+        stage(obs, "loops", |obs| {
+            loops_and_channels(scene, checker, p, &contacts, &names, &start_c, obs)
+        })
     });
-    timed("loops_and_channels", t);
-
-    let t = std::time::Instant::now();
-    let sampling = pose_sampling(scene, p);
-    let min_hw = scene.object.min_half_width();
-    let cross = weights::object_cross_section(scene);
-    let (w_reach, w_pass, node_w) = stage(obs, "node_weights", |obs| {
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-        let (mut wr, mut wp, mut wv) = (Vec::new(), Vec::new(), Vec::new());
-        for c in &channels {
-            let r = weights::w_reach(scene, checker, c, &sampling, p.reach_samples, &mut rng);
-            let s = weights::w_pass(c, min_hw, cross);
-            let w = p.alpha * r + p.beta * s;
-            obs.event(&Event::ChannelWeight {
-                id: c.id,
-                w_reach: r,
-                w_pass: s,
-                weight: w,
-            });
-            wr.push(r);
-            wp.push(s);
-            wv.push(w);
-        }
-        (wr, wp, wv)
+    let (w_reach, w_pass, node_w) = timed(&mut timings, "node_weights", || {
+        stage(obs, "node_weights", |obs| {
+            node_weights(scene, checker, p, &channels, seed, obs)
+        })
     });
-    timed("node_weights", t);
-
-    let t = std::time::Instant::now();
-    let graph = stage(obs, "channel_graph", |obs| {
-        let mut nodes = vec![graph::GraphNode {
-            id: NodeId::Start,
-            weight: 1.0,
-            center: start_c,
-        }];
-        nodes.extend(channels.iter().map(|c| graph::GraphNode {
-            id: NodeId::Channel(c.id),
-            weight: node_w[c.id],
-            // the graph's distances run between openings, not contact-polygon centres
-            center: c.aperture.center,
-        }));
-        nodes.push(graph::GraphNode {
-            id: NodeId::Goal,
-            weight: 1.0,
-            center: goal_c,
-        });
-        let endpoint = |id: NodeId| match id {
-            NodeId::Start => weights::Endpoint::Point(start_c),
-            NodeId::Goal => weights::Endpoint::Point(goal_c),
-            NodeId::Channel(i) => weights::Endpoint::Channel(&channels[i]),
-        };
-        let mut edges = Vec::new();
-        for i in 0..nodes.len() {
-            for j in i + 1..nodes.len() {
-                let (a, b) = (nodes[i].id, nodes[j].id);
-                let d = (nodes[i].center - nodes[j].center).norm().max(1e-9);
-                // xi <= 1, so w_e <= 1 / d: far pairs cannot pass epsilon and are not sampled
-                if 1.0 / d <= p.epsilon {
-                    continue;
-                }
-                // one stream per pair: results do not depend on which pairs were skipped
-                let mut rng = rand_pcg::Pcg64::new(
-                    seed as u128 ^ 0x9e37_79b9_7f4a_7c15_f39c_c060_5ced_c834,
-                    ((i as u128) << 64) | j as u128 | 1,
-                );
-                let Some(xi) = weights::xi(
-                    checker,
-                    &endpoint(a),
-                    &endpoint(b),
-                    min_hw,
-                    p.edge_samples,
-                    p.epsilon * d,
-                    &mut rng,
-                ) else {
-                    continue;
-                };
-                let w = xi / d;
-                if w > p.epsilon {
-                    obs.event(&Event::GraphEdge {
-                        from: a,
-                        to: b,
-                        xi,
-                        distance: d,
-                        weight: w,
-                    });
-                    edges.push(GraphEdge {
-                        from: a,
-                        to: b,
-                        xi,
-                        distance: d,
-                        weight: w,
-                    });
-                }
-            }
-        }
-        ChannelGraph { nodes, edges }
+    let graph = timed(&mut timings, "channel_graph", || {
+        stage(obs, "channel_graph", |obs| {
+            channel_graph(
+                scene,
+                checker,
+                p,
+                &channels,
+                &node_w,
+                (start_c, goal_c),
+                seed,
+                obs,
+            )
+        })
     });
-    timed("channel_graph", t);
-
-    let t = std::time::Instant::now();
-    let (paths, paths_truncated) = stage(obs, "paths", |obs| {
-        let (paths, truncated) = graph.ranked_paths(p.l_max, p.gamma, p.max_paths);
-        for (rank, sp) in paths.iter().enumerate() {
-            obs.event(&Event::Path {
-                rank,
-                nodes: sp.nodes.clone(),
-                score: sp.score,
-            });
-        }
-        (paths, truncated)
+    let (paths, paths_truncated) = timed(&mut timings, "paths", || {
+        stage(obs, "paths", |obs| ranked_paths(&graph, p, obs))
     });
-    timed("paths", t);
-
     Topology {
         segment_names: names,
         contacts,
@@ -276,6 +127,225 @@ pub fn analyze(
         paths_truncated,
         timings,
     }
+}
+
+/// Runs `f` and records its wall time under `name`.
+fn timed<T>(timings: &mut Vec<(String, f64)>, name: &str, f: impl FnOnce() -> T) -> T {
+    let t = std::time::Instant::now();
+    let out = f();
+    timings.push((name.to_string(), t.elapsed().as_secs_f64()));
+    out
+}
+
+/// Stage 1: the contact graph G_Oseg of the scene's parts.
+fn contact_graph(
+    checker: &Checker,
+    p: &PlannerParams,
+    names: &[String],
+    obs: &mut dyn Observer,
+) -> ContactGraph {
+    let g = ContactGraph::build(
+        &checker.model.obstacles,
+        &checker.model.bvh,
+        p.contact_tolerance,
+    );
+    for c in &g.contacts {
+        obs.event(&Event::Contact {
+            a: names[c.a].clone(),
+            b: names[c.b].clone(),
+            point: arr(&c.point),
+        });
+    }
+    g
+}
+
+/// Stages 2 and 3: the loops (chordless cycles) and ExtractChannels, with each channel's
+/// aperture. Returns the loop records, the channels and whether the loop search was cut.
+fn loops_and_channels(
+    scene: &Scene,
+    checker: &Checker,
+    p: &PlannerParams,
+    contacts: &ContactGraph,
+    names: &[String],
+    start_c: &Vector3<f64>,
+    obs: &mut dyn Observer,
+) -> (Vec<LoopRecord>, Vec<Channel>, bool) {
+    let (cycles, truncated) = loops::chordless_cycles(
+        contacts,
+        loops::LoopSearch {
+            max_len: p.max_loop_len,
+            steps_per_node: p.loop_steps,
+        },
+    );
+    let parts: Vec<_> = scene
+        .parts
+        .iter()
+        .map(|p| (p.primitive.clone(), p.pose))
+        .collect();
+    let nerve = nerve::Nerve::build(contacts, &checker.model.obstacles, p.contact_tolerance);
+    let (loops, channels) = extract::extract(
+        cycles,
+        contacts,
+        &nerve,
+        &parts,
+        start_c,
+        scene.object.min_half_width(),
+        p,
+    );
+    for (i, l) in loops.iter().enumerate() {
+        obs.event(&Event::Loop {
+            index: i,
+            segments: l.segments.iter().map(|&s| names[s].clone()).collect(),
+            points: l.points.iter().map(arr).collect(),
+            status: l.status,
+            reason: l.reason.clone(),
+            channel: l.channel,
+        });
+    }
+    for c in &channels {
+        obs.event(&Event::Channel {
+            id: c.id,
+            center: arr(&c.center),
+            normal: arr(&c.plane.normal),
+            polygon: c.polygon_world().iter().map(arr).collect(),
+            area: c.area,
+            inscribed_radius: c.inscribed_radius,
+            thickness: c.thickness,
+            aperture: c.aperture_info(),
+        });
+    }
+    (loops, channels, truncated)
+}
+
+/// Stage 4: node weights w_v = alpha w_reach + beta w_pass. Returns (w_reach, w_pass, w_v).
+fn node_weights(
+    scene: &Scene,
+    checker: &Checker,
+    p: &PlannerParams,
+    channels: &[Channel],
+    seed: u64,
+    obs: &mut dyn Observer,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let sampling = pose_sampling(scene, p);
+    let min_hw = scene.object.min_half_width();
+    let cross = weights::object_cross_section(scene);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let (mut wr, mut wp, mut wv) = (Vec::new(), Vec::new(), Vec::new());
+    for c in channels {
+        let r = weights::w_reach(scene, checker, c, &sampling, p.reach_samples, &mut rng);
+        let s = weights::w_pass(c, min_hw, cross);
+        let w = p.alpha * r + p.beta * s;
+        obs.event(&Event::ChannelWeight {
+            id: c.id,
+            w_reach: r,
+            w_pass: s,
+            weight: w,
+        });
+        wr.push(r);
+        wp.push(s);
+        wv.push(w);
+    }
+    (wr, wp, wv)
+}
+
+/// Stage 5: the channel graph: start, the channels and goal, with the edges whose weight
+/// w_e = xi / d passes epsilon.
+#[allow(clippy::too_many_arguments)]
+fn channel_graph(
+    scene: &Scene,
+    checker: &Checker,
+    p: &PlannerParams,
+    channels: &[Channel],
+    node_w: &[f64],
+    (start_c, goal_c): (Vector3<f64>, Vector3<f64>),
+    seed: u64,
+    obs: &mut dyn Observer,
+) -> ChannelGraph {
+    let min_hw = scene.object.min_half_width();
+    let mut nodes = vec![graph::GraphNode {
+        id: NodeId::Start,
+        weight: 1.0,
+        center: start_c,
+    }];
+    nodes.extend(channels.iter().map(|c| graph::GraphNode {
+        id: NodeId::Channel(c.id),
+        weight: node_w[c.id],
+        // the graph's distances run between openings, not contact-polygon centres
+        center: c.aperture.center,
+    }));
+    nodes.push(graph::GraphNode {
+        id: NodeId::Goal,
+        weight: 1.0,
+        center: goal_c,
+    });
+    let endpoint = |id: NodeId| match id {
+        NodeId::Start => weights::Endpoint::Point(start_c),
+        NodeId::Goal => weights::Endpoint::Point(goal_c),
+        NodeId::Channel(i) => weights::Endpoint::Channel(&channels[i]),
+    };
+    let mut edges = Vec::new();
+    for i in 0..nodes.len() {
+        for j in i + 1..nodes.len() {
+            let (a, b) = (nodes[i].id, nodes[j].id);
+            let d = (nodes[i].center - nodes[j].center).norm().max(1e-9);
+            // xi <= 1, so w_e <= 1 / d: far pairs cannot pass epsilon and are not sampled
+            if 1.0 / d <= p.epsilon {
+                continue;
+            }
+            // one stream per pair: results do not depend on which pairs were skipped
+            let mut rng = rand_pcg::Pcg64::new(
+                seed as u128 ^ 0x9e37_79b9_7f4a_7c15_f39c_c060_5ced_c834,
+                ((i as u128) << 64) | j as u128 | 1,
+            );
+            let Some(xi) = weights::xi(
+                checker,
+                &endpoint(a),
+                &endpoint(b),
+                min_hw,
+                p.edge_samples,
+                p.epsilon * d,
+                &mut rng,
+            ) else {
+                continue;
+            };
+            let w = xi / d;
+            if w > p.epsilon {
+                let e = GraphEdge {
+                    from: a,
+                    to: b,
+                    xi,
+                    distance: d,
+                    weight: w,
+                };
+                obs.event(&Event::GraphEdge {
+                    from: a,
+                    to: b,
+                    xi,
+                    distance: d,
+                    weight: w,
+                });
+                edges.push(e);
+            }
+        }
+    }
+    ChannelGraph { nodes, edges }
+}
+
+/// Stage 6: the BFS paths from start to goal, ranked by the paper's score (P* first).
+fn ranked_paths(
+    graph: &ChannelGraph,
+    p: &PlannerParams,
+    obs: &mut dyn Observer,
+) -> (Vec<ScoredPath>, bool) {
+    let (paths, truncated) = graph.ranked_paths(p.l_max, p.gamma, p.max_paths);
+    for (rank, sp) in paths.iter().enumerate() {
+        obs.event(&Event::Path {
+            rank,
+            nodes: sp.nodes.clone(),
+            score: sp.score,
+        });
+    }
+    (paths, truncated)
 }
 
 impl Topology {
