@@ -360,8 +360,10 @@ fn route_keys<R: Rng>(
         // end at the goal, or begin at the start, and BiRRT joins them in open space), else
         // any with a clear entry (one whose pull back stopped inside the opening leaves
         // BiRRT the narrow part again), else all
-        let tiers: [&dyn Fn(&Passage) -> bool; 2] =
-            [&|k: &Passage| k.anchored && k.clear_entry, &|k: &Passage| k.clear_entry];
+        let tiers: [&dyn Fn(&Passage) -> bool; 2] = [
+            &|k: &Passage| k.anchored && k.clear_entry,
+            &|k: &Passage| k.clear_entry,
+        ];
         let pool: Vec<usize> = tiers
             .iter()
             .map(|f| (0..all.len()).filter(|&i| f(&all[i])).collect::<Vec<_>>())
