@@ -83,8 +83,12 @@ fn check_outputs(
         );
         assert!(r.collision_checks > 0);
         if !r.success && matches!(r.failed_stage.as_str(), "search" | "connection") {
-            // a failed search gave up at the limit (within scheduling slack)
-            assert!(r.time_s > limit - 0.1 && r.time_s < 3.0 * limit, "{r:?}");
+            // a failed search gave up at its share of the limit (the rest is kept for
+            // smoothing and the re-check), within scheduling slack
+            assert!(
+                r.time_s > tapom::planning::SEARCH_SHARE * limit - 0.1 && r.time_s < 3.0 * limit,
+                "{r:?}"
+            );
         }
     }
 
