@@ -17,6 +17,9 @@ fn a_planning_run_is_recorded_under_stable_paths() {
     let checker = scene.checker();
     let mut params = scene.params.clone();
     params.b_min_iters = 300;
+    // TAPOM's own stages, which this test expects in the recording (the direct probe would
+    // end this easy run before the high level)
+    params.direct_probe_iters = 0;
     let (mut rec, storage) = Recorder::to_memory(&scene).unwrap();
     let opts = PlanOptions {
         planner: PlannerKind::Tapom,

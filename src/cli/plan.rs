@@ -86,13 +86,24 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
     let mut progress = Progress { bar, segments: 0 };
     let mut recorder = super::recorder(&scene, a.sink)?;
     let report = match recorder.as_mut() {
-        Some(r) => planning::plan(
-            &scene,
-            &checker,
-            &params,
-            &opts,
-            &mut tapom::events::Fanout(vec![&mut progress, r]),
-        ),
+        Some(r) => {
+            let report = planning::plan(
+                &scene,
+                &checker,
+                &params,
+                &opts,
+                &mut tapom::events::Fanout(vec![&mut progress, r]),
+            );
+            // the direct probe ended the run before the high level: record the high level
+            // anyway, so that the recording shows the channels and routes (the path does not
+            // depend on it, and the report's times do not include it)
+            let probed = report.high_level.is_none()
+                && matches!(planner, PlannerKind::Tapom | PlannerKind::TapomNoPrioritize);
+            if probed {
+                tapom::topology::analyze(&scene, &checker, &params, a.seed, r);
+            }
+            report
+        }
         None => planning::plan(&scene, &checker, &params, &opts, &mut progress),
     };
     #[cfg(feature = "rerun")]
