@@ -123,22 +123,6 @@ fn candidate(cycle: Vec<usize>, g: &ContactGraph, start_point: &Vector3<f64>) ->
     }
 }
 
-/// Radius of a ball about the part's origin that holds the whole part.
-fn bounding_radius(prim: &Primitive) -> f64 {
-    match prim {
-        Primitive::Box { size } => {
-            0.5 * (size[0].powi(2) + size[1].powi(2) + size[2].powi(2)).sqrt()
-        }
-        Primitive::Cylinder { radius, length } => (radius.powi(2) + 0.25 * length.powi(2)).sqrt(),
-        Primitive::Sphere { radius } => *radius,
-        Primitive::Capsule { radius, length } => radius + 0.5 * length,
-        Primitive::ConvexHull { points } => points
-            .iter()
-            .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
-            .fold(0.0, f64::max),
-    }
-}
-
 /// Classifies every cycle; returns the loop records and the accepted channels.
 pub fn extract(
     cycles: Vec<Vec<usize>>,
@@ -151,7 +135,7 @@ pub fn extract(
 ) -> (Vec<LoopRecord>, Vec<Channel>) {
     let radii: Vec<f64> = parts
         .iter()
-        .map(|(prim, _)| bounding_radius(prim))
+        .map(|(prim, _)| prim.bounding_radius())
         .collect();
     let mut cands: Vec<Candidate> = cycles
         .into_iter()
