@@ -38,6 +38,10 @@ pub struct SceneDoc {
     saved: Snapshot,
     /// The label of an edit that further edits with the same label fold into (a drag).
     open_group: Option<String>,
+    /// Every text the file had before one of our saves. An edit that is undone and saved
+    /// again writes the obstacle (or query value) back with the text it had, comments and
+    /// layout included, not a fresh serialisation of it.
+    texts: Vec<String>,
 }
 
 /// The size fields a shape uses, with defaults for a new part of that shape.
@@ -96,6 +100,7 @@ impl SceneDoc {
             revision: 0,
             saved,
             open_group: None,
+            texts: Vec::new(),
         }
     }
 
@@ -533,9 +538,13 @@ impl SceneDoc {
         let path = self.scene.path.clone();
         let text =
             std::fs::read_to_string(&path).map_err(|e| Error::io(&path, "cannot read scene", e))?;
+        if !self.texts.contains(&text) {
+            self.texts.push(text.clone());
+        }
         let out = rewrite(
             &path,
             &text,
+            &self.texts,
             &self.scene.file.obstacles,
             &self.scene.file.query,
         )?;
@@ -554,10 +563,14 @@ fn missing(r: PartRef) -> Error {
     )
 }
 
-/// The scene text with new obstacles and query, everything else untouched.
+/// The scene text with new obstacles and query, everything else untouched. An obstacle
+/// or query value that equals one in `text` keeps that text; failing that, one that equals
+/// one in an earlier text of the file (`earlier`, e.g. before an edit that was undone)
+/// gets that text back; only a new one is serialised fresh.
 pub fn rewrite(
     path: &Path,
     text: &str,
+    earlier: &[String],
     obstacles: &[ObstacleSpec],
     query: &QuerySpec,
 ) -> Result<String> {
@@ -566,14 +579,20 @@ pub fn rewrite(
         message: e.to_string().trim_end().to_string(),
     };
     let mut doc: toml_edit::DocumentMut = text.parse().map_err(|e| syntax(&e))?;
-    let old: Vec<ObstacleSpec> = toml::from_str::<super::SceneFile>(text)
-        .map(|f| f.obstacles)
-        .unwrap_or_default();
-    let old_tables: Vec<toml_edit::Table> = doc
-        .get("obstacles")
-        .and_then(|i| i.as_array_of_tables())
-        .map(|a| a.iter().cloned().collect())
-        .unwrap_or_default();
+    let (old, old_tables) = obstacle_tables(&doc, text);
+    // the earlier texts, newest first; one that no longer parses is skipped
+    let earlier: Vec<toml_edit::DocumentMut> = earlier
+        .iter()
+        .rev()
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    let earlier_tables: Vec<(ObstacleSpec, toml_edit::Table)> = earlier
+        .iter()
+        .flat_map(|d| {
+            let (specs, tables) = obstacle_tables(d, &d.to_string());
+            specs.into_iter().zip(tables)
+        })
+        .collect();
 
     #[derive(serde::Serialize)]
     struct Wrapper<'a> {
@@ -599,7 +618,10 @@ pub fn rewrite(
                 array.push(old_tables[j].clone());
                 next_old = j + 1;
             }
-            None => array.push(fresh_tables[i].clone()),
+            None => match earlier_tables.iter().find(|(spec, _)| spec == new) {
+                Some((_, t)) => array.push(t.clone()),
+                None => array.push(fresh_tables[i].clone()),
+            },
         }
     }
     if obstacles.is_empty() {
@@ -607,33 +629,43 @@ pub fn rewrite(
     } else {
         doc.insert("obstacles", toml_edit::Item::ArrayOfTables(array));
     }
-    let values = |q: &[f64]| {
-        let mut a = toml_edit::Array::new();
-        for v in q {
-            a.push(*v);
-        }
-        toml_edit::value(a)
+    let floats = |i: &toml_edit::Item| -> Option<Vec<f64>> {
+        i.as_array()
+            .map(|a| a.iter().map(|v| v.as_float()).collect::<Option<Vec<_>>>())?
+    };
+    let values = |key: &str, q: &[f64]| {
+        // the value as an earlier text wrote it, else fresh
+        let old = earlier.iter().find_map(|d| {
+            let item = d.get("query")?.as_table_like()?.get(key)?;
+            (floats(item).as_deref() == Some(q)).then(|| item.clone())
+        });
+        old.unwrap_or_else(|| {
+            let mut a = toml_edit::Array::new();
+            for v in q {
+                a.push(*v);
+            }
+            toml_edit::value(a)
+        })
     };
     match doc.get_mut("query").and_then(|i| i.as_table_like_mut()) {
         Some(t) => {
             for (key, q) in [("start", &query.start), ("goal", &query.goal)] {
-                let unchanged = t
-                    .get(key)
-                    .and_then(|i| i.as_array())
-                    .map(|a| a.iter().map(|v| v.as_float()).collect::<Vec<_>>())
-                    .is_some_and(|old| {
-                        old.len() == q.len()
-                            && old.iter().zip(q.iter()).all(|(o, n)| *o == Some(*n))
-                    });
+                let unchanged = t.get(key).and_then(floats).is_some_and(|old| old == *q);
                 if !unchanged {
-                    t.insert(key, values(q));
+                    // in place, so the key keeps its decor (the user's comment above it)
+                    match t.get_mut(key) {
+                        Some(item) => *item = values(key, q),
+                        None => {
+                            t.insert(key, values(key, q));
+                        }
+                    }
                 }
             }
         }
         None => {
             let mut t = toml_edit::Table::new();
-            t.insert("start", values(&query.start));
-            t.insert("goal", values(&query.goal));
+            t.insert("start", values("start", &query.start));
+            t.insert("goal", values("goal", &query.goal));
             doc.insert("query", toml_edit::Item::Table(t));
         }
     }
@@ -643,6 +675,23 @@ pub fn rewrite(
     let mut next = 0;
     renumber(doc.as_table_mut(), &mut next);
     Ok(doc.to_string())
+}
+
+/// The obstacles of a scene text, as specs and as the document's tables, index for index
+/// (empty where the text does not load as a scene).
+fn obstacle_tables(
+    doc: &toml_edit::DocumentMut,
+    text: &str,
+) -> (Vec<ObstacleSpec>, Vec<toml_edit::Table>) {
+    let specs: Vec<ObstacleSpec> = toml::from_str::<super::SceneFile>(text)
+        .map(|f| f.obstacles)
+        .unwrap_or_default();
+    let tables: Vec<toml_edit::Table> = doc
+        .get("obstacles")
+        .and_then(|i| i.as_array_of_tables())
+        .map(|a| a.iter().cloned().collect())
+        .unwrap_or_default();
+    (specs, tables)
 }
 
 fn renumber(t: &mut toml_edit::Table, next: &mut usize) {
@@ -758,6 +807,229 @@ mod tests {
         doc.delete_parts(&[r]).unwrap();
         assert!(doc.redo_label().is_none());
         assert_eq!(doc.scene().parts.len(), 4);
+    }
+
+    /// One edit kind of the table below: what it does to the window scene, after `setup`.
+    struct Case {
+        label: &'static str,
+        setup: fn(&mut SceneDoc),
+        edit: fn(&mut SceneDoc),
+    }
+
+    const TOP: PartRef = PartRef {
+        obstacle: 0,
+        part: 0,
+    };
+    const LEFT: PartRef = PartRef {
+        obstacle: 0,
+        part: 2,
+    };
+
+    /// A gizmo drag: three `set_part` calls under one label, then the drag ends.
+    fn drag(doc: &mut SceneDoc, label: &str, f: fn(&mut PartSpec, f64)) {
+        for k in 1..=3 {
+            let mut p = doc.part(LEFT).unwrap().clone();
+            f(&mut p, k as f64);
+            doc.set_part(LEFT, label, p).unwrap();
+        }
+        doc.end_group();
+    }
+
+    fn cases() -> Vec<Case> {
+        fn none(_: &mut SceneDoc) {}
+        fn cube_above(doc: &mut SceneDoc) {
+            doc.add_part(Some(0), "box", [0.55, 0.0, 0.95]).unwrap();
+        }
+        vec![
+            Case {
+                label: "add box",
+                setup: none,
+                edit: |d| {
+                    d.add_part(Some(0), "box", [0.3, 0.3, 0.3]).unwrap();
+                },
+            },
+            Case {
+                label: "add sphere",
+                setup: none,
+                edit: |d| {
+                    d.add_part(None, "sphere", [0.0, 0.6, 0.2]).unwrap();
+                },
+            },
+            Case {
+                label: "edit frame/top",
+                setup: none,
+                edit: |d| {
+                    let mut p = d.part(TOP).unwrap().clone();
+                    p.size = Some([0.05, 0.6, 0.05]);
+                    d.set_part(TOP, "edit frame/top", p).unwrap();
+                    d.end_group();
+                },
+            },
+            Case {
+                label: "move frame/left",
+                setup: none,
+                edit: |d| drag(d, "move frame/left", |p, k| p.xyz[2] = 0.45 + 0.01 * k),
+            },
+            Case {
+                label: "scale frame/left",
+                setup: none,
+                edit: |d| {
+                    drag(d, "scale frame/left", |p, k| {
+                        p.size = Some([0.05, 0.05 + 0.01 * k, 0.4])
+                    })
+                },
+            },
+            Case {
+                label: "rotate frame/left",
+                setup: none,
+                edit: |d| drag(d, "rotate frame/left", |p, k| p.rpy[2] = 0.1 * k),
+            },
+            Case {
+                label: "delete frame/left",
+                setup: none,
+                edit: |d| d.delete_parts(&[LEFT]).unwrap(),
+            },
+            Case {
+                label: "delete 2 parts",
+                // deleting every part of the added obstacle removes the obstacle too
+                setup: |d| {
+                    d.add_part(None, "sphere", [0.0, 0.6, 0.2]).unwrap();
+                    d.add_part(Some(1), "box", [0.0, 0.8, 0.2]).unwrap();
+                },
+                edit: |d| {
+                    let a = PartRef {
+                        obstacle: 1,
+                        part: 0,
+                    };
+                    let b = PartRef { part: 1, ..a };
+                    d.delete_parts(&[a, b]).unwrap();
+                    assert_eq!(d.obstacles().len(), 1);
+                },
+            },
+            Case {
+                label: "duplicate",
+                setup: none,
+                edit: |d| {
+                    let out = d.duplicate(&[TOP, LEFT], [0.0, 0.0, 0.8]).unwrap();
+                    assert_eq!(out.len(), 2);
+                },
+            },
+            Case {
+                label: "group into pair",
+                setup: none,
+                edit: |d| {
+                    d.group(&[TOP, LEFT], "pair").unwrap();
+                },
+            },
+            Case {
+                label: "snap frame/box1",
+                setup: cube_above,
+                edit: |d| {
+                    let r = PartRef {
+                        obstacle: 0,
+                        part: 4,
+                    };
+                    assert!(d.snap(r, 1e-3).unwrap() > 0.1);
+                },
+            },
+            Case {
+                label: "rename frame/top",
+                setup: none,
+                edit: |d| d.rename_part(TOP, "lintel").unwrap(),
+            },
+            Case {
+                label: "rename frame",
+                setup: none,
+                edit: |d| d.rename_obstacle(0, "window_frame").unwrap(),
+            },
+            Case {
+                label: "set start",
+                setup: none,
+                edit: |d| {
+                    let mut s = d.scene().file.query.start.clone();
+                    s[0] += 0.05;
+                    d.set_query(Some(s), None).unwrap();
+                },
+            },
+            Case {
+                label: "set goal",
+                setup: none,
+                edit: |d| {
+                    let mut g = d.scene().file.query.goal.clone();
+                    g[5] += 0.1;
+                    d.set_query(None, Some(g)).unwrap();
+                },
+            },
+            Case {
+                label: "set start and goal",
+                setup: none,
+                edit: |d| {
+                    let (mut s, mut g) = (
+                        d.scene().file.query.start.clone(),
+                        d.scene().file.query.goal.clone(),
+                    );
+                    s[5] -= 0.1;
+                    g[0] += 0.02;
+                    d.set_query(Some(s), Some(g)).unwrap();
+                },
+            },
+        ]
+    }
+
+    /// Every edit kind of the document is one undo step under its label; undo gives back the
+    /// exact previous scene (obstacles, query, the loaded parts) and saves to the exact
+    /// previous text; redo gives back the edited scene and text.
+    #[test]
+    fn every_edit_kind_undoes_and_redoes_to_the_exact_scene_and_text() {
+        for case in cases() {
+            let (_d, path) = window_copy();
+            let mut doc = SceneDoc::open(&path).unwrap();
+            (case.setup)(&mut doc);
+            doc.save().unwrap();
+            let text0 = std::fs::read_to_string(&path).unwrap();
+            let label0 = doc.undo_label().map(String::from);
+            let obstacles0 = doc.obstacles().to_vec();
+            let query0 = doc.scene().file.query.clone();
+            let parts0 = format!("{:?}", doc.scene().parts);
+            (case.edit)(&mut doc);
+            let l = case.label;
+            assert_eq!(doc.undo_label(), Some(l), "{l}");
+            assert!(doc.dirty(), "{l}");
+            let obstacles1 = doc.obstacles().to_vec();
+            let query1 = doc.scene().file.query.clone();
+            assert!(
+                obstacles1 != obstacles0 || query1 != query0,
+                "{l} changed nothing"
+            );
+            doc.save().unwrap();
+            let text1 = std::fs::read_to_string(&path).unwrap();
+            assert_ne!(text1, text0, "{l}");
+            // the user's comments survive the edit itself
+            for c in [
+                "# held 0.05 m off the end",
+                "# rod held sideways",
+                "# rod pushed",
+            ] {
+                assert!(text1.contains(c), "{l}: {c} lost in {text1}");
+            }
+
+            assert_eq!(doc.undo().as_deref(), Some(l));
+            assert_eq!(doc.undo_label().map(String::from), label0, "{l}: one step");
+            assert_eq!(doc.redo_label(), Some(l));
+            assert_eq!(doc.obstacles(), obstacles0.as_slice(), "{l}");
+            assert_eq!(doc.scene().file.query, query0, "{l}");
+            assert_eq!(format!("{:?}", doc.scene().parts), parts0, "{l}");
+            doc.save().unwrap();
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), text0, "{l}");
+            assert_eq!(Scene::load(&path).unwrap().file.obstacles, obstacles0);
+
+            assert_eq!(doc.redo().as_deref(), Some(l));
+            assert!(doc.redo_label().is_none());
+            assert_eq!(doc.obstacles(), obstacles1.as_slice(), "{l}");
+            assert_eq!(doc.scene().file.query, query1, "{l}");
+            doc.save().unwrap();
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), text1, "{l}");
+        }
     }
 
     #[test]
