@@ -23,12 +23,22 @@ struct GateState {
     running: bool,
     /// Reset: everything passes and nothing is forwarded, so the worker ends quickly.
     stopped: bool,
+    /// The planner thread is blocked in [`Gate::pass`], waiting for a permit.
+    parked: bool,
+    /// Events the gate has let through (and the observer forwarded) so far.
+    passed: u64,
+    /// `plan` has returned and its report was sent.
+    finished: bool,
 }
 
 #[derive(Default)]
 struct Gate {
     state: Mutex<GateState>,
+    /// Wakes the planner thread (a permit, Run, Stop).
     wake: Condvar,
+    /// Wakes whoever waits for the planner thread to park or finish
+    /// ([`Stepper::wait_parked`]).
+    changed: Condvar,
 }
 
 impl Gate {
@@ -37,6 +47,7 @@ impl Gate {
             f(&mut s);
         }
         self.wake.notify_all();
+        self.changed.notify_all();
     }
 
     /// Blocks until the event may pass; false when the run was stopped.
@@ -46,19 +57,32 @@ impl Gate {
         };
         loop {
             if s.stopped {
+                s.parked = false;
                 return false;
             }
-            if s.running {
+            if s.running || s.permits > 0 {
+                if !s.running {
+                    s.permits -= 1;
+                }
+                s.parked = false;
                 return true;
             }
-            if s.permits > 0 {
-                s.permits -= 1;
-                return true;
+            if !s.parked {
+                s.parked = true;
+                self.changed.notify_all();
             }
             s = match self.wake.wait(s) {
                 Ok(s) => s,
                 Err(_) => return false,
             };
+        }
+    }
+
+    /// Counts an event the observer has handed on. Called after the send, so an event the
+    /// gate counts is already in the channel.
+    fn forwarded(&self) {
+        if let Ok(mut s) = self.state.lock() {
+            s.passed += 1;
         }
     }
 }
@@ -72,6 +96,7 @@ impl Observer for GateObserver {
     fn event(&mut self, e: &Event) {
         if self.gate.pass() {
             let _ = self.out.send(e.clone());
+            self.gate.forwarded();
         }
     }
 }
@@ -115,6 +140,7 @@ impl Stepper {
         let (tx, events) = std::sync::mpsc::channel();
         let (rtx, reports) = std::sync::mpsc::channel();
         let g = gate.clone();
+        let g_done = gate.clone();
         std::thread::Builder::new()
             .name("tapom-planner".into())
             .spawn(move || {
@@ -122,6 +148,7 @@ impl Stepper {
                 let mut obs = GateObserver { gate: g, out: tx };
                 let report = plan(&scene, &checker, &params, &opts, &mut obs);
                 let _ = rtx.send(report);
+                g_done.update(|s| s.finished = true);
             })
             .map_err(|e| crate::Error::io(std::path::Path::new("<thread>"), "cannot start", e))?;
         Ok(Stepper {
@@ -153,6 +180,29 @@ impl Stepper {
 
     pub fn is_running(&self) -> bool {
         self.gate.state.lock().map(|s| s.running).unwrap_or(false)
+    }
+
+    /// Waits until the planner thread is parked at the gate, waiting for a permit it does not
+    /// have (paused, no permits left), and returns how many events it has let through: every
+    /// one of them is already in the channel, and no further event can arrive before the next
+    /// [`Stepper::step`] or [`Stepper::run`]. `None` when the run has finished, is running,
+    /// was stopped, or did not park within `timeout`.
+    ///
+    /// This is how a test shows "Step let exactly one event through" without sleeping: the
+    /// absence of a second event follows from the worker's state, not from a quiet interval.
+    pub fn wait_parked(&self, timeout: Duration) -> Option<u64> {
+        let deadline = std::time::Instant::now() + timeout;
+        let mut s = self.gate.state.lock().ok()?;
+        loop {
+            if s.finished || s.stopped || s.running {
+                return None;
+            }
+            if s.parked && s.permits == 0 {
+                return Some(s.passed);
+            }
+            let left = deadline.checked_duration_since(std::time::Instant::now())?;
+            s = self.gate.changed.wait_timeout(s, left).ok()?.0;
+        }
     }
 
     /// Events that arrived since the last call, without waiting.
@@ -216,24 +266,90 @@ mod tests {
         }
     }
 
+    /// Generous: these are deadlines on conditions, never the proof of anything.
+    const DEADLINE: Duration = Duration::from_secs(120);
+
+    /// A one-joint slider whose cart (a 0.5 m cube on a prismatic joint along x, -2..2 m)
+    /// must pass through a 0.5 m block at x = 0 to get from x = -1 to x = 1: both ends are
+    /// valid, no path exists, and in one dimension there is no way around. With iteration
+    /// budgets and a stepped run's unlimited time, TAPOM's passes go on for about 31
+    /// doublings of 300 iterations (days), so only Stop can end the run.
+    fn blocked_slider() -> (tempfile::TempDir, Scene) {
+        let dir = tempfile::tempdir().unwrap();
+        let urdf = r#"<robot name="slider">
+  <link name="base"/>
+  <link name="cart"><collision><geometry><box size="0.5 0.5 0.5"/></geometry></collision></link>
+  <link name="tool"/>
+  <joint name="slide" type="prismatic">
+    <parent link="base"/><child link="cart"/><axis xyz="1 0 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+  <joint name="tool_fixed" type="fixed">
+    <parent link="cart"/><child link="tool"/><origin xyz="0 0 0.5"/>
+  </joint>
+</robot>"#;
+        let toml = r#"name = "blocked slider"
+[robot]
+urdf = "slider.urdf"
+tip = "tool"
+[object]
+shape = "box"
+size = [0.25, 0.0625, 0.0625]
+grasp = { xyz = [0, 0, 0.25] }
+[[obstacles]]
+name = "wall"
+[[obstacles.parts]]
+name = "block"
+shape = "box"
+size = [0.5, 0.5, 0.5]
+xyz = [0, 0, 0]
+[query]
+start = [-1]
+goal = [1]
+"#;
+        std::fs::write(dir.path().join("slider.urdf"), urdf).unwrap();
+        let path = dir.path().join("slider.toml");
+        std::fs::write(&path, toml).unwrap();
+        let scene = Scene::load(&path).unwrap();
+        (dir, scene)
+    }
+
+    /// Waits for the report with a generous deadline; panics naming `what` past it.
+    fn wait_report(s: &mut Stepper, what: &str) -> PlanReport {
+        if s.report.is_none() {
+            match s.reports.recv_timeout(DEADLINE) {
+                Ok(r) => s.report = Some(r),
+                Err(e) => panic!("{what}: no report ({e})"),
+            }
+        }
+        s.report.clone().unwrap()
+    }
+
     #[test]
     fn each_step_lets_exactly_one_event_through() {
         let scene = window();
         let params = scene.params.clone();
         let mut s = Stepper::spawn(scene, params, opts()).unwrap();
-        // paused: nothing arrives
-        assert!(s.next_event(Duration::from_millis(200)).is_none());
-        for i in 0..5 {
+        // paused before the first event: parked at the gate with nothing let through
+        assert_eq!(s.wait_parked(DEADLINE), Some(0));
+        assert!(s.poll().is_empty());
+        for i in 1..=5u64 {
             s.step(1);
-            let e = s.next_event(Duration::from_secs(20));
+            let e = s.next_event(DEADLINE);
             assert!(e.is_some(), "step {i} gave no event");
-            if i == 0 {
+            if i == 1 {
                 assert!(matches!(e, Some(Event::Segments { .. })), "{e:?}");
             }
-            // and no second one
-            assert!(s.next_event(Duration::from_millis(100)).is_none());
+            // parked again, waiting for the next permit, with exactly i events let through
+            // and all of them delivered: so no second event came from this step
+            assert_eq!(s.wait_parked(DEADLINE), Some(i), "step {i}");
+            assert!(s.poll().is_empty(), "step {i} let a second event through");
         }
-        assert_eq!(s.received, 5);
+        // three permits at once: three events, then parked again
+        s.step(3);
+        assert_eq!(s.wait_parked(DEADLINE), Some(8));
+        assert_eq!(s.poll().len(), 3);
+        assert_eq!(s.received, 8);
         assert!(s.report().is_none());
     }
 
@@ -243,14 +359,12 @@ mod tests {
         let params = scene.params.clone();
         let mut s = Stepper::spawn(scene.clone(), params.clone(), opts()).unwrap();
         s.run();
-        let mut n = 0;
-        while s.report().is_none() {
-            n += s.poll().len();
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        n += s.poll().len();
-        let report = s.report().unwrap().clone();
+        let report = wait_report(&mut s, "a run of the window scene");
+        // the report is sent after the last event, so every event is in the channel now
+        let n = s.received + s.poll().len();
         assert!(report.success, "{:?}", report.info);
+        // a finished run never parks
+        assert_eq!(s.wait_parked(Duration::ZERO), None);
         // the same seed without the gate gives the same event count
         let mut c = crate::events::Collector::default();
         let checker = scene.checker();
@@ -263,19 +377,65 @@ mod tests {
         assert_eq!(report.waypoints, direct.waypoints);
     }
 
+    /// Stop at the gate: the run is parked after three events of a query with no path, Stop
+    /// opens the gate without forwarding, and the cancelled budget must then end the search
+    /// (nothing else would: see [`blocked_slider`]).
     #[test]
     fn stop_ends_a_paused_run() {
-        let scene = window();
+        let (_dir, scene) = blocked_slider();
         let params = scene.params.clone();
         let mut s = Stepper::spawn(scene, params, opts()).unwrap();
         s.step(3);
-        std::thread::sleep(Duration::from_millis(100));
+        assert_eq!(s.wait_parked(DEADLINE), Some(3));
+        assert_eq!(s.poll().len(), 3);
         s.stop();
+        let report = wait_report(&mut s, "a stopped run");
+        assert!(!report.success);
+        assert_eq!(report.waypoints, 0);
+        // stopped before the low level got its first permit: its search is what was cut
+        assert_eq!(
+            report.stage.as_deref(),
+            Some("connection"),
+            "{:?}",
+            report.info
+        );
+        // nothing was forwarded after Stop
+        assert!(s.poll().is_empty());
+        assert_eq!(s.received, 3);
+    }
+
+    /// Stop in the middle of the search: the run plays freely until its first BiRRT segment
+    /// has failed (so the planner is inside its passes, not at the gate), then Stop must end
+    /// it through the cancel token alone.
+    #[test]
+    fn stop_ends_a_running_search_that_would_not_end() {
+        let (_dir, scene) = blocked_slider();
+        let params = scene.params.clone();
+        let mut s = Stepper::spawn(scene, params, opts()).unwrap();
+        s.run();
         let t = std::time::Instant::now();
-        while s.report().is_none() {
-            assert!(t.elapsed() < Duration::from_secs(60), "worker did not stop");
-            std::thread::sleep(Duration::from_millis(20));
+        loop {
+            match s.next_event(DEADLINE) {
+                Some(Event::Segment { success, .. }) => {
+                    assert!(!success, "a segment through the block connected");
+                    break;
+                }
+                Some(_) => {}
+                None => panic!("no segment event"),
+            }
+            assert!(t.elapsed() < DEADLINE, "no segment event");
         }
+        assert!(s.report().is_none(), "the blocked query ended by itself");
+        s.stop();
+        let report = wait_report(&mut s, "a stopped search");
+        assert!(!report.success);
+        assert_eq!(
+            report.stage.as_deref(),
+            Some("connection"),
+            "{:?}",
+            report.info
+        );
+        assert!(report.iterations >= 300, "{}", report.iterations);
     }
 
     #[test]
