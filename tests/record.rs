@@ -121,9 +121,15 @@ fn rerun_cli() -> Option<std::path::PathBuf> {
     None
 }
 
-/// `tapom plan SCENE --rrd FILE` for every bundled scene: the file decodes with rerun's reader,
-/// has the blueprint, one channel entity per channel `tapom topology --json` reports, and one
-/// trajectory row per waypoint; the rerun CLI verifies it when present.
+/// `tapom plan SCENE --rrd FILE` for every bundled scene: every scene is solved, and its file
+/// decodes with rerun's reader, has the blueprint, one channel entity per channel `tapom
+/// topology --json` reports, and one trajectory row per waypoint; the rerun CLI verifies it
+/// when present.
+///
+/// The default seed with iteration budgets makes each run the same work on any machine, so
+/// only a slow machine can push one past the 60 s limit. Measured in the debug test build on
+/// 2 cores, two scenes at a time: every scene under 1 s except ra (4 s) and pd (18 s; 9 s
+/// alone, 912 718 iterations).
 #[test]
 fn every_bundled_scene_records_a_file_that_reads_back() {
     std::env::remove_var("RERUN");
@@ -140,6 +146,7 @@ fn every_bundled_scene_records_a_file_that_reads_back() {
             std::ffi::OsStr::new("--json"),
         ]);
         let channels = topo["channels"].as_array().unwrap().len();
+        let t = std::time::Instant::now();
         let o = common::tapom()
             .arg("plan")
             .arg(scene)
@@ -147,8 +154,18 @@ fn every_bundled_scene_records_a_file_that_reads_back() {
             .arg(&file)
             .output()
             .unwrap();
+        let wall = t.elapsed().as_secs_f64();
         let plan: serde_json::Value = serde_json::from_slice(&o.stdout)
             .unwrap_or_else(|e| panic!("{stem}: {e}: {}", String::from_utf8_lossy(&o.stderr)));
+        eprintln!(
+            "{stem}: success {}, planner {:.2} s, tapom plan {wall:.2} s",
+            plan["success"], plan["time_s"]
+        );
+        assert_eq!(
+            plan["success"], true,
+            "{stem}: no path within 60 s (stage {}, {})",
+            plan["stage"], plan["info"]
+        );
         let c = Contents::read(&file).unwrap_or_else(|e| panic!("{stem}: {e}"));
         assert!(c.blueprint.iter().any(|p| p == "/viewport"), "{stem}");
         assert!(
@@ -160,14 +177,10 @@ fn every_bundled_scene_records_a_file_that_reads_back() {
             channels,
             "{stem}"
         );
-        if plan["success"] == true {
-            let n = plan["waypoints"].as_u64().unwrap() as usize;
-            assert_eq!(c.rows.get("/trajectory/robot/capsules"), Some(&n), "{stem}");
-            assert_eq!(c.rows.get("/trajectory/clearance"), Some(&n), "{stem}");
-        } else {
-            eprintln!("{stem}: no path within 60 s, the recording holds the stages only");
-            assert_eq!(c.count(|k| k.starts_with("/trajectory/")), 0, "{stem}");
-        }
+        let n = plan["waypoints"].as_u64().unwrap() as usize;
+        assert!(n >= 2, "{stem}: {n} waypoints");
+        assert_eq!(c.rows.get("/trajectory/robot/capsules"), Some(&n), "{stem}");
+        assert_eq!(c.rows.get("/trajectory/clearance"), Some(&n), "{stem}");
         if let Some(cli) = &cli {
             let v = std::process::Command::new(cli)
                 .args(["rrd", "verify"])
@@ -181,10 +194,10 @@ fn every_bundled_scene_records_a_file_that_reads_back() {
                 String::from_utf8_lossy(&v.stderr)
             );
         }
-        (stem, plan["success"] == true)
+        stem
     };
     // two at a time: the planner is single-threaded
-    let results: Vec<(String, bool)> = std::thread::scope(|s| {
+    let results: Vec<String> = std::thread::scope(|s| {
         let check = &check;
         let (a, b): (Vec<_>, Vec<_>) = scenes.iter().enumerate().partition(|(i, _)| i % 2 == 0);
         let ha = s.spawn(move || a.iter().map(|(_, p)| check(p)).collect::<Vec<_>>());
@@ -193,12 +206,9 @@ fn every_bundled_scene_records_a_file_that_reads_back() {
         r.extend(hb.join().unwrap());
         r
     });
-    let solved = results.iter().filter(|r| r.1).count();
-    eprintln!(
-        "recorded {} scenes, {solved} with a trajectory",
-        results.len()
-    );
-    assert!(solved * 2 >= results.len(), "{results:?}");
+    // each check asserted its scene was solved and recorded
+    assert_eq!(results.len(), scenes.len());
+    eprintln!("recorded {} scenes, each with a trajectory", results.len());
 }
 
 /// `tapom plan --connect ADDR` streams to a live rerun server: `rerun --save FILE --port P`
@@ -235,8 +245,26 @@ fn connect_streams_a_run_to_a_live_viewer() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    // rerun writes the file as data arrives; Ctrl-C ends it cleanly
-    std::thread::sleep(std::time::Duration::from_secs(2));
+    let n = plan["waypoints"].as_u64().unwrap() as usize;
+    // rerun writes the file as data arrives: wait until it holds the whole trajectory (the
+    // last thing tapom logs) before Ctrl-C ends the server, instead of hoping a pause is
+    // long enough. The deadline is generous; reaching it fails the test.
+    let complete = |c: &Contents| {
+        c.rows.get("/trajectory/robot/capsules") == Some(&n)
+            && c.rows.get("/trajectory/clearance") == Some(&n)
+    };
+    let t0 = std::time::Instant::now();
+    loop {
+        if Contents::read(&file).is_ok_and(|c| complete(&c)) {
+            break;
+        }
+        assert!(
+            t0.elapsed().as_secs() < 120,
+            "rerun --save never wrote the whole run to {}",
+            file.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
     // SAFETY: kill sends a signal to the child we spawned; no memory is involved
     unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
     let t0 = std::time::Instant::now();
@@ -247,9 +275,9 @@ fn connect_streams_a_run_to_a_live_viewer() {
         }
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
+    // the file as the server left it after a clean exit
     let c = Contents::read(&file).unwrap();
     assert!(c.blueprint.iter().any(|p| p == "/viewport"));
     assert!(c.count(|k| k.starts_with("/topology/channels/")) >= 1);
-    let n = plan["waypoints"].as_u64().unwrap() as usize;
-    assert_eq!(c.rows.get("/trajectory/robot/capsules"), Some(&n));
+    assert!(complete(&c));
 }
