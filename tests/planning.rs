@@ -96,6 +96,51 @@ fn tapom_and_rrt_connect_solve_every_bundled_scene() {
     }
 }
 
+/// The paper's scenes (Fig. 5, the real-world shelf, the slot family): TAPOM solves each
+/// through its own keyframe route, not the start -> goal search beside it, with iteration
+/// budgets at a fixed seed (the seed is one whose route is the keyframes'; the direct probe
+/// is off). The time limit is far above what any of them needs.
+#[test]
+fn tapom_solves_every_paper_scene_through_its_keyframes() {
+    // (scene, seed, channels on the route at that seed): rescue's channel graph has no edge from its one
+    // channel to the goal (the goal holds the rod in the opening), so its P* is start -> goal
+    for (name, seed, channels) in [
+        ("bt.toml", 4, 1),
+        ("pd.toml", 4, 3),
+        ("ci.toml", 5, 1),
+        ("rescue.toml", 4, 0),
+        ("ra.toml", 4, 2),
+        ("real_shelf.toml", 4, 1),
+        ("slot_h30.toml", 4, 1),
+        ("slot_h20.toml", 1, 1),
+        ("slot_h15.toml", 1, 1),
+    ] {
+        let (scene, r, obs) = run(name, PlannerKind::Tapom, seed);
+        assert_solved(&scene, &r);
+        assert!(
+            r.info.get("fallback").is_none(),
+            "{name}: {:?}",
+            r.info["fallback"]
+        );
+        let route = r.info["high_level_path"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{name}: no keyframe route in {:?}", r.info));
+        assert!(
+            route.len() >= 2 + channels,
+            "{name}: start, {channels} channel(s), goal: {route:?}"
+        );
+        assert_eq!(route.first().unwrap(), "start");
+        assert_eq!(route.last().unwrap(), "goal");
+        // the winning keyframe sequence was connected segment by segment within budgets
+        let won = obs
+            .events
+            .iter()
+            .filter(|e| matches!(e, Event::Segment { success: true, .. }))
+            .count();
+        assert!(won >= route.len() - 1, "{name}: {won} segments");
+    }
+}
+
 #[test]
 fn same_seed_same_path_other_seed_other_path() {
     for planner in [PlannerKind::Tapom, PlannerKind::RrtConnect] {
@@ -234,37 +279,163 @@ fn merged_trees_pool_their_nodes_and_budgets_grow_by_kappa() {
     }
 }
 
+/// A planar two-link arm whose straight joint-space move from start to goal sweeps its last
+/// link through a post; folding the last link passes beside it.
+const FOLDER_DETOUR: &str = r#"name = "folder_detour"
+[robot]
+urdf = "folder.urdf"
+tip = "l2"
+[object]
+shape = "cylinder"
+radius = 0.01
+length = 0.05
+grasp = { xyz = [0.45, 0, 0] }
+[[obstacles]]
+name = "post"
+[[obstacles.parts]]
+name = "post"
+shape = "box"
+size = [0.1, 0.1, 0.3]
+xyz = [1.35, 0, 0]
+[query]
+start = [-1.2, 0]
+goal = [1.2, 0]
+"#;
+
+/// Every baseline and ablation, through `plan()` on the real checker, solves a scene that
+/// needs a detour (the straight move collides), and its path passes the dense re-check. A
+/// planner that gave up, or returned the straight move, fails this.
 #[test]
-fn ablations_and_baselines_return_checked_paths() {
-    for planner in [
-        PlannerKind::TapomNoHighlevel,
-        PlannerKind::TapomNoPrioritize,
-        PlannerKind::Rrt,
-        PlannerKind::Prm,
-        PlannerKind::LazyPrm,
-        PlannerKind::Est,
-        PlannerKind::RrtStar,
-    ] {
-        // the single-tree and roadmap baselines rarely solve this within seconds (as in the
-        // paper); 3 s is enough to check that whatever they return is sound
-        let scene = Scene::load(common::scene_path("window.toml")).unwrap();
-        let mut p = params(&scene);
-        p.time_limit = 3.0;
+fn every_planner_solves_a_scene_that_needs_a_detour() {
+    let dir = common::temp_files(&[
+        ("folder.urdf", common::FOLDER_URDF),
+        ("f.toml", FOLDER_DETOUR),
+    ]);
+    let scene = Scene::load(dir.path().join("f.toml")).unwrap();
+    let checker = scene.checker();
+    assert!(!checker.motion_valid(&scene.start, &scene.goal, MotionCheck::CERTIFIED));
+    assert!(
+        !checker.check_state(&[0.0, 0.0]).is_valid(),
+        "the post is in the way"
+    );
+    for planner in PlannerKind::ALL {
         let r = planning::plan(
             &scene,
-            &scene.checker(),
-            &p,
+            &checker,
+            &params(&scene),
             &opts(planner, 3),
             &mut NullObserver,
         );
-        if r.success {
-            assert_solved(&scene, &r);
-        } else {
-            // a failure must name its stage and never be a re-check failure
-            assert_eq!(r.recheck_failures, 0, "{planner:?}");
-            assert!(r.stage.is_some(), "{planner:?}");
-        }
+        assert_solved(&scene, &r);
+        let t = r.trajectory.unwrap();
+        assert!(t.points.len() >= 3, "{planner:?}: a detour has a via point");
+        // the detour folds the last link while the first passes the post
+        assert!(
+            t.points.iter().any(|q| q[1].abs() > 0.3),
+            "{planner:?}: {:?}",
+            t.points
+        );
     }
+}
+
+/// The module ablations differ from TAPOM where the paper says (Sec. "Module Ablation").
+/// Without the high level TAPOM is a BiRRT: no topology is computed (no loop, channel or
+/// keyframe event, no `high_level` in the report), and on a hard scene TAPOM solves within a
+/// few thousand iterations, it fails its whole limit in the search stage.
+#[test]
+fn without_the_high_level_tapom_is_a_birrt_that_fails_the_hard_scene() {
+    let (scene, r, _) = run("deep_hole.toml", PlannerKind::Tapom, 2);
+    assert_solved(&scene, &r);
+    assert!(r.iterations < 5_000, "{} iterations", r.iterations);
+    let mut p = params(&scene);
+    p.time_limit = 2.0;
+    let mut obs = Collector::default();
+    let ablated = planning::plan(
+        &scene,
+        &scene.checker(),
+        &p,
+        &opts(PlannerKind::TapomNoHighlevel, 2),
+        &mut obs,
+    );
+    assert!(!ablated.success);
+    assert_eq!(ablated.stage.as_deref(), Some("search"));
+    assert!(ablated.high_level.is_none());
+    assert!(
+        ablated.iterations > r.iterations,
+        "{} vs {}",
+        ablated.iterations,
+        r.iterations
+    );
+    assert!(!obs.events.iter().any(|e| matches!(
+        e,
+        Event::Loop { .. } | Event::Channel { .. } | Event::Keyframe { .. } | Event::Segment { .. }
+    )));
+}
+
+/// Without prioritisation the key sequences are tried in the order they were sampled; with
+/// it, the sequence of highest summed priority (merged-tree node counts) goes first. Same
+/// seed, so both sample the same keyframes and trees: the Priority events agree, and the
+/// first connection attempt goes to the top-priority keyframe in TAPOM and to keyframe 0 in
+/// the ablation (over the seeds with several keyframes, at least one where those differ).
+#[test]
+fn without_prioritisation_the_first_attempt_ignores_the_priorities() {
+    let (mut ordered, mut differed) = (0, 0);
+    for seed in 0..8 {
+        let mut firsts = Vec::new();
+        let mut priorities = Vec::new();
+        for planner in [PlannerKind::Tapom, PlannerKind::TapomNoPrioritize] {
+            // one channel on the route, several keyframes (window's single passage has one)
+            let (_, _, obs) = run("slot_h30.toml", planner, seed);
+            // the first high-level path's priorities and its first attempt from the start
+            let first = obs
+                .events
+                .iter()
+                .position(|e| matches!(e, Event::Segment { .. }))
+                .expect("a segment attempt");
+            let prio: Vec<(usize, usize, usize)> = obs.events[..first]
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Priority {
+                        channel,
+                        keyframe,
+                        score,
+                    } => Some((*channel, *keyframe, *score)),
+                    _ => None,
+                })
+                .collect();
+            let Event::Segment { from, to, .. } = &obs.events[first] else {
+                unreachable!()
+            };
+            assert_eq!(from, "start");
+            firsts.push(to.clone());
+            priorities.push(prio);
+        }
+        assert_eq!(
+            priorities[0], priorities[1],
+            "seed {seed}: same keyframes and trees"
+        );
+        let prio = &priorities[0];
+        if prio.len() < 2 {
+            // a single passage key: nothing to order at this seed
+            continue;
+        }
+        ordered += 1;
+        let channel = prio[0].0;
+        // best score first, lowest index among equals (the sort is stable on the sequence)
+        let best = prio
+            .iter()
+            .filter(|p| p.0 == channel)
+            .max_by(|a, b| a.2.cmp(&b.2).then(b.1.cmp(&a.1)))
+            .unwrap();
+        assert_eq!(firsts[0], format!("c{channel}k{}", best.1), "seed {seed}");
+        assert_eq!(firsts[1], format!("c{channel}k0"), "seed {seed}");
+        differed += usize::from(firsts[0] != firsts[1]);
+    }
+    assert!(ordered >= 3, "only {ordered} seeds had several keyframes");
+    assert!(
+        differed > 0,
+        "no seed where the priorities changed the order"
+    );
 }
 
 #[test]

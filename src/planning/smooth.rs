@@ -75,6 +75,77 @@ pub fn length(path: &[Config]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planning::validity::{AllValid, Discs};
+    use crate::planning::Budget;
+    use rand::SeedableRng;
+
+    fn problem<V>(validity: V, path: &[Config]) -> Problem<V> {
+        Problem {
+            validity,
+            start: path[0].clone(),
+            goal: path.last().unwrap().clone(),
+            bounds: vec![(-2.0, 2.0); 2],
+        }
+    }
+
+    fn unlimited() -> Budget {
+        Budget::iterations(u64::MAX)
+    }
+
+    /// With nothing in the way, a zig-zag becomes the straight edge: length 1 from 2.8.
+    #[test]
+    fn shortcut_straightens_a_zig_zag_in_free_space() {
+        let path = vec![
+            vec![0.0, 0.0],
+            vec![0.25, 0.5],
+            vec![0.5, -0.5],
+            vec![0.75, 0.5],
+            vec![1.0, 0.0],
+        ];
+        assert!(length(&path) > 2.7);
+        let p = problem(AllValid, &path);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(0);
+        let out = shortcut(&p, &path, 50, &unlimited(), &mut rng);
+        assert_eq!(out, vec![vec![0.0, 0.0], vec![1.0, 0.0]]);
+        assert!((length(&out) - 1.0).abs() < 1e-12);
+    }
+
+    /// Around a disc on the straight line the detour stays, but its long way round is cut:
+    /// the result is shorter than the input, still valid edge by edge, still a detour (longer
+    /// than the blocked straight edge), with the same end points.
+    #[test]
+    fn shortcut_cuts_a_detour_down_and_keeps_it_valid() {
+        let world = Discs {
+            discs: vec![([0.5, 0.0], 0.2)],
+        };
+        let path = vec![
+            vec![0.0, 0.0],
+            vec![0.0, 0.6],
+            vec![0.5, 0.6],
+            vec![1.0, 0.6],
+            vec![1.0, 0.0],
+        ];
+        let p = problem(world, &path);
+        assert!(
+            !p.edge_valid(&path[0], &path[4]),
+            "the straight edge is blocked"
+        );
+        assert!(path.windows(2).all(|w| p.edge_valid(&w[0], &w[1])));
+        for seed in 0..5 {
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+            let out = shortcut(&p, &path, 50, &unlimited(), &mut rng);
+            assert_eq!(out.first(), path.first());
+            assert_eq!(out.last(), path.last());
+            assert!(out.len() >= 3 && out.len() < path.len(), "{out:?}");
+            assert!(
+                out.windows(2).all(|w| p.edge_valid(&w[0], &w[1])),
+                "{out:?}"
+            );
+            // 2.2 before; the greedy pass alone reaches (0,0) (1,0.6) (1,0): 1.77
+            let l = length(&out);
+            assert!(l > 1.0 && l < 1.77, "seed {seed}: {l} for {out:?}");
+        }
+    }
 
     #[test]
     fn timing_respects_velocity_and_acceleration() {
