@@ -499,46 +499,196 @@ fn shots() -> Vec<Shot> {
         .collect()
 }
 
-/// Share of pixels whose largest channel difference exceeds `tol`.
-fn differing(a: &image::RgbaImage, b: &image::RgbaImage, tol: u8) -> f64 {
-    let n = a
-        .pixels()
-        .zip(b.pixels())
-        .filter(|(p, q)| (0..3).any(|k| p.0[k].abs_diff(q.0[k]) > tol))
-        .count();
-    n as f64 / a.pixels().len() as f64
+/// How far (per channel, 0-255) a pixel may lie outside the colours around it in the other
+/// image before it counts as different.
+const TOLERANCE: i32 = 32;
+/// Side of the square windows [`worst_window`] counts in, in pixels.
+const WINDOW: u32 = 32;
+/// The most differing pixels any window may hold for two images to show the same picture.
+///
+/// Derived from measured figures (lavapipe, 960x600, printed by the test): the render of each
+/// shot equals its golden exactly (0 px); the same view half a pixel off, which blends every
+/// edge differently, as another rasteriser would, reaches 31 px (window-topology); a thin
+/// layer left out reaches at least 122 px (the grid), 158 px (the channel graph's nodes, the
+/// thinnest topology layer), 186 px (the ranked paths), 400 px (the trees) and 457 px (the
+/// contacts). 64 keeps a factor of two on each side.
+const WINDOW_LIMIT: usize = 64;
+
+/// Where two images differ by more than antialiasing explains: a pixel counts when one of its
+/// channels lies more than [`TOLERANCE`] outside the range that channel takes over the 3x3
+/// neighbourhood of the same place in the other image, checked both ways. An edge blended
+/// differently (other sample positions, a sub-pixel shift) mixes colours that are there in
+/// the other image too, so it stays inside the range; a line or point that is missing is a
+/// colour the other image has nowhere near.
+fn mismatches(a: &image::RgbaImage, b: &image::RgbaImage) -> Vec<bool> {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let (w, h) = a.dimensions();
+    let explained = |a: &image::RgbaImage, b: &image::RgbaImage, x: u32, y: u32| {
+        let p = a.get_pixel(x, y).0;
+        let (mut lo, mut hi) = ([255u8; 3], [0u8; 3]);
+        for qy in y.saturating_sub(1)..=(y + 1).min(h - 1) {
+            for qx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
+                let q = b.get_pixel(qx, qy).0;
+                for k in 0..3 {
+                    lo[k] = lo[k].min(q[k]);
+                    hi[k] = hi[k].max(q[k]);
+                }
+            }
+        }
+        (0..3).all(|k| {
+            let c = p[k] as i32;
+            c >= lo[k] as i32 - TOLERANCE && c <= hi[k] as i32 + TOLERANCE
+        })
+    };
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            out.push(!explained(a, b, x, y) || !explained(b, a, x, y));
+        }
+    }
+    out
 }
 
+/// The most differing pixels in any [`WINDOW`]-square window (windows every half a window,
+/// so a cluster on a boundary is not split). A missing thin layer puts its pixels together (a
+/// contact point, a graph node, a stretch of path); antialiasing noise is spread thinly along
+/// every edge, which a count over the whole image would add up.
+fn worst_window(mask: &[bool], w: u32, h: u32) -> usize {
+    let mut worst = 0;
+    for y0 in (0..h).step_by((WINDOW / 2) as usize) {
+        for x0 in (0..w).step_by((WINDOW / 2) as usize) {
+            let mut n = 0;
+            for y in y0..(y0 + WINDOW).min(h) {
+                for x in x0..(x0 + WINDOW).min(w) {
+                    n += mask[(y * w + x) as usize] as usize;
+                }
+            }
+            worst = worst.max(n);
+        }
+    }
+    worst
+}
+
+/// Differing pixels in all, and in the worst window.
+fn compare(a: &image::RgbaImage, b: &image::RgbaImage) -> (usize, usize) {
+    let m = mismatches(a, b);
+    let (w, h) = a.dimensions();
+    (m.iter().filter(|d| **d).count(), worst_window(&m, w, h))
+}
+
+/// `tapom render SCENE --out PNG ARGS...`, read back.
+fn render_png(dir: &Path, name: &str, scene: &str, args: &[String]) -> image::RgbaImage {
+    let png = dir.join(name);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tapom"))
+        .current_dir(root())
+        .arg("render")
+        .arg(scene)
+        .arg("--out")
+        .arg(&png)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    image::open(&png).unwrap().to_rgba8()
+}
+
+/// The layers thin enough that a loose comparison would miss them; each must fail the
+/// comparison when left out of a shot that draws it. (`loops` is not among them: an accepted
+/// loop is drawn exactly under its channel's outline, so leaving it out changes nothing
+/// visible in these shots.)
+const THIN_LAYERS: [&str; 5] = ["grid", "contacts", "graph", "paths", "trees"];
+
+/// Every README screenshot is what `tapom render` draws now, and the comparison is shown to
+/// be tight enough: a render with one thin layer left out fails it, and the same view half a
+/// pixel off (every edge antialiased differently) passes.
 #[test]
 fn readme_screenshots_match_what_tapom_render_draws() {
     if gpu().is_none() {
         return;
     }
-    let bin = env!("CARGO_BIN_EXE_tapom");
     let out = tempfile::tempdir().unwrap();
     let list = shots();
     assert!(list.len() >= 3);
+    let mut removed = 0;
     for s in list {
-        let png = out.path().join(&s.file);
-        let o = std::process::Command::new(bin)
-            .current_dir(root())
-            .arg("render")
-            .arg(&s.scene)
-            .arg("--out")
-            .arg(&png)
-            .args(&s.args)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let got = image::open(&png).unwrap().to_rgba8();
         let golden = image::open(root().join("screenshots").join(&s.file))
             .unwrap()
             .to_rgba8();
+        let got = render_png(out.path(), &s.file, &s.scene, &s.args);
         assert_eq!(got.dimensions(), golden.dimensions(), "{}", s.file);
-        // software and hardware rasterisers differ on edges; the picture must not
-        let d = differing(&got, &golden, 48);
-        assert!(d < 0.02, "{}: {:.2} % of pixels differ", s.file, d * 100.0);
+        let (total, worst) = compare(&got, &golden);
+        eprintln!(
+            "{}: render vs golden: {total} px differ, at most {worst} in a {WINDOW}x{WINDOW} \
+             window (limit {WINDOW_LIMIT})",
+            s.file
+        );
+        assert!(
+            worst <= WINDOW_LIMIT,
+            "{}: {worst} differing pixels in one window ({total} in all)",
+            s.file
+        );
+
+        // antialiasing noise passes: the framing camera moved by half a pixel each way
+        if !s.args.iter().any(|a| a == "--camera") {
+            let scene = tapom::Scene::load(root().join(&s.scene)).unwrap();
+            let mut c = tapom::viewer::app::framing(&scene);
+            c.pan(0.5, 0.5, golden.height() as f32);
+            let mut args = s.args.clone();
+            args.push("--camera".into());
+            args.push(format!(
+                "{},{},{},{},{},{}",
+                c.yaw.to_degrees(),
+                c.pitch.to_degrees(),
+                c.distance,
+                c.target.x,
+                c.target.y,
+                c.target.z
+            ));
+            let shifted = render_png(out.path(), &format!("shifted-{}", s.file), &s.scene, &args);
+            let (total, worst) = compare(&shifted, &golden);
+            eprintln!(
+                "{}: half a pixel off: {total} px differ, at most {worst} in a window",
+                s.file
+            );
+            assert!(
+                worst <= WINDOW_LIMIT,
+                "{}: half a pixel off: {worst}",
+                s.file
+            );
+        }
+
+        // and each thin layer it draws, left out, fails
+        let at = s.args.iter().position(|a| a == "--layers").unwrap();
+        let layers: Vec<&str> = s.args[at + 1].split(',').collect();
+        for thin in layers.iter().filter(|l| THIN_LAYERS.contains(l)) {
+            let mut args = s.args.clone();
+            args[at + 1] = layers
+                .iter()
+                .filter(|l| *l != thin)
+                .copied()
+                .collect::<Vec<_>>()
+                .join(",");
+            let name = format!("no-{thin}-{}", s.file);
+            let without = render_png(out.path(), &name, &s.scene, &args);
+            let (total, worst) = compare(&without, &golden);
+            eprintln!(
+                "{}: without {thin}: {total} px differ, at most {worst} in a window",
+                s.file
+            );
+            assert!(
+                worst > WINDOW_LIMIT,
+                "{}: leaving out {thin} passes the comparison ({worst} px in a window)",
+                s.file
+            );
+            removed += 1;
+        }
     }
+    // contacts, graph and paths of window-topology, the trees of window-plan, the grids...
+    assert!(removed >= 6, "{removed} layers left out");
 }
 
 #[test]
@@ -578,6 +728,12 @@ fn have(program: &str) -> bool {
         .is_ok_and(|o| o.status.success())
 }
 
+/// A real window under Xvfb draws 30 frames, and its last frame is the README's
+/// `screenshots/app-window.png`: the app writes that frame itself (`TAPOM_VIEW_SCREENSHOT`,
+/// read back from the window's surface), compared like the render shots. It is deterministic:
+/// with a screenshot asked for, every frame waits for the background topology (so the
+/// channel table and P* are there however slow the machine), nothing in the window animates
+/// and Xvfb has no pointer over it; measured, runs of 30, 40 and 50 frames gave the same bytes.
 #[test]
 fn the_window_opens_and_draws_under_xvfb() {
     if !have("xvfb-run") {
@@ -591,18 +747,36 @@ fn the_window_opens_and_draws_under_xvfb() {
         return;
     }
     let xdg = tempfile::tempdir().unwrap();
+    let shot = xdg.path().join("app-window.png");
     let o = std::process::Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1400x900x24"])
         .arg(env!("CARGO_BIN_EXE_tapom"))
         .args(["view", "scenes/window.toml"])
         .current_dir(root())
         .env("TAPOM_VIEW_EXIT_AFTER", "30")
+        .env("TAPOM_VIEW_SCREENSHOT", &shot)
         .env("XDG_RUNTIME_DIR", xdg.path())
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(err.contains("drew 30 frames"), "{err}");
+    let got = image::open(&shot).unwrap().to_rgba8();
+    let golden = image::open(root().join("screenshots/app-window.png"))
+        .unwrap()
+        .to_rgba8();
+    assert_eq!(got.dimensions(), (1400, 860), "the window's inner size");
+    assert_eq!(got.dimensions(), golden.dimensions());
+    let (total, worst) = compare(&got, &golden);
+    eprintln!(
+        "app-window.png: window vs golden: {total} px differ, at most {worst} in a window \
+         (limit {WINDOW_LIMIT})"
+    );
+    assert!(
+        worst <= WINDOW_LIMIT,
+        "the app window differs from screenshots/app-window.png: {worst} px in one window, \
+         {total} in all"
+    );
 }
 
 #[test]

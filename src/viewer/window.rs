@@ -25,6 +25,10 @@ struct Handler {
     /// `TAPOM_VIEW_EXIT_AFTER` frames, then quit: lets tests and CI open a real window
     /// (under Xvfb) and check that it draws, without a person closing it.
     exit_after: Option<u64>,
+    /// `TAPOM_VIEW_SCREENSHOT`: with `TAPOM_VIEW_EXIT_AFTER`, the last frame drawn into the
+    /// window is also read back and written to this PNG. That is the app's own picture of
+    /// itself, so tests can compare it with `screenshots/app-window.png`.
+    screenshot: Option<std::path::PathBuf>,
     frames: u64,
     app: App,
     ctx: egui::Context,
@@ -34,7 +38,7 @@ struct Handler {
 }
 
 /// Opens the window on `app` and runs until the user quits.
-pub fn run(app: App) -> Result<(), String> {
+pub fn run(mut app: App) -> Result<(), String> {
     #[cfg(unix)]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
         return Err(
@@ -52,8 +56,17 @@ pub fn run(app: App) -> Result<(), String> {
     let exit_after = std::env::var("TAPOM_VIEW_EXIT_AFTER")
         .ok()
         .and_then(|v| v.parse().ok());
+    let screenshot = std::env::var_os("TAPOM_VIEW_SCREENSHOT")
+        .filter(|_| exit_after.is_some())
+        .map(std::path::PathBuf::from);
+    if screenshot.is_some() {
+        // every frame waits for the topology of the current revision, so the frame taken
+        // shows the finished analysis however fast the machine is
+        app.synchronous = true;
+    }
     let mut h = Handler {
         exit_after,
+        screenshot,
         frames: 0,
         app,
         ctx: egui::Context::default(),
@@ -111,6 +124,14 @@ impl Handler {
         let caps = surface.get_capabilities(&adapter);
         if let Some(f) = caps.formats.iter().find(|f| f.is_srgb()) {
             config.format = *f;
+        }
+        if self.screenshot.is_some() {
+            if !caps.usages.contains(wgpu::TextureUsages::COPY_SRC) {
+                return Err(
+                    "TAPOM_VIEW_SCREENSHOT: this window's frames cannot be read back".into(),
+                );
+            }
+            config.usage |= wgpu::TextureUsages::COPY_SRC;
         }
         surface.configure(&device, &config);
         let egui_state = egui_winit::State::new(
@@ -237,6 +258,24 @@ impl Handler {
             g.egui_renderer.render(&mut pass, &prims, &screen);
         }
         queue.submit(cmds.into_iter().chain([encoder.finish()]));
+        if let Some(path) = &self.screenshot {
+            if self.exit_after == Some(self.frames + 1) {
+                let saved =
+                    super::render::read_texture(&device, &queue, &frame.texture).and_then(|img| {
+                        // a window has no transparency: RGB, as a screen grab would be
+                        image::DynamicImage::ImageRgba8(img)
+                            .to_rgb8()
+                            .save(path)
+                            .map_err(|e| e.to_string())
+                    });
+                match saved {
+                    Ok(()) => eprintln!("wrote the last frame to {}", path.display()),
+                    Err(e) => {
+                        self.error = Some(format!("TAPOM_VIEW_SCREENSHOT {}: {e}", path.display()))
+                    }
+                }
+            }
+        }
         g.window.pre_present_notify();
         queue.present(frame);
         finish(g, &mut textures);
