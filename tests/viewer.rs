@@ -180,25 +180,20 @@ fn step_advances_one_event() {
     h.get_by_label("Plan").click();
     h.run_steps(2);
     assert!(h.state().is_planning());
-    // paused before the first event
-    std::thread::sleep(Duration::from_millis(200));
+    // paused before the first event: the planner thread is parked at its gate with nothing
+    // let through (a state of the worker, not a quiet interval)
+    let deadline = Duration::from_secs(120);
+    assert_eq!(h.state().wait_planner_parked(deadline), Some(0));
     h.run_steps(2);
     assert_eq!(h.state().plan_events(), 0);
     for n in 1..=3 {
         h.get_by_label("Step").click();
-        let t = Instant::now();
-        while h.state().plan_events() < n {
-            assert!(
-                t.elapsed() < Duration::from_secs(30),
-                "step {n} gave no event"
-            );
-            h.run_steps(1);
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        // and not a second one
-        std::thread::sleep(Duration::from_millis(150));
+        h.run_steps(1);
+        // one event let through, and parked again waiting for the next permit: every event
+        // it let through is already delivered, so a second one cannot follow
+        assert_eq!(h.state().wait_planner_parked(deadline), Some(n as u64));
         h.run_steps(2);
-        assert_eq!(h.state().plan_events(), n);
+        assert_eq!(h.state().plan_events(), n, "step {n}");
     }
     // the first events are the high level's: sub-obstacles, then the contact graph stage
     let log = &h.state().trace().log;
@@ -285,6 +280,139 @@ fn clicking_a_part_in_the_view_selects_it_and_the_gizmo_moves_it() {
     h.run();
     assert!((h.state().doc.scene().parts[2].pose.translation.z - 0.45).abs() < 1e-12);
     assert!(h.state().doc.undo_label().is_none());
+}
+
+/// Drags the primary button from `from` to `to` in ten moves, as a user would.
+fn drag(h: &mut Harness<App>, from: egui::Pos2, to: egui::Pos2) {
+    h.hover_at(from);
+    h.run();
+    press(h, from, true);
+    h.run();
+    for k in 1..=10 {
+        h.hover_at(from + (to - from) * (k as f32 / 10.0));
+        h.run();
+    }
+    press(h, to, false);
+    h.run();
+}
+
+fn left_bar(h: &Harness<App>) -> tapom::scene::file::PartSpec {
+    let r = tapom::scene::edit::PartRef {
+        obstacle: 0,
+        part: 2,
+    };
+    h.state().doc.part(r).unwrap().clone()
+}
+
+/// The resize and rotate handles and a size field, each driven through the UI: the part
+/// changes by what the drag or the field says, each is one undo step with its label, Ctrl+Z
+/// gives back the exact part before it and Ctrl+Shift+Z (or Redo) the exact part after it.
+#[test]
+fn resize_and_rotate_drags_and_a_field_edit_are_one_undo_step_each() {
+    let (_d, path) = copy_scene("window.toml");
+    let mut h = harness(&path);
+    h.run();
+    h.get_by_label("frame/left (box)").click();
+    h.run();
+    assert_eq!(h.state().selection, vec![2]);
+    let before = left_bar(&h);
+    assert_eq!(before.size, Some([0.05, 0.05, 0.4]));
+    assert_eq!(before.rpy, [0.0; 3]);
+    let centre = glam::Vec3::new(0.55, 0.225, 0.45);
+    let len = h.state().camera.distance * 0.12;
+    let base = h.state().screen_pos(centre).unwrap();
+    let knob = h.state().screen_pos(centre + glam::Vec3::Z * len).unwrap();
+
+    // Scale: the z handle (the part's own z, here the world's) dragged out by its own length
+    // on screen makes the bar one handle length taller
+    h.get_by_label("Scale (S)").click();
+    h.run();
+    assert_eq!(h.state().gizmo_mode, tapom::viewer::gizmo::GizmoMode::Scale);
+    drag(&mut h, knob, knob + (knob - base));
+    let resized = left_bar(&h);
+    let size = resized.size.unwrap();
+    let want = 0.4 + len as f64;
+    assert!(
+        (size[2] - want).abs() < 1e-4,
+        "size {size:?}, want z {want}"
+    );
+    assert_eq!([size[0], size[1]], [0.05, 0.05]);
+    assert_eq!((resized.xyz, resized.rpy), (before.xyz, before.rpy));
+    assert_eq!(h.state().doc.undo_label(), Some("resize frame/left"));
+    // the scene the planner sees follows the document
+    match &h.state().doc.scene().parts[2].primitive {
+        tapom::geometry::Primitive::Box { size } => assert_eq!(size[2], resized.size.unwrap()[2]),
+        p => panic!("{p:?}"),
+    }
+    // one step: Ctrl+Z gives back the bar exactly as it was, with nothing left to undo
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(left_bar(&h), before);
+    assert_eq!(h.state().doc.undo_label(), None);
+    assert_eq!(h.state().doc.redo_label(), Some("resize frame/left"));
+    h.key_press_modifiers(
+        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+        egui::Key::Z,
+    );
+    h.run();
+    assert_eq!(left_bar(&h), resized);
+    assert_eq!(h.state().doc.redo_label(), None);
+
+    // Rotate (R): the z knob dragged 50 px across its handle turns the bar 50 x 0.01 rad
+    // about the world z axis
+    h.key_press(egui::Key::R);
+    h.run();
+    assert_eq!(
+        h.state().gizmo_mode,
+        tapom::viewer::gizmo::GizmoMode::Rotate
+    );
+    let unit = (knob - base).normalized();
+    let across = egui::vec2(-unit.y, unit.x);
+    drag(&mut h, knob, knob + across * 50.0);
+    let turned = left_bar(&h);
+    assert!((turned.rpy[2] - 0.5).abs() < 1e-4, "rpy {:?}", turned.rpy);
+    assert!(
+        turned.rpy[0].abs() < 1e-9 && turned.rpy[1].abs() < 1e-9,
+        "{:?}",
+        turned.rpy
+    );
+    assert_eq!((turned.xyz, turned.size), (resized.xyz, resized.size));
+    assert_eq!(h.state().doc.undo_label(), Some("rotate frame/left"));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(left_bar(&h), resized);
+    // the resize before it is still the next step back
+    assert_eq!(h.state().doc.undo_label(), Some("resize frame/left"));
+    h.key_press_modifiers(
+        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+        egui::Key::Z,
+    );
+    h.run();
+    assert_eq!(left_bar(&h), turned);
+
+    // a field edit: the size y DragValue, undone and redone with the toolbar's buttons
+    h.get_by_label("size y").set_value_accesskit(0.07);
+    h.run();
+    let widened = left_bar(&h);
+    assert_eq!(widened.size.unwrap()[1], 0.07);
+    assert_eq!(
+        (widened.size.unwrap()[0], widened.size.unwrap()[2]),
+        (0.05, size[2])
+    );
+    assert_eq!((widened.xyz, widened.rpy), (turned.xyz, turned.rpy));
+    assert_eq!(h.state().doc.undo_label(), Some("edit frame/left"));
+    h.get_by_label("Undo").click();
+    h.run();
+    assert_eq!(left_bar(&h), turned);
+    assert_eq!(h.state().doc.undo_label(), Some("rotate frame/left"));
+    h.get_by_label("Redo").click();
+    h.run();
+    assert_eq!(left_bar(&h), widened);
+    // and the scene the planner sees follows: the bar is 7 cm deep along its own y
+    match &h.state().doc.scene().parts[2].primitive {
+        tapom::geometry::Primitive::Box { size } => assert_eq!(size[1], 0.07),
+        p => panic!("{p:?}"),
+    }
 }
 
 #[test]

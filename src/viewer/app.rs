@@ -176,6 +176,13 @@ impl App {
         self.plan.as_ref().map_or(0, |p| p.trace.count)
     }
 
+    /// Waits until the stepped planner is parked at its gate, waiting for a permit, and
+    /// returns how many events it has let through ([`Stepper::wait_parked`]); `None` without
+    /// a paused run. Lets a test know that no further event can come, without sleeping.
+    pub fn wait_planner_parked(&self, timeout: Duration) -> Option<u64> {
+        self.plan.as_ref()?.stepper.wait_parked(timeout)
+    }
+
     pub fn trajectory(&self) -> Option<&[Vec<f64>]> {
         self.plan.as_ref()?.trajectory.as_deref()
     }
