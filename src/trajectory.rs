@@ -175,7 +175,9 @@ pub fn certified_check(checker: &Checker, points: &[Vec<f64>]) -> CheckReport {
 }
 
 /// [`dense_check`] that gives up (None) once `deadline` has passed, looking at the clock
-/// every 256 states.
+/// every 256 states, or as soon as its rate so far says the remaining states would not fit
+/// before it (so a re-check that cannot finish costs a few thousand states, not the time
+/// left).
 pub fn dense_check_until(
     checker: &Checker,
     points: &[Vec<f64>],
@@ -203,24 +205,35 @@ pub fn dense_check_until(
             return Some(r);
         }
     }
-    let mut q = Vec::new();
-    for (i, w) in points.windows(2).enumerate() {
-        let (a, b) = (&w[0], &w[1]);
+    let steps = |a: &[f64], b: &[f64]| {
         let span = a
             .iter()
             .zip(b)
             .map(|(x, y)| (y - x).abs())
             .fold(0.0, f64::max);
-        let n = ((span / resolution).ceil() as usize).max(1);
+        ((span / resolution).ceil()).max(1.0)
+    };
+    let total: f64 = points.windows(2).map(|w| steps(&w[0], &w[1])).sum();
+    let t0 = std::time::Instant::now();
+    let mut q = Vec::new();
+    for (i, w) in points.windows(2).enumerate() {
+        let (a, b) = (&w[0], &w[1]);
+        let n = steps(a, b) as usize;
         for k in 1..=n {
             let s = k as f64 / n as f64;
             q.clear();
             q.extend(a.iter().zip(b).map(|(x, y)| x + (y - x) * s));
             states += 1;
-            if states.is_multiple_of(256)
-                && deadline.is_some_and(|d| std::time::Instant::now() >= d)
-            {
-                return None;
+            if let Some(d) = deadline.filter(|_| states.is_multiple_of(256)) {
+                let now = std::time::Instant::now();
+                let rate = states as f64 / (now - t0).as_secs_f64().max(1e-9);
+                let needed = (total - states as f64).max(0.0) / rate;
+                if now >= d
+                    || (states >= 4096
+                        && now + std::time::Duration::from_secs_f64(needed.min(1e9)) > d)
+                {
+                    return None;
+                }
             }
             let st = checker.check_state(&q);
             if !st.is_valid() {

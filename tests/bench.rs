@@ -329,13 +329,28 @@ fn the_ci_bench_of_every_scene_and_planner_is_complete() {
         .map(|k| k.name())
         .collect();
     let runs = check_outputs(Path::new(&dir), &scenes, &planners, 2, 5.0);
-    // the bundled scenes are all solvable: TAPOM solves most of them within 5 s
-    let tapom_ok = runs
-        .iter()
-        .filter(|r| r.planner == "tapom" && r.success)
-        .count();
+    // the bundled scenes are all solvable. TAPOM solves at least 90 % of its runs within
+    // 5 s (BENCHMARKS.md: 20/20 at 10 s everywhere but compartment, 14/20), and never fewer
+    // than RRT-Connect over the whole bench; it solves the two hard scenes with a single
+    // opening every time (about 0.1 s each), where RRT-Connect fails most 10 s runs
+    let solved = |planner: &str, scene: Option<&str>| {
+        runs.iter()
+            .filter(|r| r.planner == planner && r.success)
+            .filter(|r| scene.is_none_or(|s| r.scene == s))
+            .count()
+    };
+    let (tapom, rrtc) = (solved("tapom", None), solved("rrt-connect", None));
     eprintln!(
-        "tapom solved {tapom_ok} of {} runs within 5 s",
+        "tapom solved {tapom}, rrt-connect {rrtc} of {} runs within 5 s",
         2 * scenes.len()
     );
+    assert!(
+        tapom as f64 >= 0.9 * (2 * scenes.len()) as f64,
+        "tapom solved {tapom} of {}",
+        2 * scenes.len()
+    );
+    assert!(tapom >= rrtc, "tapom {tapom} < rrt-connect {rrtc}");
+    for hard in ["deep_hole", "double_wall"] {
+        assert_eq!(solved("tapom", Some(hard)), 2, "{hard}");
+    }
 }

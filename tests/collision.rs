@@ -144,7 +144,7 @@ fn ur5e_self_collision_and_ignore_list() {
     );
     assert!(!has("wrist_3_link", "object"), "the object's own tip group");
     assert!(has("forearm_link", "object"));
-    // the elbow folded so the wrist comes back onto the upper arm
+    // the elbow folded and the wrist turned back so the tool flange meets the forearm
     let st = c.check_state(&[
         -1.9357,
         -2.7476,
@@ -153,16 +153,17 @@ fn ur5e_self_collision_and_ignore_list() {
         std::f64::consts::FRAC_PI_2,
         -1.9357,
     ]);
-    assert!(
-        matches!(
-            st,
-            StateStatus::Collision {
-                a: Who::Link(_),
-                b: Who::Link(_)
-            }
-        ),
-        "{st:?}"
-    );
+    // exactly that pair, and nothing else
+    let StateStatus::Collision {
+        a: Who::Link(a),
+        b: Who::Link(b),
+    } = &st
+    else {
+        panic!("{st:?}");
+    };
+    let mut pair = [a.as_str(), b.as_str()];
+    pair.sort_unstable();
+    assert_eq!(pair, ["forearm_link", "wrist_3_link"], "{st:?}");
 }
 
 /// Certified edges must never contain a colliding state at 1e-4 rad; count how often the two

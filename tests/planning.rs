@@ -490,6 +490,229 @@ fn an_unreachable_goal_fails_with_its_stage() {
         .contains("stage `search` failed (the search ran out of time)"));
 }
 
+/// A wall of `n` x `n` square cells (bars crossing bars) 2 m in front of the window scene's
+/// UR5e, out of its reach: (n+1)^2 choose-two squared chordless loops, each an aperture to
+/// compute, so the high level alone takes seconds.
+fn lattice_scene(n: usize) -> String {
+    let urdf = common::root().join("assets/robots/ur5e.urdf");
+    let mut t = format!(
+        r#"name = "lattice"
+[robot]
+urdf = "{}"
+tip = "tool0"
+[object]
+shape = "box"
+size = [0.6, 0.04, 0.04]
+grasp = {{ xyz = [0.25, 0, 0.05] }}
+"#,
+        urdf.display()
+    );
+    let side = 2.0;
+    for i in 0..=n {
+        let at = side * i as f64 / n as f64;
+        t += &format!(
+            "[[obstacles]]\nname = \"h{i}\"\n[[obstacles.parts]]\nshape = \"box\"\nsize = [0.04, {}, 0.04]\nxyz = [2.0, 0.0, {}]\n",
+            side + 0.04,
+            0.2 + at
+        );
+        t += &format!(
+            "[[obstacles]]\nname = \"v{i}\"\n[[obstacles.parts]]\nshape = \"box\"\nsize = [0.04, 0.04, {}]\nxyz = [2.0, {}, {}]\n",
+            side + 0.04,
+            at - side / 2.0,
+            0.2 + side / 2.0
+        );
+    }
+    t + "[query]\nstart = [0.0811, -2.2468, 1.9743, -1.2983, -1.5708, -3.0605]\ngoal = [-0.3488, -1.8673, 1.7891, -1.4926, -1.5708, -1.9196]\n"
+}
+
+/// The run's own clock: within 5 % of the limit, and it used the time (it did not give up).
+fn assert_within_limit(r: &PlanReport, limit: f64, share: f64) {
+    assert!(
+        r.time_s <= 1.05 * limit && r.time_s >= share * limit,
+        "{}: {} s for a {limit} s limit (stage {:?}, stages {:?})",
+        r.planner,
+        r.time_s,
+        r.stage,
+        r.stage_times
+    );
+}
+
+/// The high level counts against the time limit like every other stage: on a scene whose
+/// loops alone take seconds, a 1 s run ends within 5 % of its limit, failed in stage
+/// `loops`, and says so; the topology stops where its budget does.
+#[test]
+fn the_high_level_counts_against_the_time_limit() {
+    let dir = common::temp_files(&[("lattice.toml", &lattice_scene(12))]);
+    let scene = Scene::load(dir.path().join("lattice.toml")).unwrap();
+    let checker = scene.checker();
+    let mut p = params(&scene);
+    p.time_limit = 1.0;
+    let r = planning::plan(
+        &scene,
+        &checker,
+        &p,
+        &opts(PlannerKind::Tapom, 0),
+        &mut NullObserver,
+    );
+    assert!(!r.success);
+    assert_eq!(r.stage.as_deref(), Some("loops"), "{:?}", r.info);
+    let why = r.info["failure"].as_str().unwrap();
+    assert!(why.contains("ran out in the high level"), "{why}");
+    assert_within_limit(&r, p.time_limit, planning::SEARCH_SHARE);
+    // a budget that has already ended: the contact graph, then nothing
+    let t = tapom::topology::analyze_within(
+        &scene,
+        &checker,
+        &p,
+        0,
+        &planning::Budget::seconds(0.0),
+        &mut NullObserver,
+    );
+    assert_eq!(t.out_of_time, Some("loops"));
+    assert!(
+        t.contacts.contacts.len() >= 169,
+        "{}",
+        t.contacts.contacts.len()
+    );
+    assert!(t.loops.is_empty() && t.channels.is_empty() && t.paths.is_empty());
+    assert!(t.graph.edges.is_empty());
+    // no limit: the same function finishes (on the small window it has one channel)
+    let w = Scene::load(common::scene_path("window.toml")).unwrap();
+    let t = tapom::topology::analyze_within(
+        &w,
+        &w.checker(),
+        &w.params,
+        0,
+        &planning::Budget::unlimited(),
+        &mut NullObserver,
+    );
+    assert_eq!((t.out_of_time, t.channels.len()), (None, 1));
+    assert!(!t.paths.is_empty());
+}
+
+/// IK counts too: with ten million reach samples per channel (an IK solve each), the high
+/// level's node weights run out, and the run ends within 5 % of its limit in that stage.
+#[test]
+fn ik_in_the_high_level_counts_against_the_time_limit() {
+    let scene = Scene::load(common::scene_path("window.toml")).unwrap();
+    let mut p = params(&scene);
+    p.time_limit = 1.0;
+    p.reach_samples = 10_000_000;
+    let r = planning::plan(
+        &scene,
+        &scene.checker(),
+        &p,
+        &opts(PlannerKind::Tapom, 0),
+        &mut NullObserver,
+    );
+    assert!(!r.success);
+    assert_eq!(r.stage.as_deref(), Some("node_weights"), "{:?}", r.info);
+    assert_within_limit(&r, p.time_limit, planning::SEARCH_SHARE);
+}
+
+/// Smoothing and the re-check count as well. Smoothing with a billion shortcut attempts
+/// stops at its share of the limit and the run still returns a checked path within 5 %; a
+/// dense re-check at 1e-9 rad (billions of states) is replaced by the certified per-edge
+/// check at once, and the run says so.
+#[test]
+fn smoothing_and_the_recheck_count_against_the_time_limit() {
+    let dir = common::temp_files(&[
+        ("folder.urdf", common::FOLDER_URDF),
+        ("f.toml", FOLDER_DETOUR),
+    ]);
+    let scene = Scene::load(dir.path().join("f.toml")).unwrap();
+    let checker = scene.checker();
+    let mut p = params(&scene);
+    p.time_limit = 1.0;
+    p.shortcut_iters = 1_000_000_000;
+    let r = planning::plan(
+        &scene,
+        &checker,
+        &p,
+        &opts(PlannerKind::RrtConnect, 0),
+        &mut NullObserver,
+    );
+    assert_solved(&scene, &r);
+    assert_within_limit(&r, p.time_limit, planning::SMOOTH_SHARE);
+    let smoothing: f64 = r
+        .stage_times
+        .iter()
+        .filter(|s| s.0 == "smoothing")
+        .map(|s| s.1)
+        .sum();
+    assert!(smoothing > 0.5 * p.time_limit, "{:?}", r.stage_times);
+
+    let mut p = params(&scene);
+    p.time_limit = 1.0;
+    let mut o = opts(PlannerKind::RrtConnect, 0);
+    o.recheck_resolution = 1e-9;
+    let r = planning::plan(&scene, &checker, &p, &o, &mut NullObserver);
+    assert!(r.success, "{:?}", r.info);
+    assert!(
+        r.info["recheck_mode"]
+            .as_str()
+            .is_some_and(|m| m.starts_with("certified per edge")),
+        "{:?}",
+        r.info
+    );
+    assert!(r.time_s <= 1.05 * p.time_limit, "{} s", r.time_s);
+    // what it returned is sound: a dense re-check that fits says so
+    let t = r.trajectory.unwrap();
+    assert!(dense_check(&checker, &t.points, 1e-4).valid);
+}
+
+/// Cancel ends a run that would not end on its own: the slider's goal is unreachable and the
+/// limit is a day. The test cancels when the run reports its first stage (an event, no
+/// sleeping), then waits for the report: unsolved, marked cancelled, long before any limit.
+#[test]
+fn cancel_ends_a_run_that_would_not_end_on_its_own() {
+    struct Forward(std::sync::mpsc::Sender<String>);
+    impl tapom::events::Observer for Forward {
+        fn event(&mut self, e: &Event) {
+            if let Event::StageStarted { stage } = e {
+                let _ = self.0.send(stage.clone());
+            }
+        }
+    }
+    let dir = common::temp_files(&[
+        ("slider.urdf", common::SLIDER_URDF),
+        ("s.toml", &common::slider_scene(1.0, -1.0, 1.9)),
+    ]);
+    for planner in [PlannerKind::RrtConnect, PlannerKind::Tapom] {
+        let path = dir.path().join("s.toml");
+        let token = tapom::planning::CancelToken::new();
+        let (stages, staged) = std::sync::mpsc::channel();
+        let (done, report) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let scene = Scene::load(path).unwrap();
+            let mut p = params(&scene);
+            p.time_limit = 86_400.0;
+            let mut o = opts(planner, 0);
+            o.cancel = Some(token);
+            let r = planning::plan(&scene, &scene.checker(), &p, &o, &mut Forward(stages));
+            let _ = done.send(r);
+        });
+        let wait = std::time::Duration::from_secs(120);
+        let first = staged.recv_timeout(wait).expect("the run reports a stage");
+        token.cancel();
+        let r = report
+            .recv_timeout(wait)
+            .unwrap_or_else(|_| panic!("{planner:?}: cancel did not end the run"));
+        assert!(!r.success, "{planner:?}");
+        assert!(r.trajectory.is_none());
+        assert_eq!(r.info["cancelled"], true, "{planner:?}: {:?}", r.info);
+        assert!(
+            r.info["failure"]
+                .as_str()
+                .unwrap()
+                .starts_with("cancelled after"),
+            "{:?}",
+            r.info
+        );
+        assert!(r.time_s < 120.0, "{planner:?}: first stage {first}");
+    }
+}
+
 #[test]
 fn cli_plan_writes_a_trajectory_that_check_accepts() {
     let dir = common::temp_files(&[]);

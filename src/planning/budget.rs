@@ -51,6 +51,15 @@ impl Budget {
         }
     }
 
+    /// No limit at all (the topology shown in the app and printed by `tapom topology`).
+    pub fn unlimited() -> Budget {
+        Budget {
+            deadline: None,
+            max_iters: None,
+            cancel: None,
+        }
+    }
+
     pub fn with_cancel(self, cancel: Option<CancelToken>) -> Budget {
         Budget { cancel, ..self }
     }

@@ -18,7 +18,7 @@ pub mod tapom;
 pub mod tree;
 pub mod validity;
 
-pub use budget::Budget;
+pub use budget::{Budget, CancelToken};
 pub use problem::{Problem, RawPlan, Settings};
 
 use crate::collision::{Checker, MotionCheck};
@@ -37,6 +37,9 @@ use std::time::Instant;
 pub const SEARCH_SHARE: f64 = 0.97;
 /// Smoothing stops at this share of the time limit.
 pub const SMOOTH_SHARE: f64 = 0.98;
+/// The dense re-check gives up at this share (or earlier, when its rate says it will not
+/// finish), leaving the rest to the certified per-edge check that replaces it.
+pub const RECHECK_SHARE: f64 = 0.99;
 
 /// Every planner `tapom plan` runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -172,7 +175,7 @@ pub fn plan(
     };
     let overall = until(SEARCH_SHARE);
     let smoothing_budget = until(SMOOTH_SHARE);
-    let end = t0 + std::time::Duration::from_secs_f64(limit.max(0.0));
+    let end = t0 + std::time::Duration::from_secs_f64((limit * RECHECK_SHARE).max(0.0));
     let mut rng = rand_pcg::Pcg64::seed_from_u64(opts.seed);
     let problem = Problem {
         validity: validity::CheckerSpace {
@@ -226,23 +229,40 @@ pub fn plan(
                 info,
             }
         } else {
-            let t = topology::analyze(scene, checker, params, opts.seed, &mut timing);
+            let t =
+                topology::analyze_within(scene, checker, params, opts.seed, &overall, &mut timing);
             let variant = tapom::Variant {
                 prioritize: opts.planner != PlannerKind::TapomNoPrioritize,
             };
-            let mut r = crate::events::stage(&mut timing, "low_level", |o| {
-                tapom::plan(
-                    scene,
-                    &t,
-                    &problem,
-                    params,
-                    variant,
-                    &overall,
-                    &mut direct,
-                    &mut rng,
-                    o,
-                )
-            });
+            let mut r = match t.out_of_time {
+                // the high level used the time: no low level to run, the stage is named
+                Some(stage) => {
+                    let mut r = RawPlan::failed(stage, 0);
+                    r.info.insert(
+                        "failure".into(),
+                        format!(
+                            "the time limit ({limit} s) ran out in the high level, in stage `{stage}` ({} loops, {} channels so far)",
+                            t.loops.len(),
+                            t.channels.len()
+                        )
+                        .into(),
+                    );
+                    r
+                }
+                None => crate::events::stage(&mut timing, "low_level", |o| {
+                    tapom::plan(
+                        scene,
+                        &t,
+                        &problem,
+                        params,
+                        variant,
+                        &overall,
+                        &mut direct,
+                        &mut rng,
+                        o,
+                    )
+                }),
+            };
             r.iterations += probe_iters;
             topo = Some(t);
             r
@@ -383,6 +403,18 @@ pub fn plan(
                 times: Some(times),
             });
         }
+    }
+    if !report.success && opts.cancel.is_some_and(|c| c.is_cancelled()) {
+        report.info.insert("cancelled".into(), true.into());
+        report.info.insert(
+            "failure".into(),
+            format!(
+                "cancelled after {:.3} s, in stage `{}`",
+                t0.elapsed().as_secs_f64(),
+                report.stage.as_deref().unwrap_or("?")
+            )
+            .into(),
+        );
     }
     report.time_s = t0.elapsed().as_secs_f64();
     report.collision_checks = checker.counters().states;

@@ -281,10 +281,28 @@ mod tests {
         assert!((unit_ball_volume(2) - std::f64::consts::PI).abs() < 1e-12);
         assert!((unit_ball_volume(3) - 4.0 / 3.0 * std::f64::consts::PI).abs() < 1e-12);
         assert!((unit_ball_volume(6) - std::f64::consts::PI.powi(3) / 6.0).abs() < 1e-12);
+        // gamma = 2 (1 + 1/d)^(1/d) (mu / zeta_d)^(1/d), by hand: the unit square gives
+        // 2 sqrt(1.5 / pi); the cube of side 2 gives 2 (4/3 * 8 / (4 pi / 3))^(1/3) =
+        // 2 (8 / pi)^(1/3); a joint without range does not count as a dimension
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12 * b;
+        let square = gamma_rrt_star(&[(0.0, 1.0), (0.0, 1.0)]);
+        assert!(
+            close(square, 2.0 * (1.5 / std::f64::consts::PI).sqrt()),
+            "{square}"
+        );
+        let cube = gamma_rrt_star(&[(-1.0, 1.0); 3]);
+        assert!(
+            close(cube, 2.0 * (8.0 / std::f64::consts::PI).cbrt()),
+            "{cube}"
+        );
+        let fixed = gamma_rrt_star(&[(0.0, 1.0), (0.5, 0.5), (0.0, 1.0)]);
+        assert!(close(fixed, square), "{fixed}");
         let f = fixture();
         let g = gamma_rrt_star(&f.bounds);
-        assert!(g > 10.0 && g < 30.0, "gamma {g}");
         assert_eq!(radius(g, 6, 1000, 0.2), 3.0 * 0.2);
+        // r(n) = gamma (ln n / n)^(1/d) below the cap
+        let r = radius(square, 2, 10_000, 10.0);
+        assert!(close(r, square * (10_000f64.ln() / 10_000.0).sqrt()), "{r}");
         assert!(radius(1.0, 6, 1_000_000, 0.2) < 0.6);
     }
 

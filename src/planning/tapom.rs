@@ -89,7 +89,7 @@ pub fn keyframes<R: Rng>(
         if out.len() >= params.n_key || overall.expired() {
             break;
         }
-        let poses = sampling::sample_channel_poses(ch, p.validity.checker, &s, 1, rng);
+        let poses = sampling::sample_channel_poses(ch, p.validity.checker, &s, 1, overall, rng);
         let Some(pose) = poses.first() else { continue };
         let target = scene.tip_target_for_object(pose);
         for q in scene.ik.solve(&scene.robot, &target, Some(&hint), rng) {

@@ -124,6 +124,7 @@ fn candidate(cycle: Vec<usize>, g: &ContactGraph, start_point: &Vector3<f64>) ->
 }
 
 /// Classifies every cycle; returns the loop records and the accepted channels.
+#[allow(clippy::too_many_arguments)]
 pub fn extract(
     cycles: Vec<Vec<usize>>,
     g: &ContactGraph,
@@ -132,7 +133,8 @@ pub fn extract(
     start_point: &Vector3<f64>,
     object_half_width: f64,
     p: &PlannerParams,
-) -> (Vec<LoopRecord>, Vec<Channel>) {
+    budget: &crate::planning::Budget,
+) -> (Vec<LoopRecord>, Vec<Channel>, bool) {
     let radii: Vec<f64> = parts
         .iter()
         .map(|(prim, _)| prim.bounding_radius())
@@ -154,7 +156,14 @@ pub fn extract(
     });
     let mut loops = Vec::with_capacity(cands.len());
     let mut channels: Vec<Channel> = Vec::new();
+    let mut cut_short = false;
     for c in cands {
+        // each candidate costs an aperture (plane cuts, unions, differences): the time limit
+        // is checked between them, and what is left is reported as cut short
+        if budget.expired() {
+            cut_short = true;
+            break;
+        }
         let diameter = channel::diameter(&c.polygon);
         let planarity = c
             .points
@@ -300,5 +309,5 @@ pub fn extract(
         }
         loops.push(rec);
     }
-    (loops, channels)
+    (loops, channels, cut_short)
 }

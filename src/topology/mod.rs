@@ -20,6 +20,7 @@ pub use graph::{ChannelGraph, GraphEdge, GraphNode, NodeId, ScoredPath};
 use crate::collision::Checker;
 use crate::events::{stage, Event, Observer};
 use crate::params::PlannerParams;
+use crate::planning::Budget;
 use crate::scene::Scene;
 use nalgebra::Vector3;
 use rand::SeedableRng;
@@ -45,6 +46,9 @@ pub struct Topology {
     pub paths_truncated: bool,
     /// Seconds per stage.
     pub timings: Vec<(String, f64)>,
+    /// The stage in which the time limit ran out ([`analyze_within`]); that stage's result
+    /// is partial and the later ones did not run (no weights beyond it, no edges, no paths).
+    pub out_of_time: Option<&'static str>,
 }
 
 fn arr(v: &Vector3<f64>) -> [f64; 3] {
@@ -74,7 +78,30 @@ pub fn analyze(
     seed: u64,
     obs: &mut dyn Observer,
 ) -> Topology {
+    analyze_within(scene, checker, p, seed, &Budget::unlimited(), obs)
+}
+
+/// [`analyze`] within a time limit, so that the high level counts against a planning run's
+/// limit like every other stage: the budget is checked between stages and inside the ones
+/// whose cost grows with the scene (one aperture per loop, IK samples per channel, edge
+/// samples per pair). Where it runs out, [`Topology::out_of_time`] names the stage.
+pub fn analyze_within(
+    scene: &Scene,
+    checker: &Checker,
+    p: &PlannerParams,
+    seed: u64,
+    budget: &Budget,
+    obs: &mut dyn Observer,
+) -> Topology {
     let mut timings = Vec::new();
+    let mut out_of_time: Option<&'static str> = None;
+    // marks `name` as where the time ran out when it has (and no earlier stage did)
+    let mut late = |name: &'static str, cut_short: bool| {
+        if out_of_time.is_none() && (cut_short || budget.expired()) {
+            out_of_time = Some(name);
+        }
+        out_of_time.is_some()
+    };
     let names: Vec<String> = scene.parts.iter().map(|p| p.name.clone()).collect();
     obs.event(&Event::Segments {
         names: names.clone(),
@@ -86,17 +113,37 @@ pub fn analyze(
     });
     let start_c = object_center(scene, &scene.start);
     let goal_c = object_center(scene, &scene.goal);
-    let (loops, channels, truncated) = timed(&mut timings, "loops_and_channels", || {
-        stage(obs, "loops", |obs| {
-            loops_and_channels(scene, checker, p, &contacts, &names, &start_c, obs)
-        })
-    });
-    let (w_reach, w_pass, node_w) = timed(&mut timings, "node_weights", || {
-        stage(obs, "node_weights", |obs| {
-            node_weights(scene, checker, p, &channels, seed, obs)
-        })
-    });
-    let graph = timed(&mut timings, "channel_graph", || {
+    let (loops, channels, truncated) = if late("loops", false) {
+        (Vec::new(), Vec::new(), false)
+    } else {
+        let (loops, channels, truncated, cut) = timed(&mut timings, "loops_and_channels", || {
+            stage(obs, "loops", |obs| {
+                loops_and_channels(scene, checker, p, &contacts, &names, &start_c, budget, obs)
+            })
+        });
+        late("loops", cut);
+        (loops, channels, truncated)
+    };
+    let (w_reach, w_pass, node_w) = if late("node_weights", false) {
+        let zeros = vec![0.0; channels.len()];
+        (zeros.clone(), zeros.clone(), zeros)
+    } else {
+        let (w, cut) = timed(&mut timings, "node_weights", || {
+            stage(obs, "node_weights", |obs| {
+                node_weights(scene, checker, p, &channels, seed, budget, obs)
+            })
+        });
+        late("node_weights", cut);
+        w
+    };
+    let stop_graph = late("channel_graph", false);
+    // past the limit the graph gets its nodes only: no edge is sampled
+    let graph_budget = if stop_graph {
+        Budget::seconds(0.0)
+    } else {
+        *budget
+    };
+    let (graph, cut) = timed(&mut timings, "channel_graph", || {
         stage(obs, "channel_graph", |obs| {
             channel_graph(
                 scene,
@@ -106,13 +153,19 @@ pub fn analyze(
                 &node_w,
                 (start_c, goal_c),
                 seed,
+                &graph_budget,
                 obs,
             )
         })
     });
-    let (paths, paths_truncated) = timed(&mut timings, "paths", || {
-        stage(obs, "paths", |obs| ranked_paths(&graph, p, obs))
-    });
+    late("channel_graph", cut && !stop_graph);
+    let (paths, paths_truncated) = if late("paths", false) {
+        (Vec::new(), false)
+    } else {
+        timed(&mut timings, "paths", || {
+            stage(obs, "paths", |obs| ranked_paths(&graph, p, obs))
+        })
+    };
     Topology {
         segment_names: names,
         contacts,
@@ -126,6 +179,7 @@ pub fn analyze(
         paths,
         paths_truncated,
         timings,
+        out_of_time,
     }
 }
 
@@ -161,6 +215,7 @@ fn contact_graph(
 
 /// Stages 2 and 3: the loops (chordless cycles) and ExtractChannels, with each channel's
 /// aperture. Returns the loop records, the channels and whether the loop search was cut.
+#[allow(clippy::too_many_arguments)]
 fn loops_and_channels(
     scene: &Scene,
     checker: &Checker,
@@ -168,8 +223,9 @@ fn loops_and_channels(
     contacts: &ContactGraph,
     names: &[String],
     start_c: &Vector3<f64>,
+    budget: &Budget,
     obs: &mut dyn Observer,
-) -> (Vec<LoopRecord>, Vec<Channel>, bool) {
+) -> (Vec<LoopRecord>, Vec<Channel>, bool, bool) {
     let (cycles, truncated) = loops::chordless_cycles(
         contacts,
         loops::LoopSearch {
@@ -183,7 +239,7 @@ fn loops_and_channels(
         .map(|p| (p.primitive.clone(), p.pose))
         .collect();
     let nerve = nerve::Nerve::build(contacts, &checker.model.obstacles, p.contact_tolerance);
-    let (loops, channels) = extract::extract(
+    let (loops, channels, cut) = extract::extract(
         cycles,
         contacts,
         &nerve,
@@ -191,6 +247,7 @@ fn loops_and_channels(
         start_c,
         scene.object.min_half_width(),
         p,
+        budget,
     );
     for (i, l) in loops.iter().enumerate() {
         obs.event(&Event::Loop {
@@ -214,8 +271,11 @@ fn loops_and_channels(
             aperture: c.aperture_info(),
         });
     }
-    (loops, channels, truncated)
+    (loops, channels, truncated, cut)
 }
+
+/// w_reach, w_pass and w_v per channel.
+type NodeWeights = (Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// Stage 4: node weights w_v = alpha w_reach + beta w_pass. Returns (w_reach, w_pass, w_v).
 fn node_weights(
@@ -224,15 +284,33 @@ fn node_weights(
     p: &PlannerParams,
     channels: &[Channel],
     seed: u64,
+    budget: &Budget,
     obs: &mut dyn Observer,
-) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+) -> (NodeWeights, bool) {
     let sampling = pose_sampling(scene, p);
     let min_hw = scene.object.min_half_width();
     let cross = weights::object_cross_section(scene);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     let (mut wr, mut wp, mut wv) = (Vec::new(), Vec::new(), Vec::new());
+    let mut cut = false;
     for c in channels {
-        let r = weights::w_reach(scene, checker, c, &sampling, p.reach_samples, &mut rng);
+        // w_reach costs IK per sample; past the limit the rest get weight 0
+        if cut || budget.expired() {
+            cut = true;
+            wr.push(0.0);
+            wp.push(0.0);
+            wv.push(0.0);
+            continue;
+        }
+        let r = weights::w_reach(
+            scene,
+            checker,
+            c,
+            &sampling,
+            p.reach_samples,
+            budget,
+            &mut rng,
+        );
         let s = weights::w_pass(c, min_hw, cross);
         let w = p.alpha * r + p.beta * s;
         obs.event(&Event::ChannelWeight {
@@ -244,8 +322,9 @@ fn node_weights(
         wr.push(r);
         wp.push(s);
         wv.push(w);
+        cut |= budget.expired();
     }
-    (wr, wp, wv)
+    ((wr, wp, wv), cut)
 }
 
 /// Stage 5: the channel graph: start, the channels and goal, with the edges whose weight
@@ -259,8 +338,9 @@ fn channel_graph(
     node_w: &[f64],
     (start_c, goal_c): (Vector3<f64>, Vector3<f64>),
     seed: u64,
+    budget: &Budget,
     obs: &mut dyn Observer,
-) -> ChannelGraph {
+) -> (ChannelGraph, bool) {
     let min_hw = scene.object.min_half_width();
     let mut nodes = vec![graph::GraphNode {
         id: NodeId::Start,
@@ -284,8 +364,14 @@ fn channel_graph(
         NodeId::Channel(i) => weights::Endpoint::Channel(&channels[i]),
     };
     let mut edges = Vec::new();
-    for i in 0..nodes.len() {
+    let mut cut = false;
+    'pairs: for i in 0..nodes.len() {
         for j in i + 1..nodes.len() {
+            // each pair costs edge samples (IK and collision checks)
+            if budget.expired() {
+                cut = true;
+                break 'pairs;
+            }
             let (a, b) = (nodes[i].id, nodes[j].id);
             let d = (nodes[i].center - nodes[j].center).norm().max(1e-9);
             // xi <= 1, so w_e <= 1 / d: far pairs cannot pass epsilon and are not sampled
@@ -304,6 +390,7 @@ fn channel_graph(
                 min_hw,
                 p.edge_samples,
                 p.epsilon * d,
+                budget,
                 &mut rng,
             ) else {
                 continue;
@@ -328,7 +415,9 @@ fn channel_graph(
             }
         }
     }
-    ChannelGraph { nodes, edges }
+    // an xi cut short by the budget dropped its edge
+    cut |= budget.expired();
+    (ChannelGraph { nodes, edges }, cut)
 }
 
 /// Stage 6: the BFS paths from start to goal, ranked by the paper's score (P* first).
@@ -366,6 +455,7 @@ impl Topology {
                 v
             }).collect::<Vec<_>>(),
             "loops_truncated": self.loops_truncated,
+            "out_of_time": self.out_of_time,
             "channels": self.channels.iter().map(|c| json!({
                 "id": c.id, "center": arr(&c.center), "normal": arr(&c.plane.normal), "area": c.area,
                 "inscribed_radius": c.inscribed_radius, "thickness": c.thickness,

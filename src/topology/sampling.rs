@@ -113,12 +113,14 @@ pub fn sample_channel_poses<R: Rng>(
     checker: &Checker,
     s: &PoseSampling,
     n: usize,
+    budget: &crate::planning::Budget,
     rng: &mut R,
 ) -> Vec<Pose> {
     let mut out = Vec::with_capacity(n);
     let cap = n * s.attempts_per_pose.max(1);
     let mut tries = 0;
-    while out.len() < n && tries < cap {
+    // fewer than n poses when the budget ends (the same draws as without it until then)
+    while out.len() < n && tries < cap && !budget.expired() {
         tries += 1;
         let p = candidate_pose(ch, s, rng);
         if checker.object_free(&p) {

@@ -35,18 +35,24 @@ pub fn w_pass(ch: &Channel, min_half_width: f64, cross_section: f64) -> f64 {
     }
 }
 
-/// Reachability of one channel, with the IK solutions found (useful to the keyframe stage).
+/// Reachability of one channel: the share of `samples` object poses in it that IK reaches
+/// with a valid configuration. Poses and IK stop when `budget` ends (the share then counts
+/// the samples not drawn as unreachable; the caller sees the budget expired).
 pub fn w_reach<R: Rng>(
     scene: &Scene,
     checker: &Checker,
     ch: &Channel,
     sampling: &PoseSampling,
     samples: usize,
+    budget: &crate::planning::Budget,
     rng: &mut R,
 ) -> f64 {
-    let poses = sample_channel_poses(ch, checker, sampling, samples, rng);
+    let poses = sample_channel_poses(ch, checker, sampling, samples, budget, rng);
     let mut ok = 0;
     for p in &poses {
+        if budget.expired() {
+            break;
+        }
         let target = scene.tip_target_for_object(p);
         let sols = scene
             .ik
@@ -95,7 +101,8 @@ impl Endpoint<'_> {
 
 /// xi: fraction of free sampled straight connections. Sampling stops early, returning None,
 /// once even all remaining samples being free could not exceed `xi_needed` (the edge would
-/// be dropped anyway).
+/// be dropped anyway), and when `budget` ends (the caller sees it expired).
+#[allow(clippy::too_many_arguments)]
 pub fn xi<R: Rng>(
     checker: &Checker,
     a: &Endpoint,
@@ -103,11 +110,15 @@ pub fn xi<R: Rng>(
     radius: f64,
     samples: usize,
     xi_needed: f64,
+    budget: &crate::planning::Budget,
     rng: &mut R,
 ) -> Option<f64> {
     let n = samples.max(1);
     let mut free = 0usize;
     for k in 0..n {
+        if budget.expired() {
+            return None;
+        }
         let (ca, cb) = (a.center(), b.center());
         if checker.segment_free(
             &a.sample(&cb, radius, rng),
