@@ -79,8 +79,12 @@ fn assert_solved(scene: &Scene, r: &PlanReport) {
     }
 }
 
+/// The basic scenes, both planners at seed 1. The paper's scenes are
+/// `tapom_solves_every_paper_scene_through_its_keyframes`'s, the hard ones
+/// `tapom_solves_the_hard_scenes_where_rrt_connect_does_not`'s; `segment` is a raw scan with
+/// nothing to plan around until it is segmented (tests/viewer.rs does that).
 #[test]
-fn tapom_and_rrt_connect_solve_every_bundled_scene() {
+fn tapom_and_rrt_connect_solve_the_basic_scenes() {
     for name in [
         "window.toml",
         "window_grid.toml",

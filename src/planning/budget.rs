@@ -107,4 +107,43 @@ mod tests {
         assert!(inner.done(0) && outer.expired());
         assert!(!other.done(0), "b is not cancelled by a");
     }
+
+    /// Deadlines without a clock race: one in the past has expired, one a day ahead has
+    /// not; `within` keeps the earlier deadline and the smaller iteration count of the two,
+    /// whichever side holds them, and an unlimited budget never ends.
+    #[test]
+    fn deadlines_and_iterations_combine_to_the_tighter() {
+        let past = Budget {
+            deadline: Some(Instant::now() - Duration::from_millis(1)),
+            max_iters: None,
+            cancel: None,
+        };
+        let day = Budget::seconds(86_400.0);
+        assert!(past.expired() && past.done(0));
+        assert!(!day.expired() && !day.done(u64::MAX));
+        assert!(
+            Budget::seconds(0.0).expired(),
+            "a zero budget is over at once"
+        );
+        assert!(Budget::seconds(-5.0).expired(), "a negative one too");
+        for b in [
+            Budget::iterations(7).within(&past),
+            past.within(&Budget::iterations(7)),
+        ] {
+            assert_eq!(b.deadline, past.deadline);
+            assert_eq!(b.max_iters, Some(7));
+            assert!(b.expired());
+        }
+        let both = Budget::iterations(7)
+            .within(&day)
+            .within(&Budget::iterations(3));
+        assert_eq!(both.max_iters, Some(3));
+        assert_eq!(both.deadline, day.deadline);
+        assert!(!both.done(2) && both.done(3));
+        let nested = day.within(&Budget::seconds(1.0));
+        assert!(nested.deadline < day.deadline);
+        let never = Budget::unlimited();
+        assert!(!never.expired() && !never.done(u64::MAX));
+        assert_eq!(never.within(&day).deadline, day.deadline);
+    }
 }
