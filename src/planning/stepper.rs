@@ -387,18 +387,44 @@ goal = [1]
         let mut s = Stepper::spawn(scene, params, opts()).unwrap();
         s.step(3);
         assert_eq!(s.wait_parked(DEADLINE), Some(3));
-        assert_eq!(s.poll().len(), 3);
+        let first = s.poll();
+        assert!(
+            matches!(
+                &first[..],
+                [
+                    Event::Segments { .. },
+                    Event::StageStarted { stage: a },
+                    Event::StageFinished { stage: b, .. },
+                ] if a == "contact_graph" && b == "contact_graph"
+            ),
+            "{first:?}"
+        );
         s.stop();
         let report = wait_report(&mut s, "a stopped run");
         assert!(!report.success);
         assert_eq!(report.waypoints, 0);
-        // stopped before the low level got its first permit: its search is what was cut
         assert_eq!(
-            report.stage.as_deref(),
-            Some("connection"),
+            report.info.get("cancelled"),
+            Some(&true.into()),
             "{:?}",
             report.info
         );
+        // stopped in the high level, parked before its second stage: the cancelled budget
+        // ends the run there, and the low level never ran
+        let stage = report.stage.as_deref().unwrap_or("?");
+        assert!(
+            [
+                "contact_graph",
+                "loops",
+                "node_weights",
+                "channel_graph",
+                "paths"
+            ]
+            .contains(&stage),
+            "stage {stage}: {:?}",
+            report.info
+        );
+        assert_eq!(report.iterations, 0);
         // nothing was forwarded after Stop
         assert!(s.poll().is_empty());
         assert_eq!(s.received, 3);
@@ -430,9 +456,16 @@ goal = [1]
         let report = wait_report(&mut s, "a stopped search");
         assert!(!report.success);
         assert_eq!(
-            report.stage.as_deref(),
-            Some("connection"),
+            report.info.get("cancelled"),
+            Some(&true.into()),
             "{:?}",
+            report.info
+        );
+        // cut inside the low level's passes: a segment or the start -> goal search beside it
+        let stage = report.stage.as_deref().unwrap_or("?");
+        assert!(
+            ["connection", "fallback"].contains(&stage),
+            "stage {stage}: {:?}",
             report.info
         );
         assert!(report.iterations >= 300, "{}", report.iterations);
