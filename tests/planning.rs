@@ -35,6 +35,22 @@ fn params(scene: &Scene) -> PlannerParams {
     p
 }
 
+/// The scene's query on its checker, certified motion checks (what `plan()` builds).
+fn problem<'a>(
+    scene: &Scene,
+    checker: &'a tapom::collision::Checker,
+) -> planning::Problem<planning::validity::CheckerSpace<'a>> {
+    planning::Problem {
+        validity: planning::validity::CheckerSpace {
+            checker,
+            motion: MotionCheck::CERTIFIED,
+        },
+        start: scene.start.clone(),
+        goal: scene.goal.clone(),
+        bounds: scene.robot.limits(),
+    }
+}
+
 fn run(name: &str, planner: PlannerKind, seed: u64) -> (Scene, PlanReport, Collector) {
     let scene = Scene::load(common::scene_path(name)).unwrap();
     let checker = scene.checker();
@@ -884,15 +900,7 @@ fn a_passage_pushes_the_object_straight_through_the_window() {
     let checker = scene.checker();
     let topo = tapom::topology::analyze(&scene, &checker, &scene.params, 0, &mut NullObserver);
     let ch = &topo.channels[0];
-    let problem = planning::Problem {
-        validity: planning::validity::CheckerSpace {
-            checker: &checker,
-            motion: MotionCheck::CERTIFIED,
-        },
-        start: scene.start.clone(),
-        goal: scene.goal.clone(),
-        bounds: scene.robot.limits(),
-    };
+    let problem = problem(&scene, &checker);
     let mut rng = rand_pcg::Pcg64::new(3, 5);
     let s = PushSettings::default();
     let mut found = None;
@@ -943,15 +951,7 @@ fn tapom_solves_the_hard_scenes_where_rrt_connect_does_not() {
         );
         assert!(r.iterations < 5_000, "{name}: {} iterations", r.iterations);
         let checker = scene.checker();
-        let problem = planning::Problem {
-            validity: planning::validity::CheckerSpace {
-                checker: &checker,
-                motion: MotionCheck::CERTIFIED,
-            },
-            start: scene.start.clone(),
-            goal: scene.goal.clone(),
-            bounds: scene.robot.limits(),
-        };
+        let problem = problem(&scene, &checker);
         let settings = planning::Settings::of(&scene.params);
         for seed in 0..2 {
             let out = planning::rrt_connect::plan(
