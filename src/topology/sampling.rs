@@ -116,8 +116,9 @@ pub fn sample_channel_poses<R: Rng>(
     budget: &crate::planning::Budget,
     rng: &mut R,
 ) -> Vec<Pose> {
-    let mut out = Vec::with_capacity(n);
-    let cap = n * s.attempts_per_pose.max(1);
+    // capacity bounded: a huge `n` (a reach_samples override) must not allocate up front
+    let mut out = Vec::with_capacity(n.min(4096));
+    let cap = n.saturating_mul(s.attempts_per_pose.max(1));
     let mut tries = 0;
     // fewer than n poses when the budget ends (the same draws as without it until then)
     while out.len() < n && tries < cap && !budget.expired() {
