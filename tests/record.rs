@@ -128,8 +128,8 @@ fn rerun_cli() -> Option<std::path::PathBuf> {
 ///
 /// The default seed with iteration budgets makes each run the same work on any machine, so
 /// only a slow machine can push one past the 60 s limit. Measured in the debug test build on
-/// 2 cores, two scenes at a time: every scene under 1 s except ra (4 s) and pd (18 s; 9 s
-/// alone, 912 718 iterations).
+/// 2 cores, two scenes at a time: every scene under 1 s except ra (2-4 s) and pd (10-18 s
+/// depending on the load; 9 s alone, 912 718 iterations).
 #[test]
 fn every_bundled_scene_records_a_file_that_reads_back() {
     std::env::remove_var("RERUN");
