@@ -15,18 +15,14 @@ grep -v '^\s*#' screenshots/shots.txt | while read -r file scene args; do
   "$bin" render "$scene" --out "screenshots/$file" $args
 done
 
-# The app itself in a window, when a virtual display and a screen grabber are installed
-# (apt-get install xvfb x11-apps imagemagick).
-if command -v xvfb-run >/dev/null && command -v xwd >/dev/null && command -v convert >/dev/null; then
+# The app itself in a window under a virtual display (apt-get install xvfb): the app writes
+# its own last frame (TAPOM_VIEW_SCREENSHOT), the same command tests/viewer.rs compares with.
+if command -v xvfb-run >/dev/null; then
   export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
   chmod 700 "$XDG_RUNTIME_DIR"
-  xvfb-run -a -s "-screen 0 1400x860x24" sh -c "
-    TAPOM_VIEW_EXIT_AFTER=100000 '$bin' view scenes/window.toml 2>/dev/null &
-    pid=\$!
-    sleep 8
-    xwd -root -silent | convert xwd:- screenshots/app-window.png
-    kill \$pid"
+  xvfb-run -a -s "-screen 0 1400x900x24" env TAPOM_VIEW_EXIT_AFTER=30 \
+    TAPOM_VIEW_SCREENSHOT=screenshots/app-window.png "$bin" view scenes/window.toml
   echo "captured the app window to screenshots/app-window.png"
 else
-  echo "skipped the app window screenshot (needs xvfb-run, xwd and convert)"
+  echo "skipped the app window screenshot (needs xvfb-run)"
 fi
