@@ -414,13 +414,7 @@ pub fn find(
     let bbox = region.bounding_rect();
     let overlaps = |c: &Vec<Vector2<f64>>| {
         let Some(b) = bbox else { return false };
-        let (lo, hi) = c.iter().fold(
-            (
-                Vector2::repeat(f64::INFINITY),
-                Vector2::repeat(f64::NEG_INFINITY),
-            ),
-            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-        );
+        let (lo, hi) = bounds(c);
         lo.x <= b.max().x && hi.x >= b.min().x && lo.y <= b.max().y && hi.y >= b.min().y
     };
     let solid: Vec<Polygon<f64>> = loop_cuts
@@ -463,13 +457,7 @@ pub fn find(
         triangles.push([a, b, c]);
         cumulative.push(acc);
     }
-    let (lo, hi) = outer.iter().fold(
-        (
-            Vector2::repeat(f64::INFINITY),
-            Vector2::repeat(f64::NEG_INFINITY),
-        ),
-        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-    );
+    let (lo, hi) = bounds(&outer);
     let aperture = Aperture {
         area: poly.unsigned_area(),
         polygon: outer,
@@ -487,6 +475,17 @@ pub fn find(
         hole,
         pieces: count,
     })
+}
+
+/// The axis-aligned bounds (min, max corner) of a 2-D point set.
+fn bounds(points: &[Vector2<f64>]) -> (Vector2<f64>, Vector2<f64>) {
+    points.iter().fold(
+        (
+            Vector2::repeat(f64::INFINITY),
+            Vector2::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    )
 }
 
 #[cfg(test)]
