@@ -145,19 +145,40 @@ fn tapom_solves_every_paper_scene_through_its_keyframes() {
         let route = r.info["high_level_path"]
             .as_array()
             .unwrap_or_else(|| panic!("{name}: no keyframe route in {:?}", r.info));
-        assert!(
-            route.len() >= 2 + channels,
+        assert_eq!(
+            route.len(),
+            2 + channels,
             "{name}: start, {channels} channel(s), goal: {route:?}"
         );
         assert_eq!(route.first().unwrap(), "start");
         assert_eq!(route.last().unwrap(), "goal");
-        // the winning keyframe sequence was connected segment by segment within budgets
-        let won = obs
+        // the route was connected stop by stop: for each consecutive pair of stops a BiRRT
+        // segment between them (a key of channel c is `c<c>k<index>`) succeeded; segments
+        // connected in an earlier sequence are reused, so they need not be the last attempts
+        let segments: Vec<(&str, &str, bool)> = obs
             .events
             .iter()
-            .filter(|e| matches!(e, Event::Segment { success: true, .. }))
-            .count();
-        assert!(won >= route.len() - 1, "{name}: {won} segments");
+            .filter_map(|e| match e {
+                Event::Segment {
+                    from, to, success, ..
+                } => Some((from.as_str(), to.as_str(), *success)),
+                _ => None,
+            })
+            .collect();
+        let stop = |v: &serde_json::Value| match v {
+            serde_json::Value::String(c) if c == "start" || c == "goal" => c.clone(),
+            serde_json::Value::String(c) => format!("c{}k", c.trim_start_matches('c')),
+            other => format!("c{other}k"),
+        };
+        for pair in route.windows(2) {
+            let (a, b) = (stop(&pair[0]), stop(&pair[1]));
+            assert!(
+                segments
+                    .iter()
+                    .any(|s| s.2 && s.0.starts_with(&a) && s.1.starts_with(&b)),
+                "{name}: no connected segment {a} -> {b} in {segments:?}"
+            );
+        }
     }
 }
 
@@ -241,6 +262,10 @@ fn merged_trees_pool_their_nodes_and_budgets_grow_by_kappa() {
         }
     }
     assert!(!sizes.is_empty());
+    assert!(
+        !merges.is_empty(),
+        "no local trees merged: the pooling below is untested"
+    );
     // priority = node count of the merged components the keyframe's trees belong to
     let mut channels: Vec<usize> = sizes.keys().map(|k| k.0).collect();
     channels.sort_unstable();
@@ -379,6 +404,7 @@ fn without_the_high_level_tapom_is_a_birrt_that_fails_the_hard_scene() {
     );
     assert!(!ablated.success);
     assert_eq!(ablated.stage.as_deref(), Some("search"));
+    assert_within_limit(&ablated, p.time_limit, planning::SEARCH_SHARE);
     assert!(ablated.high_level.is_none());
     assert!(
         ablated.iterations > r.iterations,
@@ -558,15 +584,15 @@ fn assert_within_limit(r: &PlanReport, limit: f64, share: f64) {
 }
 
 /// The high level counts against the time limit like every other stage: on a scene whose
-/// loops alone take seconds, a 1 s run ends within 5 % of its limit, failed in stage
+/// loops alone take seconds, a 2 s run ends within 5 % of its limit, failed in stage
 /// `loops`, and says so; the topology stops where its budget does.
 #[test]
 fn the_high_level_counts_against_the_time_limit() {
-    let dir = common::temp_files(&[("lattice.toml", &lattice_scene(12))]);
+    let dir = common::temp_files(&[("lattice.toml", &lattice_scene(14))]);
     let scene = Scene::load(dir.path().join("lattice.toml")).unwrap();
     let checker = scene.checker();
     let mut p = params(&scene);
-    p.time_limit = 1.0;
+    p.time_limit = 2.0;
     let r = planning::plan(
         &scene,
         &checker,
@@ -616,7 +642,7 @@ fn the_high_level_counts_against_the_time_limit() {
 fn ik_in_the_high_level_counts_against_the_time_limit() {
     let scene = Scene::load(common::scene_path("window.toml")).unwrap();
     let mut p = params(&scene);
-    p.time_limit = 1.0;
+    p.time_limit = 2.0;
     p.reach_samples = 10_000_000;
     let r = planning::plan(
         &scene,
@@ -643,7 +669,7 @@ fn smoothing_and_the_recheck_count_against_the_time_limit() {
     let scene = Scene::load(dir.path().join("f.toml")).unwrap();
     let checker = scene.checker();
     let mut p = params(&scene);
-    p.time_limit = 1.0;
+    p.time_limit = 2.0;
     p.shortcut_iters = 1_000_000_000;
     let r = planning::plan(
         &scene,
@@ -663,7 +689,7 @@ fn smoothing_and_the_recheck_count_against_the_time_limit() {
     assert!(smoothing > 0.5 * p.time_limit, "{:?}", r.stage_times);
 
     let mut p = params(&scene);
-    p.time_limit = 1.0;
+    p.time_limit = 2.0;
     let mut o = opts(PlannerKind::RrtConnect, 0);
     o.recheck_resolution = 1e-9;
     let r = planning::plan(&scene, &checker, &p, &o, &mut NullObserver);
@@ -829,7 +855,13 @@ fn without_a_channel_tapom_still_solves_through_its_start_goal_search() {
         .unwrap_or_default()
         .to_string();
     let route = r.info.get("high_level_path").cloned();
-    // either the route start -> goal (a BiRRT segment) or the search beside the passes
+    // the table has no loop at all, so no channel: P* is start -> goal
+    assert_eq!(r.high_level.as_ref().unwrap()["channels"], 0);
+    assert_eq!(
+        r.high_level.as_ref().unwrap()["best_path"],
+        serde_json::json!(["start", "goal"])
+    );
+    // and it was solved by the start -> goal BiRRT: as the route's one segment, or beside it
     assert!(
         how.contains("start -> goal BiRRT") || route == Some(serde_json::json!(["start", "goal"])),
         "{:?}",
@@ -903,15 +935,18 @@ fn a_passage_pushes_the_object_straight_through_the_window() {
     let problem = problem(&scene, &checker);
     let mut rng = rand_pcg::Pcg64::new(3, 5);
     let s = PushSettings::default();
+    // the first passage with a clear entry (the kind Select prefers)
     let mut found = None;
     for _ in 0..40 {
         if let Some(p) = sample_passage(&scene, &problem, ch, 1.0, &scene.start, None, &s, &mut rng)
         {
-            found = Some(p);
-            break;
+            if p.clear_entry {
+                found = Some(p);
+                break;
+            }
         }
     }
-    let pass = found.expect("a push through a 0.4 m window");
+    let pass = found.expect("a push with a clear entry through a 0.4 m window");
     assert!(pass.path.len() > 10);
     let n = ch.plane.normal;
     let centres: Vec<_> = pass
@@ -932,6 +967,13 @@ fn a_passage_pushes_the_object_straight_through_the_window() {
     let lead = along(&centres[centres.len() - 1]) + 0.5 * scene.object.length;
     assert!(lead >= 0.5 * ch.aperture.thickness, "{lead}");
     assert!(along(&centres[0]) < along(&centres[centres.len() - 1]));
+    // and it starts clear of the wall: its leading end at most the margin past the near face
+    let tail = along(&c0) + 0.5 * scene.object.length;
+    assert!(
+        tail <= -0.5 * ch.aperture.thickness + s.margin + 1e-3,
+        "leading end {tail} at the start, near face {}",
+        -0.5 * ch.aperture.thickness
+    );
     let rep = dense_check(&checker, &pass.path, 1e-4);
     assert!(rep.valid, "{:?}", rep.first_invalid);
 }

@@ -131,7 +131,17 @@ mod tests {
             "the straight edge is blocked"
         );
         assert!(path.windows(2).all(|w| p.edge_valid(&w[0], &w[1])));
-        for seed in 0..5 {
+        // the greedy pass alone (no random shortcut): (0,0) (1,0.6) (1,0), 1.766
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(0);
+        let greedy = shortcut(&p, &path, 0, &unlimited(), &mut rng);
+        assert_eq!(
+            greedy,
+            vec![path[0].clone(), path[3].clone(), path[4].clone()]
+        );
+        let greedy_len = length(&greedy);
+        assert!((greedy_len - (1.36f64.sqrt() + 0.6)).abs() < 1e-12);
+        let mut best = f64::INFINITY;
+        for seed in 0..8 {
             let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
             let out = shortcut(&p, &path, 50, &unlimited(), &mut rng);
             assert_eq!(out.first(), path.first());
@@ -141,10 +151,16 @@ mod tests {
                 out.windows(2).all(|w| p.edge_valid(&w[0], &w[1])),
                 "{out:?}"
             );
-            // 2.2 before; the greedy pass alone reaches (0,0) (1,0.6) (1,0): 1.77
             let l = length(&out);
-            assert!(l > 1.0 && l < 1.77, "seed {seed}: {l} for {out:?}");
+            assert!(
+                l > 1.0 && l <= greedy_len + 1e-12,
+                "seed {seed}: {l} for {out:?}"
+            );
+            best = best.min(l);
         }
+        // the random shortcuts find the symmetric way over the top, (0,0) (0.5,0.6) (1,0):
+        // 2 sqrt(0.61) = 1.562, which the greedy pass alone never reaches
+        assert!((best - 2.0 * 0.61f64.sqrt()).abs() < 1e-12, "{best}");
     }
 
     #[test]
