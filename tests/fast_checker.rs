@@ -154,7 +154,7 @@ fn parry_reports_contact_where_there_is_none_and_the_fast_checks_agree() {
     let certified = c.motion_valid(&a, &b, MotionCheck::CERTIFIED);
     let dense = dense_check(&c, &[a.to_vec(), b.to_vec()], 1e-4).valid;
     assert!(dense, "the exact re-check accepts the edge");
-    assert!(!certified || dense);
+    assert!(certified, "the certified check accepts it too");
     println!(
         "refused by parry at s = {s}: distance in [{lower}, {upper}]; fast certified {certified}"
     );

@@ -208,12 +208,26 @@ fn numeric_ik_respects_limits_and_seed() {
         &mut rand_pcg::Pcg64::seed_from_u64(9),
     );
     assert_eq!(a, b, "same seed, same solutions");
+    // every solution reaches the target within the joint limits
+    assert!(!a.is_empty());
+    let limits = robot.limits();
+    for q in &a {
+        for (j, (&v, &(lo, hi))) in q.iter().zip(&limits).enumerate() {
+            assert!(lo <= v && v <= hi, "joint {j}: {v} outside [{lo}, {hi}]");
+        }
+        let (dp, dr) = pose_error(&robot.fk_tip(q), &target);
+        assert!(dp < 1e-6 && dr < 1e-6, "{dp} {dr}");
+    }
     // from a seed next to the answer, one descent lands on it
     let near = [0.31, -1.21, 1.01, -1.41, -1.49, 0.21];
     let s = numeric::solve_from(&robot, &target, &near, &numeric::NumericParams::default())
         .expect("converges");
     let (dp, dr) = pose_error(&robot.fk_tip(&s), &target);
     assert!(dp < 1e-9 && dr < 1e-9);
+    assert!(s
+        .iter()
+        .zip(&limits)
+        .all(|(&v, &(lo, hi))| lo <= v && v <= hi));
     // an unreachable target gives nothing
     let far = nalgebra::Isometry3::translation(5.0, 0.0, 0.0);
     assert!(solver

@@ -620,7 +620,16 @@ pub fn rewrite(
             }
             None => match earlier_tables.iter().find(|(spec, _)| spec == new) {
                 Some((_, t)) => array.push(t.clone()),
-                None => array.push(fresh_tables[i].clone()),
+                None => {
+                    // a fresh table keeps what stood above the one it replaces (the blank
+                    // line, the user's comment); a new one gets a blank line
+                    let mut t = fresh_tables[i].clone();
+                    match old_tables.get(i).and_then(|o| o.decor().prefix()) {
+                        Some(prefix) => t.decor_mut().set_prefix(prefix.clone()),
+                        None => t.decor_mut().set_prefix("\n"),
+                    }
+                    array.push(t)
+                }
             },
         }
     }
@@ -997,6 +1006,7 @@ mod tests {
             assert!(doc.dirty(), "{l}");
             let obstacles1 = doc.obstacles().to_vec();
             let query1 = doc.scene().file.query.clone();
+            let parts1 = format!("{:?}", doc.scene().parts);
             assert!(
                 obstacles1 != obstacles0 || query1 != query0,
                 "{l} changed nothing"
@@ -1027,6 +1037,7 @@ mod tests {
             assert!(doc.redo_label().is_none());
             assert_eq!(doc.obstacles(), obstacles1.as_slice(), "{l}");
             assert_eq!(doc.scene().file.query, query1, "{l}");
+            assert_eq!(format!("{:?}", doc.scene().parts), parts1, "{l}");
             doc.save().unwrap();
             assert_eq!(std::fs::read_to_string(&path).unwrap(), text1, "{l}");
         }
@@ -1115,7 +1126,12 @@ mod tests {
         let again = Scene::load(&path).unwrap();
         assert_eq!(again.file.obstacles, doc.obstacles());
         assert_eq!(again.parts.len(), 5);
-        // the changed obstacle is written fresh, the others as they were
+        // everything before the obstacles is the user's text, byte for byte; the changed
+        // obstacle is written fresh, the query as it was
+        let head = |t: &str| t[..t.find("[[obstacles]]").unwrap()].to_string();
+        assert_eq!(head(&after), head(&before));
+        let query = |t: &str| t[t.find("[query]").unwrap()..].to_string();
+        assert_eq!(query(&after), query(&before));
         assert!(after.contains("name = \"top\""));
         assert_ne!(before, after);
         // an unchanged document saves to the same text
