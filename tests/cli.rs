@@ -93,6 +93,8 @@ fn check_accepts_a_free_path_and_reports_the_first_collision() {
         .map(|(a, b)| a + (b - a) * (s - 2e-4))
         .collect();
     assert!(checker.is_valid(&q_before));
+    let prefix = tapom::trajectory::dense_check(&checker, &[scene.start.clone(), q_before], 1e-4);
+    assert!(prefix.valid, "{:?}", prefix.first_invalid);
 }
 
 #[test]

@@ -127,7 +127,7 @@ fn rerun_cli() -> Option<std::path::PathBuf> {
 /// when present.
 ///
 /// The default seed with iteration budgets makes each run the same work on any machine, so
-/// only a slow machine can push one past the 60 s limit. Measured in the debug test build on
+/// the 600 s limit is only a ceiling (over 30 times the slowest run here). Measured in the debug test build on
 /// 2 cores, two scenes at a time: every scene under 1 s except ra (2-4 s) and pd (10-18 s
 /// depending on the load; 9 s alone, 912 718 iterations).
 #[test]
@@ -150,7 +150,7 @@ fn every_bundled_scene_records_a_file_that_reads_back() {
         let o = common::tapom()
             .arg("plan")
             .arg(scene)
-            .args(["--json", "--time-limit", "60", "--rrd"])
+            .args(["--json", "--time-limit", "600", "--rrd"])
             .arg(&file)
             .output()
             .unwrap();
@@ -163,7 +163,7 @@ fn every_bundled_scene_records_a_file_that_reads_back() {
         );
         assert_eq!(
             plan["success"], true,
-            "{stem}: no path within 60 s (stage {}, {})",
+            "{stem}: no path within 600 s (stage {}, {})",
             plan["stage"], plan["info"]
         );
         let c = Contents::read(&file).unwrap_or_else(|e| panic!("{stem}: {e}"));
@@ -268,13 +268,20 @@ fn connect_streams_a_run_to_a_live_viewer() {
     // SAFETY: kill sends a signal to the child we spawned; no memory is involved
     unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
     let t0 = std::time::Instant::now();
-    while server.try_wait().unwrap().is_none() {
+    let exited = loop {
+        if let Some(status) = server.try_wait().unwrap() {
+            break status;
+        }
         if t0.elapsed().as_secs() > 30 {
             let _ = server.kill();
-            break;
+            panic!("rerun --save did not exit within 30 s of SIGINT");
         }
         std::thread::sleep(std::time::Duration::from_millis(100));
-    }
+    };
+    assert!(
+        exited.success() || exited.code().is_none(),
+        "rerun --save exited with {exited}"
+    );
     // the file as the server left it after a clean exit
     let c = Contents::read(&file).unwrap();
     assert!(c.blueprint.iter().any(|p| p == "/viewport"));

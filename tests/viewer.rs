@@ -270,7 +270,7 @@ fn clicking_a_part_in_the_view_selects_it_and_the_gizmo_moves_it() {
     h.run();
     let z = h.state().doc.scene().parts[2].pose.translation.z;
     assert!(
-        (z - (0.45 + len as f64)).abs() < 0.01,
+        (z - (0.45 + len as f64)).abs() < 1e-3,
         "z = {z}, expected {}",
         0.45 + len
     );
@@ -447,6 +447,9 @@ fn renaming_a_part_and_grouping_parts() {
     let (_d, path) = copy_scene("window.toml");
     let mut h = harness(&path);
     h.run();
+    assert!(!h.state().topology_pending());
+    let areas = channel_areas(h.state());
+    assert_eq!(areas.len(), 1);
     h.get_by_label("frame/top (box)").click();
     h.run();
     h.get_by_label("part name").focus();
@@ -475,8 +478,13 @@ fn renaming_a_part_and_grouping_parts() {
         .collect();
     assert_eq!(obstacles, ["frame", "group1"]);
     assert_eq!(h.state().doc.obstacles()[1].parts.len(), 2);
-    // the window still has its channel: grouping changes names, not geometry
-    assert_eq!(channel_areas(h.state()).len(), 1);
+    // the window still has its channel, of the same area: grouping changes names, not
+    // geometry (the topology shown is the grouped revision's)
+    assert!(!h.state().topology_pending());
+    let after = channel_areas(h.state());
+    assert_eq!(after.len(), 1);
+    // (f32 contact points, summed in another order: 1e-8 m^2 apart)
+    assert!((after[0] - areas[0]).abs() < 1e-6, "{after:?} vs {areas:?}");
 }
 
 #[test]

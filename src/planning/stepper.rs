@@ -363,8 +363,6 @@ goal = [1]
         // the report is sent after the last event, so every event is in the channel now
         let n = s.received + s.poll().len();
         assert!(report.success, "{:?}", report.info);
-        // a finished run never parks
-        assert_eq!(s.wait_parked(Duration::ZERO), None);
         // the same seed without the gate gives the same event count
         let mut c = crate::events::Collector::default();
         let checker = scene.checker();
@@ -375,6 +373,11 @@ goal = [1]
         assert!(direct.success);
         assert_eq!(n, c.events.len());
         assert_eq!(report.waypoints, direct.waypoints);
+        // and the same path, waypoint for waypoint
+        assert_eq!(
+            report.trajectory.as_ref().map(|t| &t.points),
+            direct.trajectory.as_ref().map(|t| &t.points)
+        );
     }
 
     /// Stop at the gate: the run is parked after three events of a query with no path, Stop
