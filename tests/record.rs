@@ -278,8 +278,9 @@ fn connect_streams_a_run_to_a_live_viewer() {
         }
         std::thread::sleep(std::time::Duration::from_millis(100));
     };
+    // 130 (128 + SIGINT) is how rerun reports the interrupt it handled
     assert!(
-        exited.success() || exited.code().is_none(),
+        exited.success() || exited.code() == Some(130),
         "rerun --save exited with {exited}"
     );
     // the file as the server left it after a clean exit
