@@ -102,7 +102,7 @@ impl Default for PlannerParams {
             b_min: 0.5,
             time_limit: 600.0,
             b_min_iters: 300,
-            direct_probe_iters: 1000,
+            direct_probe_iters: 4000,
             max_hl_paths: 3,
             range: 0.2,
             goal_bias: 0.05,

@@ -166,8 +166,9 @@ fn ur5e_self_collision_and_ignore_list() {
     assert_eq!(pair, ["forearm_link", "wrist_3_link"], "{st:?}");
 }
 
-/// Certified edges must never contain a colliding state at 1e-4 rad; count how often the two
-/// modes disagree the other way (certified is conservative).
+/// Certified edges must never contain a colliding state at 1e-4 rad: 40 accepted edges per
+/// scene, each re-checked densely. (Certified is conservative, so it may reject free edges;
+/// the rejections are only counted for the failure message.)
 #[test]
 fn certified_edges_have_no_colliding_state_at_1e4() {
     // the UR5e with the rod, the ABB with a 1 m beam and with a 0.6 m tile, the UR5e with a

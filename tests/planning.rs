@@ -876,7 +876,7 @@ fn the_direct_probe_ends_easy_runs_before_the_high_level() {
     let scene = Scene::load(common::scene_path("slot_h30.toml")).unwrap();
     let mut p = scene.params.clone();
     p.time_limit = 30.0;
-    assert_eq!(p.direct_probe_iters, 1000, "the documented default");
+    assert_eq!(p.direct_probe_iters, 4000, "the documented default");
     let mut obs = Collector::default();
     let r = planning::plan(
         &scene,
@@ -967,6 +967,16 @@ fn a_passage_pushes_the_object_straight_through_the_window() {
     let lead = along(&centres[centres.len() - 1]) + 0.5 * scene.object.length;
     assert!(lead >= 0.5 * ch.aperture.thickness, "{lead}");
     assert!(along(&centres[0]) < along(&centres[centres.len() - 1]));
+    // the held end trails: the grip (0.25 m behind the centre on the rod, window.toml's
+    // grasp) is behind the centre along the push in every state
+    for q in &pass.path {
+        let pose = scene.object_pose(q);
+        let grip = pose * nalgebra::Point3::new(-0.25, 0.0, 0.0);
+        assert!(
+            along(&grip.coords) < along(&pose.translation.vector) - 0.2,
+            "grip ahead of the centre"
+        );
+    }
     // and it starts clear of the wall: its leading end at most the margin past the near face
     let tail = along(&c0) + 0.5 * scene.object.length;
     assert!(

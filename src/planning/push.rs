@@ -238,8 +238,10 @@ pub fn sample_passage<R: Rng>(
 mod tests {
     use super::*;
 
+    /// Where the grip sits along the object (the push puts the other end first; the
+    /// trailing held end itself is checked on a real push in tests/planning.rs).
     #[test]
-    fn the_held_end_trails_the_push() {
+    fn the_grip_is_measured_from_the_objects_centre() {
         let scene = crate::Scene::load(
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/window.toml"),
         )
