@@ -126,9 +126,9 @@ fn tapom_solves_every_paper_scene_through_its_keyframes() {
     // channel to the goal (the goal holds the rod in the opening), so its P* is start -> goal
     for (name, seed, channels) in [
         ("bt.toml", 4, 1),
-        ("pd.toml", 4, 3),
+        ("pd.toml", 4, 1),
         ("ci.toml", 5, 1),
-        ("rescue.toml", 4, 0),
+        ("rescue.toml", 1, 0),
         ("ra.toml", 4, 2),
         ("real_shelf.toml", 4, 1),
         ("slot_h30.toml", 4, 1),

@@ -203,6 +203,16 @@ struct ChannelKeys {
     score: Vec<usize>,
 }
 
+/// Does configuration `q` hold the object in channel `ch`'s opening, lined up with its
+/// normal (within 10 deg), with some of it inside the wall's band?
+fn holds_in_opening(scene: &Scene, ch: &crate::topology::Channel, q: &Config) -> bool {
+    let pose = scene.object_pose(q);
+    let axis = pose.rotation * nalgebra::Vector3::x();
+    let band = ch.plane.distance(&pose.translation.vector).abs()
+        <= 0.5 * ch.aperture.thickness + 0.5 * scene.object.length;
+    band && axis.dot(&ch.plane.normal).abs() > 10f64.to_radians().cos()
+}
+
 fn label(c: Option<(usize, usize)>, end: &str) -> String {
     c.map(|(ch, k)| format!("c{ch}k{k}"))
         .unwrap_or_else(|| end.to_string())
@@ -300,12 +310,7 @@ fn route_keys<R: Rng>(
         // a start or goal that holds the object in this opening, lined up with it (an
         // insertion or an extraction): half the passages are made from that very state
         let inserted = |n: &NodeId, q: &Config| {
-            let pose = scene.object_pose(q);
-            let axis = pose.rotation * nalgebra::Vector3::x();
-            let band = ch.plane.distance(&pose.translation.vector).abs()
-                <= 0.5 * ch.aperture.thickness + 0.5 * scene.object.length;
-            let on_route = matches!(n, NodeId::Start | NodeId::Goal);
-            on_route && band && axis.dot(&ch.plane.normal).abs() > 10f64.to_radians().cos()
+            matches!(n, NodeId::Start | NodeId::Goal) && holds_in_opening(scene, ch, q)
         };
         let target = if inserted(&route[pos + 2], &p.goal) {
             Some(Anchor::Goal(&p.goal))
@@ -725,6 +730,19 @@ pub fn plan<R: Rng>(
             }
         }
     }
+    let n_star_routes = routes.len();
+    // then each channel that the goal or the start holds the object in (an insertion, an
+    // extraction), alone: its passage is made from that state, and a route that misses the
+    // channel would leave its hardest part (threading the goal's own opening) to one BiRRT
+    // segment. A compartment's back hole is such a channel while P* ends at its front.
+    for (c, ch) in topo.channels.iter().enumerate() {
+        if holds_in_opening(scene, ch, &p.goal) || holds_in_opening(scene, ch, &p.start) {
+            let single = vec![NodeId::Start, NodeId::Channel(c), NodeId::Goal];
+            if !routes.contains(&single) {
+                routes.push(single);
+            }
+        }
+    }
     if n_hl == 0 {
         let path = direct.run(p, params, overall, &mut iterations, rng, obs);
         return fallback(
@@ -750,7 +768,7 @@ pub fn plan<R: Rng>(
                 break;
             }
             if slot.is_none() {
-                *slot = Some(prepare(
+                let mut prep = prepare(
                     scene,
                     topo,
                     p,
@@ -761,7 +779,24 @@ pub fn plan<R: Rng>(
                     overall,
                     rng,
                     obs,
-                ));
+                );
+                // the goal's (or start's) own channel is worth a route of its own only when
+                // the object comes straight out of it from that state, all the way and clear
+                // of the wall; otherwise its passes would only cost time
+                if rank >= n_star_routes {
+                    if let Ok(pr) = &prep {
+                        let straight = pr
+                            .channels
+                            .iter()
+                            .all(|ck| ck.keys.iter().any(|k| k.anchored && k.clear_entry));
+                        if !straight {
+                            prep = Err(format!(
+                                "route {rank}: no straight pull-back from the goal or start through its channel"
+                            ));
+                        }
+                    }
+                }
+                *slot = Some(prep);
             }
             let Some(Ok(prep)) = slot else {
                 continue;
@@ -795,7 +830,12 @@ pub fn plan<R: Rng>(
                 );
                 info.insert("rounds".into(), (round + 1).into());
                 info.insert("sequences".into(), prep.sequences.len().into());
-                if prep.rank >= n_hl {
+                if prep.rank >= n_star_routes {
+                    info.insert(
+                        "high_level_fallback".into(),
+                        "P* did not connect; the channel the goal or start holds the object in did, alone".into(),
+                    );
+                } else if prep.rank >= n_hl {
                     info.insert(
                         "high_level_fallback".into(),
                         "P* did not connect; one of its channels alone did".into(),
