@@ -330,7 +330,7 @@ fn the_ci_bench_of_every_scene_and_planner_is_complete() {
         .collect();
     let runs = check_outputs(Path::new(&dir), &scenes, &planners, 2, 5.0);
     // the bundled scenes are all solvable. TAPOM solves at least 90 % of its runs within
-    // 5 s (BENCHMARKS.md: 20/20 at 10 s everywhere but compartment, 14/20), and never fewer
+    // 5 s (BENCHMARKS.md: 20/20 at 10 s on every paper and hard scene), and never fewer
     // than RRT-Connect over the whole bench; it solves the two hard scenes with a single
     // opening every time (about 0.1 s each), where RRT-Connect fails most 10 s runs
     let solved = |planner: &str, scene: Option<&str>| {
