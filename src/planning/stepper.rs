@@ -276,18 +276,8 @@ mod tests {
     /// doublings of 300 iterations (days), so only Stop can end the run.
     fn blocked_slider() -> (tempfile::TempDir, Scene) {
         let dir = tempfile::tempdir().unwrap();
-        let urdf = r#"<robot name="slider">
-  <link name="base"/>
-  <link name="cart"><collision><geometry><box size="0.5 0.5 0.5"/></geometry></collision></link>
-  <link name="tool"/>
-  <joint name="slide" type="prismatic">
-    <parent link="base"/><child link="cart"/><axis xyz="1 0 0"/>
-    <limit lower="-2" upper="2" effort="1" velocity="1"/>
-  </joint>
-  <joint name="tool_fixed" type="fixed">
-    <parent link="cart"/><child link="tool"/><origin xyz="0 0 0.5"/>
-  </joint>
-</robot>"#;
+        // the same one-joint cart as the integration tests' (tests/common)
+        let urdf = include_str!("../../tests/fixtures/slider.urdf");
         let toml = r#"name = "blocked slider"
 [robot]
 urdf = "slider.urdf"
@@ -312,6 +302,17 @@ goal = [1]
         std::fs::write(&path, toml).unwrap();
         let scene = Scene::load(&path).unwrap();
         (dir, scene)
+    }
+
+    /// A run Stop ended: unsolved, and its report says it was cancelled.
+    fn assert_stopped(report: &PlanReport) {
+        assert!(!report.success);
+        assert_eq!(
+            report.info.get("cancelled"),
+            Some(&true.into()),
+            "{:?}",
+            report.info
+        );
     }
 
     /// Waits for the report with a generous deadline; panics naming `what` past it.
@@ -404,14 +405,8 @@ goal = [1]
         );
         s.stop();
         let report = wait_report(&mut s, "a stopped run");
-        assert!(!report.success);
+        assert_stopped(&report);
         assert_eq!(report.waypoints, 0);
-        assert_eq!(
-            report.info.get("cancelled"),
-            Some(&true.into()),
-            "{:?}",
-            report.info
-        );
         // stopped in the high level, parked before its second stage: the cancelled budget
         // ends the run there, and the low level never ran
         let stage = report.stage.as_deref().unwrap_or("?");
@@ -457,13 +452,7 @@ goal = [1]
         assert!(s.report().is_none(), "the blocked query ended by itself");
         s.stop();
         let report = wait_report(&mut s, "a stopped search");
-        assert!(!report.success);
-        assert_eq!(
-            report.info.get("cancelled"),
-            Some(&true.into()),
-            "{:?}",
-            report.info
-        );
+        assert_stopped(&report);
         // cut inside the low level's passes: a segment or the start -> goal search beside it
         let stage = report.stage.as_deref().unwrap_or("?");
         assert!(

@@ -581,15 +581,15 @@ pub fn rewrite(
     let mut doc: toml_edit::DocumentMut = text.parse().map_err(|e| syntax(&e))?;
     let (old, old_tables) = obstacle_tables(&doc, text);
     // the earlier texts, newest first; one that no longer parses is skipped
-    let earlier: Vec<toml_edit::DocumentMut> = earlier
+    let earlier: Vec<(toml_edit::DocumentMut, &str)> = earlier
         .iter()
         .rev()
-        .filter_map(|t| t.parse().ok())
+        .filter_map(|t| Some((t.parse().ok()?, t.as_str())))
         .collect();
     let earlier_tables: Vec<(ObstacleSpec, toml_edit::Table)> = earlier
         .iter()
-        .flat_map(|d| {
-            let (specs, tables) = obstacle_tables(d, &d.to_string());
+        .flat_map(|(d, t)| {
+            let (specs, tables) = obstacle_tables(d, t);
             specs.into_iter().zip(tables)
         })
         .collect();
@@ -644,7 +644,7 @@ pub fn rewrite(
     };
     let values = |key: &str, q: &[f64]| {
         // the value as an earlier text wrote it, else fresh
-        let old = earlier.iter().find_map(|d| {
+        let old = earlier.iter().find_map(|(d, _)| {
             let item = d.get("query")?.as_table_like()?.get(key)?;
             (floats(item).as_deref() == Some(q)).then(|| item.clone())
         });

@@ -13,20 +13,7 @@ pub fn scene_path(name: &str) -> PathBuf {
 
 /// A one-joint robot: a prismatic joint along x carrying a 0.5 m cube, so collision answers
 /// are exact binary fractions.
-pub const SLIDER_URDF: &str = r#"<robot name="slider">
-  <link name="base"/>
-  <link name="cart">
-    <collision><geometry><box size="0.5 0.5 0.5"/></geometry></collision>
-  </link>
-  <link name="tool"/>
-  <joint name="slide" type="prismatic">
-    <parent link="base"/><child link="cart"/><axis xyz="1 0 0"/>
-    <limit lower="-2" upper="2" effort="1" velocity="1"/>
-  </joint>
-  <joint name="tool_fixed" type="fixed">
-    <parent link="cart"/><child link="tool"/><origin xyz="0 0 0.5"/>
-  </joint>
-</robot>"#;
+pub const SLIDER_URDF: &str = include_str!("../fixtures/slider.urdf");
 
 /// A planar three-link arm (revolute about z) whose last link can fold back onto the first.
 pub const FOLDER_URDF: &str = r#"<robot name="folder">
