@@ -94,17 +94,23 @@ def main():
              sw, order(sw, "scene"), order(sw, "planner"))
     block = "\n".join(lines)
     text = DOC.read_text()
-    new, n = re.subn(
-        r"<!-- bench:begin -->.*<!-- bench:end -->",
-        lambda _: "<!-- bench:begin -->\n" + block + "\n<!-- bench:end -->",
+    new = targets(replace_block(text, "bench", block))
+    DOC.write_text(new)
+    print(f"{DOC}: measured tables rewritten from {OUT}")
+
+
+def replace_block(text, tag, block):
+    """`text` with what stands between <!-- TAG:begin --> and <!-- TAG:end --> replaced by
+    `block`; exits when there is not exactly one such block."""
+    out, n = re.subn(
+        rf"<!-- {tag}:begin -->.*<!-- {tag}:end -->",
+        lambda _: f"<!-- {tag}:begin -->\n" + block + f"\n<!-- {tag}:end -->",
         text,
         flags=re.S,
     )
     if n != 1:
-        sys.exit(f"{DOC}: expected one <!-- bench:begin --> ... <!-- bench:end --> block")
-    new = targets(new)
-    DOC.write_text(new)
-    print(f"{DOC}: measured tables rewritten from {OUT}")
+        sys.exit(f"{DOC}: expected one <!-- {tag}:begin --> ... <!-- {tag}:end --> block")
+    return out
 
 
 HARD = ["deep_hole", "double_wall", "compartment"]
@@ -146,16 +152,7 @@ def targets(text):
             f"| {q([x[1] for x in r], 0.9):.3f} | {mt / max(mr, 1e-9):.2f} "
             f"| {routes.count('probe')} / {routes.count('keyframes')} / {routes.count('direct')} |"
         )
-    block = "\n".join(lines)
-    out, n = re.subn(
-        r"<!-- bench14:begin -->.*<!-- bench14:end -->",
-        lambda _: "<!-- bench14:begin -->\n" + block + "\n<!-- bench14:end -->",
-        text,
-        flags=re.S,
-    )
-    if n != 1:
-        sys.exit(f"{DOC}: expected one <!-- bench14:begin --> ... <!-- bench14:end --> block")
-    return out
+    return replace_block(text, "bench14", "\n".join(lines))
 
 
 if __name__ == "__main__":
