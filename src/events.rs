@@ -127,6 +127,16 @@ pub enum Event {
     },
     /// The raw path found, before smoothing.
     RawPath { points: Vec<Vec<f64>> },
+
+    // --- automatic segmentation
+    /// A proposed part of a scanned obstacle, with its fit error (m) over the scan.
+    SegmentPart {
+        obstacle: String,
+        part: String,
+        shape: String,
+        rms: f64,
+        max: f64,
+    },
 }
 
 /// Receives events. Implementations may block (a stepping viewer does), which pauses the

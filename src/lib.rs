@@ -31,6 +31,7 @@ pub mod planning;
 pub mod record;
 pub mod robot;
 pub mod scene;
+pub mod segment;
 pub mod topology;
 pub mod trace;
 pub mod trajectory;

@@ -196,6 +196,17 @@ pub fn describe(e: &Event) -> String {
             if *success { "connected" } else { "failed" }
         ),
         Event::RawPath { points } => format!("raw path with {} waypoints", points.len()),
+        Event::SegmentPart {
+            obstacle,
+            part,
+            shape,
+            rms,
+            max,
+        } => format!(
+            "{obstacle}/{part}: {shape}, fit rms {:.1} mm, max {:.1} mm",
+            rms * 1e3,
+            max * 1e3
+        ),
     }
 }
 
@@ -319,6 +330,7 @@ impl Observer for Trace {
                 iterations: *iterations,
             }),
             Event::RawPath { points } => self.raw_path = Some(points.clone()),
+            Event::SegmentPart { .. } => {}
         }
         self.last = Some(e.clone());
     }

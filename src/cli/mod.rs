@@ -7,6 +7,7 @@ mod ik;
 mod info;
 mod params;
 mod plan;
+mod segment;
 mod topology;
 mod view;
 
@@ -135,6 +136,65 @@ enum Command {
         #[arg(long, default_value_t = 0.5)]
         at: f64,
     },
+    /// Propose boxes, cylinders and spheres for every obstacle that has a mesh and no parts
+    /// (every obstacle with a mesh with --replace) and write the scene with them to OUT,
+    /// keeping its text and comments. Prints each part's shape and fit error.
+    Segment {
+        scene: PathBuf,
+        /// The scene file to write (may be the input itself).
+        #[arg(long)]
+        out: PathBuf,
+        /// Segment obstacles that already have parts too (their parts are replaced).
+        #[arg(long)]
+        replace: bool,
+        /// RMS surface distance (m) a part may have from the scan; merges must fit within it.
+        #[arg(long, default_value_t = 0.005)]
+        tolerance: f64,
+        /// Most convex pieces one obstacle is cut into before merging.
+        #[arg(long, default_value_t = 64)]
+        max_pieces: u32,
+        /// Voxel resolution of the convex decomposition (longest side).
+        #[arg(long, default_value_t = 64)]
+        resolution: u32,
+        /// Concavity the convex decomposition leaves in a piece (share of the size).
+        #[arg(long, default_value_t = 0.002)]
+        concavity: f64,
+        /// Mesh components closer than this (m) are one obstacle (default: 3 tolerances).
+        #[arg(long)]
+        join: Option<f64>,
+        /// One JSON object instead of the readable report.
+        #[arg(long)]
+        json: bool,
+        /// No progress lines on stderr.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Write a synthetic scan (OBJ) of a known structure: frame, shelf, scaffold or
+    /// frame_pipe_ball, the welded surface of their primitives with noise and holes, to try
+    /// `tapom segment` on a mesh whose answer is known.
+    Scan {
+        name: String,
+        /// The OBJ file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Grid step of the surface (m), about the triangle size.
+        #[arg(long, default_value_t = 0.005)]
+        step: f64,
+        /// Uniform noise on every vertex coordinate (m).
+        #[arg(long, default_value_t = 0.002)]
+        noise: f64,
+        /// Round holes punched into the surface.
+        #[arg(long, default_value_t = 0)]
+        holes: usize,
+        /// Their radius (m).
+        #[arg(long, default_value_t = 0.02)]
+        hole_radius: f64,
+        /// Share of triangles dropped at random.
+        #[arg(long, default_value_t = 0.0)]
+        drop: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Inverse kinematics for a tip (or object) pose: every solution with its validity.
     Ik {
         scene: PathBuf,
@@ -225,6 +285,53 @@ pub fn run() -> i32 {
                 camera: camera.as_deref(),
                 seed,
                 at,
+            },
+        ),
+        Command::Segment {
+            scene,
+            out,
+            replace,
+            tolerance,
+            max_pieces,
+            resolution,
+            concavity,
+            join,
+            json,
+            quiet,
+        } => segment::run(
+            &scene,
+            &segment::Args {
+                out: &out,
+                replace,
+                params: tapom::segment::SegmentParams {
+                    tolerance,
+                    max_pieces,
+                    resolution,
+                    concavity,
+                    join,
+                },
+                json,
+                quiet,
+            },
+        ),
+        Command::Scan {
+            name,
+            out,
+            step,
+            noise,
+            holes,
+            hole_radius,
+            drop,
+            seed,
+        } => segment::scan(
+            &name,
+            &out,
+            &tapom::segment::synth::ScanSpec {
+                step,
+                noise,
+                holes: (holes, hole_radius),
+                drop_share: drop,
+                seed,
             },
         ),
         Command::Ik {
