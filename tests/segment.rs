@@ -136,11 +136,20 @@ fn assert_one_window_channel(t: &Topology) {
 
 #[test]
 fn the_bundled_gate_scan_becomes_four_bars_with_the_windows_channel() {
-    let path = common::scene_path("segment.toml");
-    let scene = Scene::load(&path).unwrap();
+    // scenes/segment.toml in a temporary folder, its paths made absolute
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("segment.toml");
+    let text = std::fs::read_to_string(common::scene_path("segment.toml"))
+        .unwrap()
+        .replace(
+            "../assets",
+            &common::root().join("assets").to_string_lossy(),
+        );
+    std::fs::write(&out, &text).unwrap();
+    let scene = Scene::load(&out).unwrap();
     let (obstacles, reports) = segment::scene::fill(
         &scene.file.obstacles,
-        &path,
+        &out,
         &SegmentParams::default(),
         false,
         &mut NullObserver,
@@ -162,18 +171,12 @@ fn the_bundled_gate_scan_becomes_four_bars_with_the_windows_channel() {
         );
     }
     // the scan's bars are separate closed boxes, so their faces inside the frame's corners
-    // are samples too (up to half a bar from any face): the RMS stays under 3 mm
+    // are samples too, facing into the other bar (they count as 5 cm off): the best 90 % of
+    // each bar's samples are within its noise
     for p in seg.parts() {
-        assert!(p.fit.rms < 0.003, "{p:?}");
+        assert!(p.fit.trimmed < 0.002 && p.fit.q90 < 0.003, "{p:?}");
     }
     // the segmented scene: one channel, the hand-segmented window's within 5 %
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("segment.toml");
-    let text = std::fs::read_to_string(&path).unwrap().replace(
-        "../assets",
-        &common::root().join("assets").to_string_lossy(),
-    );
-    std::fs::write(&out, &text).unwrap();
     let text =
         tapom::scene::edit::rewrite(&out, &text, &[], &obstacles, &scene.file.query).unwrap();
     assert!(
@@ -410,4 +413,104 @@ fn bad_meshes_and_parameters_are_refused_with_the_reason() {
         ..Default::default()
     };
     assert!(bad.validate().unwrap_err().contains("resolution"));
+}
+
+fn tapom(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_tapom"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn cli_segment_writes_a_loadable_scene_that_keeps_the_text_and_finds_the_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    // another folder than the input's: the relative paths are rebased
+    let out = dir.path().join("nested").join("gate.toml");
+    std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+    let input = common::scene_path("segment.toml");
+    let o = tapom(&[
+        "segment",
+        input.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(report.contains("gate: 4 part(s)"), "{report}");
+    assert!(report.contains("fit rms"), "{report}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.starts_with("# The segmentation tutorial"));
+    let scene = Scene::load(&out).unwrap();
+    assert_eq!(scene.parts.len(), 4);
+    assert!(scene.obstacles[0].mesh.is_some());
+    // a second run has nothing left to fill unless asked to replace
+    let again = tapom(&[
+        "segment",
+        out.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--replace"));
+    let replaced = tapom(&[
+        "segment",
+        out.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--replace",
+        "--json",
+    ]);
+    assert!(replaced.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&replaced.stdout).unwrap();
+    assert_eq!(
+        v["obstacles"][0]["found"][0]["parts"]
+            .as_array()
+            .unwrap()
+            .len(),
+        4
+    );
+    assert_eq!(Scene::load(&out).unwrap().parts.len(), 4);
+}
+
+#[test]
+fn cli_segment_and_scan_refuse_bad_input_with_exit_2() {
+    let window = common::scene_path("window.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.toml");
+    let o = tapom(&[
+        "segment",
+        window.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no obstacle has a mesh"));
+    assert!(!out.exists(), "nothing written");
+    let seg = common::scene_path("segment.toml");
+    let o = tapom(&[
+        "segment",
+        seg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--tolerance=-1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--tolerance") && err.contains("-1"), "{err}");
+    let obj = dir.path().join("s.obj");
+    let o = tapom(&["scan", "teapot", "--out", obj.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("teapot"));
+    let o = tapom(&[
+        "scan",
+        "frame",
+        "--out",
+        obj.to_str().unwrap(),
+        "--step",
+        "0.01",
+    ]);
+    assert!(o.status.success());
+    assert!(tapom::mesh::load_triangles(&obj).unwrap().indices.len() > 3000);
 }

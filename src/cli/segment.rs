@@ -37,9 +37,18 @@ impl Observer for Progress {
 }
 
 pub fn run(scene_path: &Path, args: &Args) -> Result<i32, Error> {
-    args.params
-        .validate()
-        .map_err(|e| Error::field(Path::new("<command line>"), "segment flags", "", e))?;
+    args.params.validate().map_err(|e| {
+        // the message starts with the parameter's name: name the flag the user typed
+        let name = e.split_whitespace().next().unwrap_or("").replace('_', "-");
+        let value = match name.as_str() {
+            "tolerance" => args.params.tolerance.to_string(),
+            "max-pieces" => args.params.max_pieces.to_string(),
+            "resolution" => args.params.resolution.to_string(),
+            "concavity" => args.params.concavity.to_string(),
+            _ => format!("{:?}", args.params.join),
+        };
+        Error::field(Path::new("<command line>"), format!("--{name}"), value, e)
+    })?;
     // the scene must load as it is (a mesh obstacle without parts is fine)
     let scene = Scene::load(scene_path)?;
     let text = std::fs::read_to_string(scene_path)
