@@ -202,7 +202,7 @@ struct Surface {
 
 impl Surface {
     fn new(mesh: &MeshData, params: &SegmentParams) -> Result<Surface, String> {
-        if mesh.indices.len() % 3 != 0 {
+        if !mesh.indices.len().is_multiple_of(3) {
             return Err(format!(
                 "the mesh's index count {} is not a multiple of 3",
                 mesh.indices.len()
@@ -273,7 +273,7 @@ impl Surface {
             let [a, b, c] = t.map(|i| verts[i as usize]);
             let cross = (b - a).cross(&(c - a));
             let area = cross.norm() * 0.5;
-            if !(area > 0.0) {
+            if area.is_nan() || area <= 0.0 {
                 continue;
             }
             let n = cross / (2.0 * area);

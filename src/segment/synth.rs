@@ -276,7 +276,8 @@ pub fn scan(solids: &[Solid], spec: &ScanSpec) -> MeshData {
                 / 3.0,
         );
         let in_hole = holes.iter().any(|h| (h - c).norm() < spec.holes.1);
-        !in_hole && !(spec.drop_share > 0.0 && rng.random::<f64>() < spec.drop_share)
+        let dropped = spec.drop_share > 0.0 && rng.random::<f64>() < spec.drop_share;
+        !(in_hole || dropped)
     });
     for p in &mut positions {
         if spec.noise > 0.0 {
