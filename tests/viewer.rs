@@ -4,7 +4,7 @@
 //! Rendering tests skip with a printed reason when there is no graphics adapter; with
 //! `TAPOM_CI=1` (set by `.ci/run`, which installs mesa-vulkan-drivers) they fail instead.
 
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -29,7 +29,7 @@ fn copy_scene(name: &str) -> (tempfile::TempDir, PathBuf) {
 
 fn harness(path: &Path) -> Harness<'static, App> {
     let mut app = App::open(path).unwrap();
-    app.synchronous = true;
+    app.ctl.synchronous = true;
     Harness::builder()
         .with_size(egui::vec2(1500.0, 1100.0))
         .with_max_steps(40)
@@ -37,7 +37,7 @@ fn harness(path: &Path) -> Harness<'static, App> {
 }
 
 fn channel_areas(app: &App) -> Vec<f64> {
-    app.topology.channels.iter().map(|c| c.area).collect()
+    app.ctl.topology.channels.iter().map(|c| c.area).collect()
 }
 
 #[test]
@@ -45,24 +45,24 @@ fn adding_a_part_adds_it_to_the_scene_and_undo_removes_it() {
     let (_d, path) = copy_scene("window.toml");
     let mut h = harness(&path);
     h.run();
-    assert_eq!(h.state().doc.scene().parts.len(), 4);
+    assert_eq!(h.state().ctl.doc.scene().parts.len(), 4);
     h.get_by_label("Add box").click();
     h.run();
-    let scene = h.state().doc.scene();
+    let scene = h.state().ctl.doc.scene();
     assert_eq!(scene.parts.len(), 5);
     assert_eq!(scene.parts[4].name, "obstacle1/box1");
     assert_eq!(scene.parts[4].primitive.kind(), "box");
-    assert_eq!(h.state().selection, vec![4]);
-    assert!(h.state().doc.dirty());
+    assert_eq!(h.state().ctl.selection, vec![4]);
+    assert!(h.state().ctl.doc.dirty());
     // the title says so
     assert!(h.query_by_label("window (unsaved)").is_some());
     h.get_by_label("Undo").click();
     h.run();
-    assert_eq!(h.state().doc.scene().parts.len(), 4);
-    assert!(!h.state().doc.dirty());
+    assert_eq!(h.state().ctl.doc.scene().parts.len(), 4);
+    assert!(!h.state().ctl.doc.dirty());
     h.get_by_label("Redo").click();
     h.run();
-    assert_eq!(h.state().doc.scene().parts.len(), 5);
+    assert_eq!(h.state().ctl.doc.scene().parts.len(), 5);
 }
 
 #[test]
@@ -81,10 +81,10 @@ fn editing_a_part_changes_the_channel_table() {
     // overlaps the side bars, whose contacts move down with it)
     h.get_by_label("frame/top (box)").click();
     h.run();
-    assert_eq!(h.state().selection, vec![0]);
+    assert_eq!(h.state().ctl.selection, vec![0]);
     h.get_by_label("z").set_value_accesskit(0.625);
     h.run();
-    assert!((h.state().doc.scene().parts[0].pose.translation.z - 0.625).abs() < 1e-9);
+    assert!((h.state().ctl.doc.scene().parts[0].pose.translation.z - 0.625).abs() < 1e-9);
     let after = channel_areas(h.state());
     assert_eq!(after.len(), 1);
     // what the core computes for the same edit, and clearly smaller than before
@@ -109,7 +109,7 @@ fn editing_a_part_changes_the_channel_table() {
     let label = format!("{:.4}", after[0]);
     assert!(h.query_by_label(&label).is_some(), "table shows {label}");
     // one undo step for the edit
-    assert_eq!(h.state().doc.undo_label(), Some("edit frame/top"));
+    assert_eq!(h.state().ctl.doc.undo_label(), Some("edit frame/top"));
 }
 
 #[test]
@@ -117,8 +117,8 @@ fn segmenting_the_scan_into_four_boxes_gives_the_window_channel_and_saves() {
     let (_d, path) = copy_scene("segment.toml");
     let mut h = harness(&path);
     h.run();
-    assert_eq!(h.state().doc.scene().parts.len(), 0);
-    assert!(h.state().topology.channels.is_empty());
+    assert_eq!(h.state().ctl.doc.scene().parts.len(), 0);
+    assert!(h.state().ctl.topology.channels.is_empty());
     // the four bars of the scan, as a user would type them
     let bars = [
         ([0.55, 0.0, 0.675], [0.05, 0.5, 0.05]),
@@ -140,6 +140,7 @@ fn segmenting_the_scan_into_four_boxes_gives_the_window_channel_and_saves() {
     }
     let app = h.state();
     let names: Vec<&str> = app
+        .ctl
         .doc
         .scene()
         .parts
@@ -161,7 +162,7 @@ fn segmenting_the_scan_into_four_boxes_gives_the_window_channel_and_saves() {
     assert!((areas[0] - topo.channels[0].area).abs() < 1e-9, "{areas:?}");
     h.get_by_label("Save").click();
     h.run();
-    assert!(!h.state().doc.dirty());
+    assert!(!h.state().ctl.doc.dirty());
     let saved = tapom::Scene::load(&path).unwrap();
     assert_eq!(saved.parts.len(), 4);
     assert_eq!(
@@ -172,6 +173,205 @@ fn segmenting_the_scan_into_four_boxes_gives_the_window_channel_and_saves() {
     assert!(text.starts_with("# The segmentation tutorial"), "{text}");
 }
 
+/// Runs Auto-segment on the gate of `scenes/segment.toml` through the UI and waits for its
+/// proposals: on the job's own channel, with a ceiling (`wait_segmentation`), not on a quiet
+/// interval. Returns them.
+fn auto_segment_gate(h: &mut Harness<'static, App>) -> Vec<tapom::scene::edit::Proposal> {
+    // the gate is selected by its mesh in the scene tree
+    h.get_by_label("mesh gate_scan.obj").click();
+    h.run();
+    assert_eq!(h.state().ctl.segment_target(), Some(0));
+    assert!(h.query_by_label("Auto-segment gate").is_some());
+    h.get_by_label("Auto-segment").click();
+    // a few frames only: while the job runs its spinner repaints without end
+    h.run_steps(2);
+    // the job may already have been collected by a frame; otherwise wait for it
+    if h.state().ctl.segmenting() {
+        assert!(
+            h.state_mut()
+                .ctl
+                .wait_segmentation(Duration::from_secs(300)),
+            "no segmentation result within 300 s"
+        );
+    }
+    h.run();
+    assert!(!h.state().ctl.segmenting());
+    let (is_err, msg) = h.state().ctl.status.clone().unwrap();
+    assert!(!is_err, "{msg}");
+    h.state().ctl.doc.proposals().to_vec()
+}
+
+/// The channel areas (m^2) of the live topology, once it is the current revision's.
+fn live_channels(h: &Harness<App>) -> Vec<f64> {
+    assert!(!h.state().ctl.topology_pending());
+    channel_areas(h.state())
+}
+
+/// Auto-segment on the scanned gate: four box proposals listed with their fit errors and
+/// the stages that made them; Accept all is one undo step that gives the gate its four parts
+/// and the live topology its channel; Ctrl+Z takes the parts back out and the proposals
+/// back in, Ctrl+Shift+Z the other way.
+#[test]
+fn auto_segment_proposes_the_gate_bars_and_accept_all_is_one_undo_step() {
+    let (_d, path) = copy_scene("segment.toml");
+    let mut h = harness(&path);
+    h.run();
+    let props = auto_segment_gate(&mut h);
+    assert_eq!(props.len(), 4, "{props:?}");
+    assert!(props.iter().all(|p| p.spec.shape == "box"), "{props:?}");
+    assert!(props
+        .iter()
+        .all(|p| p.source == "gate" && p.obstacle == "gate"));
+    for p in &props {
+        // each listed with its shape, size and fit error in mm (a noisy scan: never 0)
+        assert!(p.rms > 0.0 && p.max >= p.rms, "{p:?}");
+        let s = p.spec.size.unwrap();
+        for label in [
+            format!("gate/{}", p.name()),
+            format!("{:.3} x {:.3} x {:.3} m", s[0], s[1], s[2]),
+            format!("rms {:.1} mm", p.rms * 1e3),
+            format!("max {:.1} mm", p.max * 1e3),
+        ] {
+            assert!(h.get_all_by_label(&label).count() >= 1, "{label} listed");
+        }
+    }
+    assert_eq!(h.get_all_by_label("box").count(), 4);
+    // exactly what the core's segmentation of the gate proposes, and its stages as they
+    // finished, in order, each shown
+    let mut events = tapom::events::Collector { events: Vec::new() };
+    let seg = tapom::segment::scene::segment_obstacle(
+        &h.state().ctl.doc.obstacles()[0],
+        &path,
+        "obstacles[0]",
+        &tapom::segment::SegmentParams::default(),
+        &mut events,
+    )
+    .unwrap();
+    let core: Vec<_> = seg
+        .parts()
+        .map(|p| (p.spec.clone(), p.fit.rms, p.fit.max))
+        .collect();
+    let app: Vec<_> = props
+        .iter()
+        .map(|p| (p.spec.clone(), p.rms, p.max))
+        .collect();
+    assert_eq!(app, core);
+    let stages: Vec<&str> = events
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            tapom::events::Event::StageFinished { stage, .. } => Some(stage.as_str()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(stages.first(), Some(&"mesh"));
+    assert!(stages.contains(&"decomposition") && stages.contains(&"fitting"));
+    let (name, progress) = h.state().ctl.segment_progress.clone().unwrap();
+    assert_eq!(name, "gate");
+    let shown: Vec<&str> = progress.finished.iter().map(|(s, _)| s.as_str()).collect();
+    assert_eq!(shown, stages);
+    assert_eq!(progress.parts, 4);
+    for (stage, seconds) in &progress.finished {
+        assert!(h
+            .query_by_label(&format!("{stage} {seconds:.2} s"))
+            .is_some());
+    }
+    // proposals are neither in the scene nor in its topology, nor unsaved changes
+    assert!(h.state().ctl.doc.scene().parts.is_empty());
+    assert!(live_channels(&h).is_empty());
+    assert!(!h.state().ctl.doc.dirty());
+    assert_eq!(h.state().ctl.doc.undo_label(), Some("auto-segment gate"));
+
+    h.get_by_label("Accept all").click();
+    h.run();
+    let specs: Vec<_> = props.iter().map(|p| p.spec.clone()).collect();
+    let doc = &h.state().ctl.doc;
+    assert_eq!(doc.obstacles().len(), 1);
+    assert_eq!(doc.obstacles()[0].parts, specs);
+    let names: Vec<&str> = doc.scene().parts.iter().map(|p| p.name.as_str()).collect();
+    let want: Vec<String> = props.iter().map(|p| format!("gate/{}", p.name())).collect();
+    assert_eq!(names, want);
+    assert!(doc.proposals().is_empty());
+    assert_eq!(doc.undo_label(), Some("accept 4 proposals"));
+    // the live topology of the accepted parts: the frame's opening
+    let areas = live_channels(&h);
+    assert_eq!(areas.len(), 1, "{areas:?}");
+    assert!(h.query_by_label_contains("4 parts, 1 channels").is_some());
+
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    let doc = &h.state().ctl.doc;
+    assert!(doc.obstacles()[0].parts.is_empty());
+    assert!(doc.scene().parts.is_empty());
+    assert_eq!(doc.proposals(), props.as_slice());
+    assert_eq!(doc.redo_label(), Some("accept 4 proposals"));
+    assert!(live_channels(&h).is_empty());
+    assert_eq!(h.get_all_by_label("box").count(), 4);
+
+    h.key_press_modifiers(
+        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+        egui::Key::Z,
+    );
+    h.run();
+    let doc = &h.state().ctl.doc;
+    assert_eq!(doc.obstacles()[0].parts, specs);
+    assert!(doc.proposals().is_empty());
+    assert_eq!(live_channels(&h), areas);
+}
+
+/// Reject one proposal, then Ctrl+Z brings it back in its place; Edit part accepts one and
+/// selects it for the gizmo and the fields; each is one undo step.
+#[test]
+fn a_rejected_proposal_comes_back_on_undo_and_edit_selects_the_accepted_part() {
+    let (_d, path) = copy_scene("segment.toml");
+    let mut h = harness(&path);
+    h.run();
+    let props = auto_segment_gate(&mut h);
+    assert_eq!(props.len(), 4, "{props:?}");
+
+    h.get_all_by_label("Reject").nth(1).unwrap().click();
+    h.run();
+    let mut rest = props.clone();
+    rest.remove(1);
+    assert_eq!(h.state().ctl.doc.proposals(), rest.as_slice());
+    let label = format!("reject {}", props[1].name());
+    assert_eq!(h.state().ctl.doc.undo_label(), Some(label.as_str()));
+    assert_eq!(h.get_all_by_label("box").count(), 3);
+    assert!(h.state().ctl.doc.scene().parts.is_empty());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(h.state().ctl.doc.proposals(), props.as_slice());
+    assert_eq!(h.get_all_by_label("box").count(), 4);
+
+    // Edit part: accepted and selected, its fields shown for editing
+    h.get_all_by_label("Edit part").nth(2).unwrap().click();
+    h.run();
+    let doc = &h.state().ctl.doc;
+    assert_eq!(doc.obstacles()[0].parts, [props[2].spec.clone()]);
+    let label = format!("accept {}", props[2].name());
+    assert_eq!(doc.undo_label(), Some(label.as_str()));
+    assert_eq!(h.state().ctl.selection, vec![0]);
+    assert!(h
+        .query_by_label(&format!("gate/{}", props[2].name()))
+        .is_some());
+    let x = h.get_by_label("x");
+    assert_eq!(
+        x.accesskit_node().numeric_value(),
+        Some(props[2].spec.xyz[0])
+    );
+    // the field edits the accepted part (one more undo step)
+    x.set_value_accesskit(0.6);
+    h.run();
+    assert_eq!(h.state().ctl.doc.obstacles()[0].parts[0].xyz[0], 0.6);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert!(h.state().ctl.doc.scene().parts.is_empty());
+    assert_eq!(h.state().ctl.doc.proposals(), props.as_slice());
+    assert!(h.state().ctl.selection.is_empty());
+}
+
 #[test]
 fn step_advances_one_event() {
     let (_d, path) = copy_scene("window.toml");
@@ -179,43 +379,43 @@ fn step_advances_one_event() {
     h.run();
     h.get_by_label("Plan").click();
     h.run_steps(2);
-    assert!(h.state().is_planning());
+    assert!(h.state().ctl.is_planning());
     // paused before the first event: the planner thread is parked at its gate with nothing
     // let through (a state of the worker, not a quiet interval)
     let deadline = Duration::from_secs(120);
-    assert_eq!(h.state().wait_planner_parked(deadline), Some(0));
+    assert_eq!(h.state().ctl.wait_planner_parked(deadline), Some(0));
     h.run_steps(2);
-    assert_eq!(h.state().plan_events(), 0);
+    assert_eq!(h.state().ctl.plan_events(), 0);
     for n in 1..=3 {
         h.get_by_label("Step").click();
         h.run_steps(1);
         // one event let through, and parked again waiting for the next permit: every event
         // it let through is already delivered, so a second one cannot follow
-        assert_eq!(h.state().wait_planner_parked(deadline), Some(n as u64));
+        assert_eq!(h.state().ctl.wait_planner_parked(deadline), Some(n as u64));
         h.run_steps(2);
-        assert_eq!(h.state().plan_events(), n, "step {n}");
+        assert_eq!(h.state().ctl.plan_events(), n, "step {n}");
     }
     // the first events are the high level's: sub-obstacles, then the contact graph stage
-    let log = &h.state().trace().log;
+    let log = &h.state().ctl.trace().log;
     assert_eq!(log[0], "4 sub-obstacles");
     assert_eq!(log[1], "stage contact_graph started");
     // Run plays the rest and ends with a trajectory to scrub
-    h.state_mut().speed = 1000.0;
+    h.state_mut().ctl.speed = 1000.0;
     h.get_by_label("Run").click();
     let t = Instant::now();
-    while h.state().trajectory().is_none() {
+    while h.state().ctl.trajectory().is_none() {
         assert!(t.elapsed() < Duration::from_secs(120), "no trajectory");
         h.run_steps(1);
         std::thread::sleep(Duration::from_millis(20));
     }
     h.run_steps(2);
     assert!(h.query_by_label("Play").is_some());
-    let n = h.state().trajectory().unwrap().len();
+    let n = h.state().ctl.trajectory().unwrap().len();
     assert!(n >= 2);
     // Reset drops the run
     h.get_by_label("Reset").click();
     h.run_steps(2);
-    assert!(!h.state().is_planning());
+    assert!(!h.state().ctl.is_planning());
 }
 
 fn press(h: &Harness<App>, pos: egui::Pos2, pressed: bool) {
@@ -242,7 +442,7 @@ fn clicking_a_part_in_the_view_selects_it_and_the_gizmo_moves_it() {
     h.run();
     press(&h, at, false);
     h.run();
-    assert_eq!(h.state().selection, vec![2], "frame/left is part 2");
+    assert_eq!(h.state().ctl.selection, vec![2], "frame/left is part 2");
     // clicking empty space clears the selection
     let sky = h.state().viewport_rect.left_top() + egui::vec2(10.0, 10.0);
     h.hover_at(sky);
@@ -250,7 +450,7 @@ fn clicking_a_part_in_the_view_selects_it_and_the_gizmo_moves_it() {
     h.run();
     press(&h, sky, false);
     h.run();
-    assert!(h.state().selection.is_empty());
+    assert!(h.state().ctl.selection.is_empty());
     // select it again in the tree, then drag its z handle (move mode) by the handle's length
     h.get_by_label("frame/left (box)").click();
     h.run();
@@ -268,18 +468,18 @@ fn clicking_a_part_in_the_view_selects_it_and_the_gizmo_moves_it() {
     }
     press(&h, target, false);
     h.run();
-    let z = h.state().doc.scene().parts[2].pose.translation.z;
+    let z = h.state().ctl.doc.scene().parts[2].pose.translation.z;
     assert!(
         (z - (0.45 + len as f64)).abs() < 1e-3,
         "z = {z}, expected {}",
         0.45 + len
     );
     // the whole drag is one undo step, and Ctrl+Z takes it back
-    assert_eq!(h.state().doc.undo_label(), Some("move frame/left"));
+    assert_eq!(h.state().ctl.doc.undo_label(), Some("move frame/left"));
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run();
-    assert!((h.state().doc.scene().parts[2].pose.translation.z - 0.45).abs() < 1e-12);
-    assert!(h.state().doc.undo_label().is_none());
+    assert!((h.state().ctl.doc.scene().parts[2].pose.translation.z - 0.45).abs() < 1e-12);
+    assert!(h.state().ctl.doc.undo_label().is_none());
 }
 
 /// Drags the primary button from `from` to `to` in ten moves, as a user would.
@@ -301,7 +501,7 @@ fn left_bar(h: &Harness<App>) -> tapom::scene::file::PartSpec {
         obstacle: 0,
         part: 2,
     };
-    h.state().doc.part(r).unwrap().clone()
+    h.state().ctl.doc.part(r).unwrap().clone()
 }
 
 /// The resize and rotate handles and a size field, each driven through the UI: the part
@@ -314,7 +514,7 @@ fn resize_and_rotate_drags_and_a_field_edit_are_one_undo_step_each() {
     h.run();
     h.get_by_label("frame/left (box)").click();
     h.run();
-    assert_eq!(h.state().selection, vec![2]);
+    assert_eq!(h.state().ctl.selection, vec![2]);
     let before = left_bar(&h);
     assert_eq!(before.size, Some([0.05, 0.05, 0.4]));
     assert_eq!(before.rpy, [0.0; 3]);
@@ -338,9 +538,9 @@ fn resize_and_rotate_drags_and_a_field_edit_are_one_undo_step_each() {
     );
     assert_eq!([size[0], size[1]], [0.05, 0.05]);
     assert_eq!((resized.xyz, resized.rpy), (before.xyz, before.rpy));
-    assert_eq!(h.state().doc.undo_label(), Some("resize frame/left"));
+    assert_eq!(h.state().ctl.doc.undo_label(), Some("resize frame/left"));
     // the scene the planner sees follows the document
-    match &h.state().doc.scene().parts[2].primitive {
+    match &h.state().ctl.doc.scene().parts[2].primitive {
         tapom::geometry::Primitive::Box { size } => assert_eq!(size[2], resized.size.unwrap()[2]),
         p => panic!("{p:?}"),
     }
@@ -348,15 +548,15 @@ fn resize_and_rotate_drags_and_a_field_edit_are_one_undo_step_each() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run();
     assert_eq!(left_bar(&h), before);
-    assert_eq!(h.state().doc.undo_label(), None);
-    assert_eq!(h.state().doc.redo_label(), Some("resize frame/left"));
+    assert_eq!(h.state().ctl.doc.undo_label(), None);
+    assert_eq!(h.state().ctl.doc.redo_label(), Some("resize frame/left"));
     h.key_press_modifiers(
         egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
         egui::Key::Z,
     );
     h.run();
     assert_eq!(left_bar(&h), resized);
-    assert_eq!(h.state().doc.redo_label(), None);
+    assert_eq!(h.state().ctl.doc.redo_label(), None);
 
     // Rotate (R): the z knob dragged 50 px across its handle turns the bar 50 x 0.01 rad
     // about the world z axis
@@ -377,12 +577,12 @@ fn resize_and_rotate_drags_and_a_field_edit_are_one_undo_step_each() {
         turned.rpy
     );
     assert_eq!((turned.xyz, turned.size), (resized.xyz, resized.size));
-    assert_eq!(h.state().doc.undo_label(), Some("rotate frame/left"));
+    assert_eq!(h.state().ctl.doc.undo_label(), Some("rotate frame/left"));
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run();
     assert_eq!(left_bar(&h), resized);
     // the resize before it is still the next step back
-    assert_eq!(h.state().doc.undo_label(), Some("resize frame/left"));
+    assert_eq!(h.state().ctl.doc.undo_label(), Some("resize frame/left"));
     h.key_press_modifiers(
         egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
         egui::Key::Z,
@@ -400,16 +600,16 @@ fn resize_and_rotate_drags_and_a_field_edit_are_one_undo_step_each() {
         (0.05, size[2])
     );
     assert_eq!((widened.xyz, widened.rpy), (turned.xyz, turned.rpy));
-    assert_eq!(h.state().doc.undo_label(), Some("edit frame/left"));
+    assert_eq!(h.state().ctl.doc.undo_label(), Some("edit frame/left"));
     h.get_by_label("Undo").click();
     h.run();
     assert_eq!(left_bar(&h), turned);
-    assert_eq!(h.state().doc.undo_label(), Some("rotate frame/left"));
+    assert_eq!(h.state().ctl.doc.undo_label(), Some("rotate frame/left"));
     h.get_by_label("Redo").click();
     h.run();
     assert_eq!(left_bar(&h), widened);
     // and the scene the planner sees follows: the bar is 7 cm deep along its own y
-    match &h.state().doc.scene().parts[2].primitive {
+    match &h.state().ctl.doc.scene().parts[2].primitive {
         tapom::geometry::Primitive::Box { size } => assert_eq!(size[1], 0.07),
         p => panic!("{p:?}"),
     }
@@ -447,7 +647,7 @@ fn renaming_a_part_and_grouping_parts() {
     let (_d, path) = copy_scene("window.toml");
     let mut h = harness(&path);
     h.run();
-    assert!(!h.state().topology_pending());
+    assert!(!h.state().ctl.topology_pending());
     let areas = channel_areas(h.state());
     assert_eq!(areas.len(), 1);
     h.get_by_label("frame/top (box)").click();
@@ -460,27 +660,28 @@ fn renaming_a_part_and_grouping_parts() {
     h.run();
     h.key_press(egui::Key::Enter);
     h.run();
-    assert_eq!(h.state().doc.scene().parts[0].name, "frame/lintel");
-    assert_eq!(h.state().doc.undo_label(), Some("rename frame/top"));
+    assert_eq!(h.state().ctl.doc.scene().parts[0].name, "frame/lintel");
+    assert_eq!(h.state().ctl.doc.undo_label(), Some("rename frame/top"));
     // shift-click adds the bottom bar to the selection; Group makes them one new obstacle
     h.get_by_label("frame/bottom (box)")
         .click_modifiers(egui::Modifiers::SHIFT);
     h.run();
-    assert_eq!(h.state().selection, vec![0, 1]);
+    assert_eq!(h.state().ctl.selection, vec![0, 1]);
     h.get_by_label("Group").click();
     h.run();
     let obstacles: Vec<&str> = h
         .state()
+        .ctl
         .doc
         .obstacles()
         .iter()
         .map(|o| o.name.as_str())
         .collect();
     assert_eq!(obstacles, ["frame", "group1"]);
-    assert_eq!(h.state().doc.obstacles()[1].parts.len(), 2);
+    assert_eq!(h.state().ctl.doc.obstacles()[1].parts.len(), 2);
     // the window still has its channel, of the same area: grouping changes names, not
     // geometry (the topology shown is the grouped revision's)
-    assert!(!h.state().topology_pending());
+    assert!(!h.state().ctl.topology_pending());
     let after = channel_areas(h.state());
     assert_eq!(after.len(), 1);
     // (f32 contact points, summed in another order: 1e-8 m^2 apart)
@@ -498,7 +699,8 @@ fn an_invalid_edit_is_refused_with_the_reason() {
     h.run();
     let app = h.state();
     assert_eq!(
-        app.doc
+        app.ctl
+            .doc
             .part(tapom::scene::edit::PartRef {
                 obstacle: 0,
                 part: 2
@@ -507,7 +709,7 @@ fn an_invalid_edit_is_refused_with_the_reason() {
             .size,
         Some([0.05, 0.05, 0.4])
     );
-    let (is_err, msg) = app.status.clone().unwrap();
+    let (is_err, msg) = app.ctl.status.clone().unwrap();
     assert!(is_err && msg.contains("size[1]"), "{msg}");
 }
 
@@ -609,6 +811,83 @@ fn a_red_box_is_red_where_it_projects_and_background_elsewhere() {
     assert_eq!(
         background, outside,
         "every pixel outside is the background {bg:?}"
+    );
+}
+
+/// The app's 3-D view draws pending proposals: with the gate's four proposals the picture
+/// changes only where they project, there over a good share of the pixels, and towards the
+/// proposals' green.
+#[test]
+fn pending_proposals_are_drawn_where_they_project() {
+    let Some(mut r) = gpu() else { return };
+    let (_d, path) = copy_scene("segment.toml");
+    let mut app = App::open(&path).unwrap();
+    let (w, h) = (480u32, 360u32);
+    let mut shot = |app: &mut App| {
+        let list = app.draw_list();
+        r.render(&list, &app.camera, (w, h), &app.mesh_cache);
+        r.read_image().unwrap()
+    };
+    let before = shot(&mut app);
+    let gate = app.ctl.doc.obstacles()[0].clone();
+    let seg = tapom::segment::scene::segment_obstacle(
+        &gate,
+        &path,
+        "obstacles[0]",
+        &tapom::segment::SegmentParams::default(),
+        &mut tapom::events::NullObserver,
+    )
+    .unwrap();
+    assert_eq!(app.ctl.doc.propose(0, &seg.obstacles).unwrap(), 4);
+    let after = shot(&mut app);
+    // the screen box of the proposals' corners
+    let mut lo = glam::Vec2::splat(f32::MAX);
+    let mut hi = glam::Vec2::splat(f32::MIN);
+    for p in app.ctl.doc.proposals() {
+        let pose = tapom::math::pose(p.spec.xyz, p.spec.rpy);
+        let s = p.spec.size.unwrap();
+        for k in 0..8 {
+            let half = |i: usize| if k & (1 << i) == 0 { -0.5 } else { 0.5 } * s[i];
+            let c = pose * nalgebra::Point3::new(half(0), half(1), half(2));
+            let v = glam::Vec3::new(c.x as f32, c.y as f32, c.z as f32);
+            let q = app.camera.project(v, w as f32, h as f32).unwrap();
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+    }
+    let (mut inside, mut changed_inside, mut changed_outside) = (0, 0, 0);
+    let mut shift = [0i64; 3];
+    for y in 0..h {
+        for x in 0..w {
+            let (a, b) = (before.get_pixel(x, y).0, after.get_pixel(x, y).0);
+            let changed = (0..3).any(|k| (a[k] as i32 - b[k] as i32).abs() > 8);
+            let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+            let within =
+                fx >= lo.x - 2.0 && fx <= hi.x + 2.0 && fy >= lo.y - 2.0 && fy <= hi.y + 2.0;
+            if within {
+                inside += 1;
+                if changed {
+                    changed_inside += 1;
+                    for k in 0..3 {
+                        shift[k] += b[k] as i64 - a[k] as i64;
+                    }
+                }
+            } else if changed {
+                changed_outside += 1;
+            }
+        }
+    }
+    eprintln!(
+        "proposals: {changed_inside} of {inside} px changed inside their screen box, \
+         {changed_outside} outside; colour shift {shift:?}"
+    );
+    assert!(inside > 2000, "{inside} px in the box");
+    // the four bars of a frame cover a third of its box (the opening is the rest)
+    assert!(changed_inside * 10 > inside, "{changed_inside} of {inside}");
+    assert_eq!(changed_outside, 0);
+    assert!(
+        shift[1] > shift[0] && shift[1] > shift[2] && shift[1] > 0,
+        "{shift:?}"
     );
 }
 

@@ -9,6 +9,7 @@ pub use camera::Camera;
 
 use crate::geometry::Primitive;
 use crate::math::Pose;
+use crate::scene::edit::Proposal;
 use crate::scene::Scene;
 use crate::topology::{LoopStatus, NodeId};
 use crate::trace::Trace;
@@ -206,6 +207,8 @@ pub struct Highlight {
     pub channel: Option<usize>,
     /// Index into `trace.loops`.
     pub loop_index: Option<usize>,
+    /// Index into the view's proposals.
+    pub proposal: Option<usize>,
 }
 
 /// Linear RGB (the image is sRGB-encoded): a dark slate.
@@ -225,9 +228,18 @@ pub struct View<'a> {
     pub trajectory: Option<(&'a [Vec<f64>], f64)>,
     pub pose: &'a [f64],
     pub pose_color: [f32; 4],
+    /// Segmentation proposals the user has not accepted or rejected yet (drawn with the
+    /// obstacles layer).
+    pub proposals: &'a [Proposal],
 }
 
 pub const BACKGROUND: [f32; 4] = [0.012, 0.014, 0.02, 1.0];
+
+/// Pending segmentation proposals: a translucent green no obstacle of the palette has, so
+/// they read as "not yet part of the scene" over the scan and the accepted parts.
+pub const PROPOSAL_COLOR: [f32; 4] = [0.25, 0.9, 0.45, 0.45];
+/// The proposal under the pointer in the list.
+pub const PROPOSAL_HOVER_COLOR: [f32; 4] = [1.0, 0.85, 0.3, 0.6];
 
 /// One colour per obstacle (and per keyframe in recordings), sRGB: the viewer and the rerun
 /// recorder use the same table, so an obstacle has one colour everywhere.
@@ -340,6 +352,9 @@ impl DrawList {
             list.grid();
         }
         list.obstacles(v.scene, v.layers, v.highlight, cache);
+        if v.layers.obstacles {
+            list.proposals(v.proposals, v.highlight.proposal, cache);
+        }
         list.topology(v.scene, v.trace, v.layers, v.highlight);
         list.planner(v.scene, v.trace, v.layers, cache);
         match v.trajectory {
@@ -485,6 +500,30 @@ impl DrawList {
                 c[3] = 0.35;
                 self.mesh(id, c);
             }
+        }
+    }
+
+    /// Segmentation proposals, translucent; `hover` (an index into `proposals`) highlighted.
+    /// The editor checked each proposal's shape when it took it, so none is skipped here in
+    /// practice.
+    pub fn proposals(
+        &mut self,
+        proposals: &[Proposal],
+        hover: Option<usize>,
+        cache: &mut MeshCache,
+    ) {
+        for (i, p) in proposals.iter().enumerate() {
+            let Ok((prim, pose)) =
+                crate::scene::load::placed_part(std::path::Path::new("<proposal>"), "", &p.spec)
+            else {
+                continue;
+            };
+            let c = if hover == Some(i) {
+                PROPOSAL_HOVER_COLOR
+            } else {
+                PROPOSAL_COLOR
+            };
+            self.primitive(&pose, &prim, c, cache, &format!("proposal/{i}"));
         }
     }
 
@@ -788,6 +827,65 @@ mod tests {
             assert!((p.x - 0.55).abs() < 0.03, "{p}");
             assert!(p.y.abs() <= 0.251 && (p.z - 0.45).abs() <= 0.251, "{p}");
         }
+    }
+
+    #[test]
+    fn proposals_are_drawn_translucent_with_the_obstacles_layer() {
+        let scene = window();
+        let proposal = |shape: &str, xyz, size, radius| Proposal {
+            source: "frame".into(),
+            obstacle: "frame".into(),
+            spec: crate::scene::file::PartSpec {
+                name: Some(format!("{shape}1")),
+                shape: shape.into(),
+                size,
+                radius,
+                length: None,
+                xyz,
+                rpy: [0.0; 3],
+            },
+            rms: 0.001,
+            max: 0.002,
+        };
+        let proposals = [
+            proposal("box", [0.3, 0.2, 0.1], Some([0.1, 0.2, 0.3]), None),
+            proposal("sphere", [0.0, 0.6, 0.2], None, Some(0.05)),
+        ];
+        let trace = Trace::default();
+        let draw = |layers: &Layers, hover| {
+            let view = View {
+                scene: &scene,
+                trace: &trace,
+                layers,
+                highlight: &Highlight {
+                    proposal: hover,
+                    ..Default::default()
+                },
+                trajectory: None,
+                pose: &scene.start,
+                pose_color: ROBOT_COLOR,
+                proposals: &proposals,
+            };
+            DrawList::compose(&view, &mut MeshCache::default())
+        };
+        let list = draw(&Layers::parse("obstacles").unwrap(), Some(1));
+        // the four bars, opaque, then the two proposals over them
+        assert_eq!(list.instances.len(), 6);
+        assert!(list.instances[..4].iter().all(|i| i.color[3] == 1.0));
+        let (b, s) = (&list.instances[4], &list.instances[5]);
+        assert_eq!((b.shape, b.color), (Shape::Cube, PROPOSAL_COLOR));
+        assert_eq!((s.shape, s.color), (Shape::Sphere, PROPOSAL_HOVER_COLOR));
+        // alpha below 1: the renderer's translucent pass, so the scan shows through
+        assert!(b.color[3] < 1.0 && s.color[3] < 1.0);
+        let (size, _, at) = b.transform.to_scale_rotation_translation();
+        assert!((size - Vec3::new(0.1, 0.2, 0.3)).length() < 1e-6, "{size}");
+        assert!((at - Vec3::new(0.3, 0.2, 0.1)).length() < 1e-6, "{at}");
+        // nothing hovered: both in the proposal colour; obstacles off: none drawn
+        let list = draw(&Layers::parse("obstacles").unwrap(), None);
+        assert_eq!(list.instances[5].color, PROPOSAL_COLOR);
+        assert!(draw(&Layers::parse("grid").unwrap(), None)
+            .instances
+            .is_empty());
     }
 
     #[test]

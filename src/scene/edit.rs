@@ -9,6 +9,7 @@
 use super::file::{ObstacleSpec, PartSpec, QuerySpec};
 use super::Scene;
 use crate::error::{Error, Result};
+use crate::segment::ProposedObstacle;
 use std::path::{Path, PathBuf};
 
 /// A part of the scene file: `obstacles[obstacle].parts[part]`.
@@ -18,11 +19,38 @@ pub struct PartRef {
     pub part: usize,
 }
 
-/// What undo restores: the editable half of the file.
+/// A part the automatic segmentation ([`crate::segment`]) proposed, waiting for the user to
+/// accept or reject it. Pending proposals are part of the document's undo history (accepting
+/// one is undone like any edit) but not of the scene: the topology, the planner and
+/// [`SceneDoc::save`] never see them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Proposal {
+    /// The obstacle whose mesh was segmented.
+    pub source: String,
+    /// The obstacle the part joins when accepted: `source`, or for a separate obstacle found
+    /// in the same mesh a new obstacle without a mesh of this name, made by the first of its
+    /// parts accepted.
+    pub obstacle: String,
+    pub spec: PartSpec,
+    /// Root mean square and largest distance (m) of the scan's samples from the part's
+    /// surface.
+    pub rms: f64,
+    pub max: f64,
+}
+
+impl Proposal {
+    /// The part's name (`box1`, `cylinder2`, ...), as the undo labels say it.
+    pub fn name(&self) -> &str {
+        self.spec.name.as_deref().unwrap_or(&self.spec.shape)
+    }
+}
+
+/// What undo restores: the editable half of the file, and the pending proposals.
 #[derive(Clone, Debug, PartialEq)]
 struct Snapshot {
     obstacles: Vec<ObstacleSpec>,
     query: QuerySpec,
+    proposals: Vec<Proposal>,
     /// What the edit that replaced this state did ("move box1", ...), for the Undo menu.
     label: String,
 }
@@ -30,6 +58,8 @@ struct Snapshot {
 /// An open scene file with its undo history.
 pub struct SceneDoc {
     scene: Scene,
+    /// Segmentation proposals not accepted or rejected yet.
+    proposals: Vec<Proposal>,
     undo: Vec<Snapshot>,
     redo: Vec<Snapshot>,
     /// Bumped on every change (edits, undo, redo); consumers compare it to know when to
@@ -91,10 +121,12 @@ impl SceneDoc {
         let saved = Snapshot {
             obstacles: scene.file.obstacles.clone(),
             query: scene.file.query.clone(),
+            proposals: Vec::new(),
             label: String::new(),
         };
         SceneDoc {
             scene,
+            proposals: Vec::new(),
             undo: Vec::new(),
             redo: Vec::new(),
             revision: 0,
@@ -149,9 +181,15 @@ impl SceneDoc {
         self.revision
     }
 
-    /// Unsaved changes?
+    /// The pending segmentation proposals, in the order they were proposed.
+    pub fn proposals(&self) -> &[Proposal] {
+        &self.proposals
+    }
+
+    /// Unsaved changes? Pending proposals are not: the file never holds them.
     pub fn dirty(&self) -> bool {
-        self.current() != self.saved
+        self.scene.file.obstacles != self.saved.obstacles
+            || self.scene.file.query != self.saved.query
     }
 
     pub fn undo_label(&self) -> Option<&str> {
@@ -166,12 +204,14 @@ impl SceneDoc {
         Snapshot {
             obstacles: self.scene.file.obstacles.clone(),
             query: self.scene.file.query.clone(),
+            proposals: self.proposals.clone(),
             label: String::new(),
         }
     }
 
     fn restore(&mut self, s: &Snapshot) -> Result<()> {
         self.scene = self.scene.with_obstacles(&s.obstacles, &s.query)?;
+        self.proposals = s.proposals.clone();
         self.revision += 1;
         Ok(())
     }
@@ -184,13 +224,30 @@ impl SceneDoc {
         label: &str,
         f: impl FnOnce(&mut Vec<ObstacleSpec>, &mut QuerySpec) -> Result<()>,
     ) -> Result<()> {
+        self.change(label, |obstacles, query, _| f(obstacles, query))
+    }
+
+    /// [`SceneDoc::edit`] that may change the pending proposals too. Every change bumps the
+    /// revision; the scene is validated (and rebuilt) only when the obstacles or the query
+    /// changed.
+    fn change(
+        &mut self,
+        label: &str,
+        f: impl FnOnce(&mut Vec<ObstacleSpec>, &mut QuerySpec, &mut Vec<Proposal>) -> Result<()>,
+    ) -> Result<()> {
         let mut obstacles = self.scene.file.obstacles.clone();
         let mut query = self.scene.file.query.clone();
-        f(&mut obstacles, &mut query)?;
-        if obstacles == self.scene.file.obstacles && query == self.scene.file.query {
+        let mut proposals = self.proposals.clone();
+        f(&mut obstacles, &mut query, &mut proposals)?;
+        let same_scene = obstacles == self.scene.file.obstacles && query == self.scene.file.query;
+        if same_scene && proposals == self.proposals {
             return Ok(());
         }
-        let next = self.scene.with_obstacles(&obstacles, &query)?;
+        let next = if same_scene {
+            None
+        } else {
+            Some(self.scene.with_obstacles(&obstacles, &query)?)
+        };
         if self.open_group.as_deref() != Some(label) {
             let mut prev = self.current();
             prev.label = label.to_string();
@@ -198,7 +255,10 @@ impl SceneDoc {
             self.open_group = Some(label.to_string());
         }
         self.redo.clear();
-        self.scene = next;
+        if let Some(next) = next {
+            self.scene = next;
+        }
+        self.proposals = proposals;
         self.revision += 1;
         Ok(())
     }
@@ -259,14 +319,7 @@ impl SceneDoc {
         self.edit(&format!("add {shape}"), |obs, _| {
             let oi = match obstacle {
                 Some(i) if i < obs.len() => i,
-                Some(i) => {
-                    return Err(Error::field(
-                        Path::new("<editor>"),
-                        "obstacle",
-                        i,
-                        "no such obstacle",
-                    ))
-                }
+                Some(i) => return Err(no_obstacle(i)),
                 None => {
                     let names: Vec<String> = obs.iter().map(|o| o.name.clone()).collect();
                     obs.push(ObstacleSpec {
@@ -486,16 +539,17 @@ impl SceneDoc {
             .get(obstacle)
             .map(|o| o.name.clone())
             .unwrap_or_default();
-        self.edit(&format!("rename {old}"), |obs, _| {
-            let o = obs.get_mut(obstacle).ok_or_else(|| {
-                Error::field(
-                    Path::new("<editor>"),
-                    "obstacle",
-                    obstacle,
-                    "no such obstacle",
-                )
-            })?;
+        self.change(&format!("rename {old}"), |obs, _, proposals| {
+            let o = obs.get_mut(obstacle).ok_or_else(|| no_obstacle(obstacle))?;
             o.name = name.to_string();
+            // pending proposals follow their obstacle
+            for p in proposals.iter_mut() {
+                for n in [&mut p.source, &mut p.obstacle] {
+                    if *n == old {
+                        *n = name.to_string();
+                    }
+                }
+            }
             Ok(())
         })?;
         self.end_group();
@@ -520,6 +574,111 @@ impl SceneDoc {
         })?;
         self.end_group();
         Ok(())
+    }
+
+    /// Proposes the parts the segmentation found in obstacle `obstacle`'s mesh (`found[0]`
+    /// is the mesh's own obstacle; further ones, separate obstacles in the same mesh, become
+    /// new obstacles `NAME_1`, `NAME_2`, ... when their parts are accepted), replacing what
+    /// was proposed for that mesh before. Each part is checked as the loader checks a part,
+    /// so an accepted one never fails on its shape. One undo step, "auto-segment NAME";
+    /// returns how many parts are pending from it.
+    pub fn propose(&mut self, obstacle: usize, found: &[ProposedObstacle]) -> Result<usize> {
+        let source = self
+            .obstacles()
+            .get(obstacle)
+            .ok_or_else(|| no_obstacle(obstacle))?
+            .name
+            .clone();
+        let mut taken = self.obstacle_names();
+        taken.extend(
+            self.proposals
+                .iter()
+                .filter(|p| p.source != source)
+                .map(|p| p.obstacle.clone()),
+        );
+        let mut new = Vec::new();
+        for (k, o) in found.iter().enumerate() {
+            let target = if k == 0 {
+                source.clone()
+            } else {
+                let name = fresh_name(&format!("{source}_"), &taken);
+                taken.push(name.clone());
+                name
+            };
+            for part in &o.parts {
+                let field = format!("proposals[{}]", new.len());
+                super::load::placed_part(self.path(), &field, &part.spec)?;
+                new.push(Proposal {
+                    source: source.clone(),
+                    obstacle: target.clone(),
+                    spec: part.spec.clone(),
+                    rms: part.fit.rms,
+                    max: part.fit.max,
+                });
+            }
+        }
+        let n = new.len();
+        self.change(&format!("auto-segment {source}"), |_, _, proposals| {
+            proposals.retain(|p| p.source != source);
+            proposals.extend(new);
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(n)
+    }
+
+    /// Accepts proposal `index`: it becomes a part of its obstacle (renamed `box3`, ... when
+    /// its name is taken there by then). One undo step, "accept box1"; returns the new part.
+    pub fn accept(&mut self, index: usize) -> Result<PartRef> {
+        let name = self.proposal(index)?.name().to_string();
+        let mut out = None;
+        self.change(&format!("accept {name}"), |obs, _, proposals| {
+            out = Some(place(obs, &proposals.remove(index))?);
+            Ok(())
+        })?;
+        self.end_group();
+        out.ok_or_else(|| no_proposal(index))
+    }
+
+    /// Accepts every pending proposal, in order. One undo step, "accept 4 proposals"; returns
+    /// the new parts.
+    pub fn accept_all(&mut self) -> Result<Vec<PartRef>> {
+        let mut out = Vec::new();
+        let label = format!("accept {}", count(self.proposals.len(), "proposal"));
+        self.change(&label, |obs, _, proposals| {
+            for p in proposals.drain(..) {
+                out.push(place(obs, &p)?);
+            }
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(out)
+    }
+
+    /// Drops proposal `index`. One undo step, "reject box1".
+    pub fn reject(&mut self, index: usize) -> Result<()> {
+        let name = self.proposal(index)?.name().to_string();
+        self.change(&format!("reject {name}"), |_, _, proposals| {
+            proposals.remove(index);
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(())
+    }
+
+    /// Drops every pending proposal. One undo step, "reject 4 proposals".
+    pub fn reject_all(&mut self) -> Result<()> {
+        let label = format!("reject {}", count(self.proposals.len(), "proposal"));
+        self.change(&label, |_, _, proposals| {
+            proposals.clear();
+            Ok(())
+        })?;
+        self.end_group();
+        Ok(())
+    }
+
+    fn proposal(&self, index: usize) -> Result<&Proposal> {
+        self.proposals.get(index).ok_or_else(|| no_proposal(index))
     }
 
     /// `obstacle/part`, as the topology names it.
@@ -552,6 +711,69 @@ impl SceneDoc {
         self.saved = self.current();
         Ok(())
     }
+}
+
+/// `1 proposal`, `4 proposals`.
+fn count(n: usize, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
+}
+
+/// Puts an accepted proposal into its obstacle (made when it is a new one), under a fresh
+/// name when its own is taken there.
+fn place(obs: &mut Vec<ObstacleSpec>, p: &Proposal) -> Result<PartRef> {
+    let oi = match obs.iter().position(|o| o.name == p.obstacle) {
+        Some(i) => i,
+        None if p.obstacle != p.source => {
+            obs.push(ObstacleSpec {
+                name: p.obstacle.clone(),
+                mesh: None,
+                parts: Vec::new(),
+            });
+            obs.len() - 1
+        }
+        None => {
+            return Err(Error::field(
+                Path::new("<editor>"),
+                "proposal",
+                &p.source,
+                "the obstacle it was proposed for is gone",
+            ))
+        }
+    };
+    let o = &mut obs[oi];
+    let taken: Vec<String> = o
+        .parts
+        .iter()
+        .enumerate()
+        .map(|(i, q)| part_label(q, i))
+        .collect();
+    let mut spec = p.spec.clone();
+    if taken.contains(&part_label(&spec, o.parts.len())) {
+        spec.name = Some(fresh_name(&spec.shape, &taken));
+    }
+    o.parts.push(spec);
+    Ok(PartRef {
+        obstacle: oi,
+        part: o.parts.len() - 1,
+    })
+}
+
+fn no_obstacle(obstacle: usize) -> Error {
+    Error::field(
+        Path::new("<editor>"),
+        "obstacle",
+        obstacle,
+        "no such obstacle",
+    )
+}
+
+fn no_proposal(index: usize) -> Error {
+    Error::field(
+        Path::new("<editor>"),
+        format!("proposals[{index}]"),
+        "missing",
+        "no such proposal",
+    )
 }
 
 fn missing(r: PartRef) -> Error {
@@ -764,6 +986,9 @@ pub fn pick(scene: &Scene, origin: [f64; 3], dir: [f64; 3]) -> Option<(usize, f6
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::segment::fit::{Fit, Shape};
+    use crate::segment::ProposedPart;
+    use nalgebra::Rotation3;
 
     /// The window scene copied into a temporary folder (its URDF path made absolute), so
     /// saving cannot touch the bundled file.
@@ -776,6 +1001,297 @@ mod tests {
         let path = dir.path().join("window.toml");
         std::fs::write(&path, text).unwrap();
         (dir, path)
+    }
+
+    /// The segmentation tutorial (one obstacle `gate`: a scanned mesh, no parts) copied into
+    /// a temporary folder with its robot and mesh paths made absolute.
+    fn segment_copy() -> (tempfile::TempDir, PathBuf) {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(root.join("scenes/segment.toml")).unwrap();
+        let assets = root.join("assets");
+        let text = text.replace("\"../assets", &format!("\"{}", assets.display()));
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("segment.toml");
+        std::fs::write(&path, text).unwrap();
+        (dir, path)
+    }
+
+    /// A proposed box as the segmenter writes it, with a made-up fit.
+    fn proposed_box(name: &str, xyz: [f64; 3], size: [f64; 3]) -> ProposedPart {
+        ProposedPart {
+            spec: PartSpec {
+                name: Some(name.into()),
+                shape: "box".into(),
+                size: Some(size),
+                radius: None,
+                length: None,
+                xyz,
+                rpy: [0.0; 3],
+            },
+            fit: Fit {
+                shape: Shape::Box {
+                    center: xyz.into(),
+                    rotation: Rotation3::identity(),
+                    size,
+                },
+                rms: 0.0008,
+                max: 0.0021,
+                trimmed: 0.0007,
+                q90: 0.0015,
+            },
+            area: 0.1,
+        }
+    }
+
+    fn proposed_sphere(name: &str, xyz: [f64; 3], radius: f64) -> ProposedPart {
+        ProposedPart {
+            spec: PartSpec {
+                name: Some(name.into()),
+                shape: "sphere".into(),
+                size: None,
+                radius: Some(radius),
+                length: None,
+                xyz,
+                rpy: [0.0; 3],
+            },
+            fit: Fit {
+                shape: Shape::Sphere {
+                    center: xyz.into(),
+                    radius,
+                },
+                rms: 0.0012,
+                max: 0.0035,
+                trimmed: 0.001,
+                q90: 0.002,
+            },
+            area: 0.03,
+        }
+    }
+
+    fn found_obstacle(parts: Vec<ProposedPart>) -> ProposedObstacle {
+        ProposedObstacle {
+            parts,
+            triangles: 100,
+            pieces: 8,
+        }
+    }
+
+    /// What the scan of the gate holds: its four bars (the window scene's) and, apart from
+    /// them in the same mesh, a ball.
+    fn gate_found() -> Vec<ProposedObstacle> {
+        vec![
+            found_obstacle(vec![
+                proposed_box("box1", [0.55, 0.0, 0.675], [0.05, 0.5, 0.05]),
+                proposed_box("box2", [0.55, 0.0, 0.225], [0.05, 0.5, 0.05]),
+                proposed_box("box3", [0.55, 0.225, 0.45], [0.05, 0.05, 0.4]),
+                proposed_box("box4", [0.55, -0.225, 0.45], [0.05, 0.05, 0.4]),
+            ]),
+            found_obstacle(vec![proposed_sphere("sphere1", [0.0, 0.6, 0.2], 0.05)]),
+        ]
+    }
+
+    fn specs(found: &[ProposedObstacle], k: usize) -> Vec<PartSpec> {
+        found[k].parts.iter().map(|p| p.spec.clone()).collect()
+    }
+
+    fn names(doc: &SceneDoc) -> Vec<&str> {
+        doc.proposals().iter().map(|p| p.name()).collect()
+    }
+
+    #[test]
+    fn accepting_all_proposals_is_one_step_that_undo_and_redo_restore_exactly() {
+        let (_d, path) = segment_copy();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        let found = gate_found();
+        let empty = doc.obstacles().to_vec();
+        assert_eq!(empty[0].parts.len(), 0);
+        assert_eq!(doc.propose(0, &found).unwrap(), 5);
+        assert_eq!(doc.undo_label(), Some("auto-segment gate"));
+        assert_eq!(doc.revision(), 1);
+        assert_eq!(
+            doc.proposals()[0],
+            Proposal {
+                source: "gate".into(),
+                obstacle: "gate".into(),
+                spec: found[0].parts[0].spec.clone(),
+                rms: 0.0008,
+                max: 0.0021,
+            }
+        );
+        // the ball found apart from the gate goes to a new obstacle of its own
+        assert_eq!(doc.proposals()[4].obstacle, "gate_1");
+        // proposals are not in the scene, and not unsaved changes to the file
+        assert_eq!(doc.obstacles(), empty.as_slice());
+        assert!(doc.scene().parts.is_empty());
+        assert!(!doc.dirty());
+        let proposed = doc.proposals().to_vec();
+
+        let refs = doc.accept_all().unwrap();
+        assert_eq!(doc.undo_label(), Some("accept 5 proposals"));
+        assert_eq!(doc.revision(), 2);
+        let at = |obstacle, part| PartRef { obstacle, part };
+        assert_eq!(
+            refs,
+            [at(0, 0), at(0, 1), at(0, 2), at(0, 3), at(1, 0)].to_vec()
+        );
+        let accepted = doc.obstacles().to_vec();
+        assert_eq!(accepted.len(), 2);
+        assert_eq!(accepted[0].name, "gate");
+        assert_eq!(accepted[0].mesh, empty[0].mesh);
+        assert_eq!(accepted[0].parts, specs(&found, 0));
+        assert_eq!(
+            accepted[1],
+            ObstacleSpec {
+                name: "gate_1".into(),
+                mesh: None,
+                parts: specs(&found, 1),
+            }
+        );
+        let parts: Vec<&str> = doc.scene().parts.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(
+            parts,
+            [
+                "gate/box1",
+                "gate/box2",
+                "gate/box3",
+                "gate/box4",
+                "gate_1/sphere1"
+            ]
+        );
+        assert!(doc.proposals().is_empty());
+        assert!(doc.dirty());
+
+        // one step back: the exact obstacles before, and the proposals pending again
+        assert_eq!(doc.undo().as_deref(), Some("accept 5 proposals"));
+        assert_eq!(doc.obstacles(), empty.as_slice());
+        assert!(doc.scene().parts.is_empty());
+        assert_eq!(doc.proposals(), proposed.as_slice());
+        assert_eq!(doc.undo_label(), Some("auto-segment gate"));
+        assert_eq!(doc.redo().as_deref(), Some("accept 5 proposals"));
+        assert_eq!(doc.obstacles(), accepted.as_slice());
+        assert_eq!(doc.scene().parts.len(), 5);
+        assert!(doc.proposals().is_empty());
+        // and further back, before the segmentation: nothing proposed
+        doc.undo();
+        assert_eq!(doc.undo().as_deref(), Some("auto-segment gate"));
+        assert!(doc.proposals().is_empty());
+        assert!(doc.undo_label().is_none());
+    }
+
+    #[test]
+    fn accepting_or_rejecting_one_proposal_is_one_step() {
+        let (_d, path) = segment_copy();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        let found = gate_found();
+        doc.propose(0, &found).unwrap();
+        let proposed = doc.proposals().to_vec();
+
+        let r = doc.accept(1).unwrap();
+        assert_eq!(
+            r,
+            PartRef {
+                obstacle: 0,
+                part: 0
+            }
+        );
+        assert_eq!(doc.undo_label(), Some("accept box2"));
+        assert_eq!(doc.obstacles()[0].parts, [found[0].parts[1].spec.clone()]);
+        assert_eq!(doc.scene().parts[0].name, "gate/box2");
+        assert_eq!(names(&doc), ["box1", "box3", "box4", "sphere1"]);
+        let after_accept = doc.obstacles().to_vec();
+
+        // a rejected proposal leaves the scene as it is, and undo brings it back in its place
+        doc.reject(1).unwrap();
+        assert_eq!(doc.undo_label(), Some("reject box3"));
+        assert_eq!(names(&doc), ["box1", "box4", "sphere1"]);
+        assert_eq!(doc.obstacles(), after_accept.as_slice());
+        assert_eq!(doc.undo().as_deref(), Some("reject box3"));
+        assert_eq!(names(&doc), ["box1", "box3", "box4", "sphere1"]);
+        assert_eq!(doc.proposals()[1], proposed[2]);
+        assert_eq!(doc.redo().as_deref(), Some("reject box3"));
+        assert_eq!(names(&doc), ["box1", "box4", "sphere1"]);
+        assert_eq!(doc.undo().as_deref(), Some("reject box3"));
+        assert_eq!(doc.undo().as_deref(), Some("accept box2"));
+        assert_eq!(doc.proposals(), proposed.as_slice());
+        assert!(doc.obstacles()[0].parts.is_empty());
+        doc.redo();
+
+        // a name taken in the obstacle by then: the accepted part gets a fresh one
+        let added = doc.add_part(Some(0), "box", [0.0, 0.0, 1.0]).unwrap();
+        assert_eq!(doc.part(added).unwrap().name.as_deref(), Some("box1"));
+        let r = doc.accept(0).unwrap();
+        assert_eq!(doc.undo_label(), Some("accept box1"));
+        let spec = doc.part(r).unwrap();
+        assert_eq!(spec.name.as_deref(), Some("box3"));
+        assert_eq!(spec.xyz, [0.55, 0.0, 0.675]);
+        // the ball makes its obstacle; reject_all drops the rest
+        let r = doc.accept(2).unwrap();
+        assert_eq!(doc.obstacles()[r.obstacle].name, "gate_1");
+        assert_eq!(doc.scene().parts.last().unwrap().name, "gate_1/sphere1");
+        doc.reject_all().unwrap();
+        assert_eq!(doc.undo_label(), Some("reject 2 proposals"));
+        assert!(doc.proposals().is_empty());
+        assert!(doc.reject(0).is_err());
+        assert!(doc.accept(0).is_err());
+    }
+
+    #[test]
+    fn save_writes_accepted_parts_never_proposals_and_keeps_the_comments() {
+        let (_d, path) = segment_copy();
+        let text0 = std::fs::read_to_string(&path).unwrap();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        doc.propose(0, &gate_found()).unwrap();
+        doc.save().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text0);
+        doc.accept_all().unwrap();
+        doc.save().unwrap();
+        assert!(!doc.dirty());
+        let text = std::fs::read_to_string(&path).unwrap();
+        for c in [
+            "# The segmentation tutorial: a scanned window frame",
+            "# the same query as scenes/window.toml",
+        ] {
+            assert!(text.contains(c), "{c} lost in {text}");
+        }
+        let saved = Scene::load(&path).unwrap();
+        assert_eq!(saved.file.obstacles, doc.obstacles());
+        assert_eq!(saved.file.obstacles[0].parts, specs(&gate_found(), 0));
+        assert_eq!(saved.parts.len(), 5);
+        assert_eq!(saved.file.query, doc.scene().file.query);
+    }
+
+    #[test]
+    fn proposals_are_checked_replaced_per_mesh_and_follow_a_rename() {
+        let (_d, path) = segment_copy();
+        let mut doc = SceneDoc::open(&path).unwrap();
+        let mut bad = gate_found();
+        bad[0].parts[2].spec.size = Some([0.05, 0.0, 0.4]);
+        let e = doc.propose(0, &bad).unwrap_err().to_string();
+        assert!(e.contains("proposals[2].size[1]"), "{e}");
+        assert!(e.contains("> 0"), "{e}");
+        assert!(doc.proposals().is_empty());
+        assert!(doc.undo_label().is_none());
+        assert_eq!(doc.revision(), 0);
+        assert!(doc.propose(3, &gate_found()).is_err());
+
+        // segmenting the mesh again replaces what was proposed for it
+        doc.propose(0, &gate_found()).unwrap();
+        let mut fewer = gate_found();
+        fewer.truncate(1);
+        fewer[0].parts.truncate(2);
+        assert_eq!(doc.propose(0, &fewer).unwrap(), 2);
+        assert_eq!(names(&doc), ["box1", "box2"]);
+        assert_eq!(doc.undo().as_deref(), Some("auto-segment gate"));
+        assert_eq!(doc.proposals().len(), 5);
+
+        // renaming the obstacle takes its proposals along
+        doc.rename_obstacle(0, "scan").unwrap();
+        assert!(doc.proposals()[..4].iter().all(|p| p.obstacle == "scan"));
+        assert!(doc.proposals().iter().all(|p| p.source == "scan"));
+        doc.accept_all().unwrap();
+        assert_eq!(doc.obstacles()[0].name, "scan");
+        assert_eq!(doc.obstacles()[0].parts.len(), 4);
+        assert_eq!(doc.obstacles()[1].name, "gate_1");
     }
 
     #[test]
@@ -848,6 +1364,14 @@ mod tests {
         fn none(_: &mut SceneDoc) {}
         fn cube_above(doc: &mut SceneDoc) {
             doc.add_part(Some(0), "box", [0.55, 0.0, 0.95]).unwrap();
+        }
+        // a box for the frame and, as if found apart in the same mesh, a sphere
+        fn proposed(doc: &mut SceneDoc) {
+            let found = [
+                found_obstacle(vec![proposed_box("box1", [0.3, 0.3, 0.3], [0.1; 3])]),
+                found_obstacle(vec![proposed_sphere("sphere1", [0.0, 0.6, 0.2], 0.05)]),
+            ];
+            assert_eq!(doc.propose(0, &found).unwrap(), 2);
         }
         vec![
             Case {
@@ -980,6 +1504,21 @@ mod tests {
                     s[5] -= 0.1;
                     g[0] += 0.02;
                     d.set_query(Some(s), Some(g)).unwrap();
+                },
+            },
+            Case {
+                label: "accept box1",
+                setup: proposed,
+                edit: |d| {
+                    d.accept(0).unwrap();
+                },
+            },
+            Case {
+                label: "accept 2 proposals",
+                setup: proposed,
+                edit: |d| {
+                    d.accept_all().unwrap();
+                    assert_eq!(d.obstacles()[1].name, "frame_1");
                 },
             },
         ]

@@ -277,15 +277,7 @@ fn obstacles_of(
                     format!("two parts of obstacle {:?} share this name", o.name),
                 ));
             }
-            let primitive = part_primitive(path, &field, p)?;
-            let pose = pose_of(
-                path,
-                &field,
-                &PoseSpec {
-                    xyz: p.xyz,
-                    rpy: p.rpy,
-                },
-            )?;
+            let (primitive, pose) = placed_part(path, &field, p)?;
             idx.push(parts.len());
             parts.push(Part {
                 name: format!("{}/{}", o.name, label),
@@ -301,6 +293,22 @@ fn obstacles_of(
         });
     }
     Ok((obstacles, parts))
+}
+
+/// A part's shape and world pose, checked as the loader checks the part at `field`. The
+/// editor uses it for parts that are not in the scene yet (segmentation proposals), so they
+/// are drawn and refused by the same rules as the file's own parts.
+pub fn placed_part(path: &Path, field: &str, p: &PartSpec) -> Result<(Primitive, Pose)> {
+    let primitive = part_primitive(path, field, p)?;
+    let pose = pose_of(
+        path,
+        field,
+        &PoseSpec {
+            xyz: p.xyz,
+            rpy: p.rpy,
+        },
+    )?;
+    Ok((primitive, pose))
 }
 
 fn finite3(path: &Path, field: &str, v: [f64; 3]) -> Result<()> {

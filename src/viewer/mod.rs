@@ -85,6 +85,7 @@ pub fn scene_draw_list(
             trajectory: trajectory.as_ref().map(|p| (p.as_slice(), at(p))),
             pose: &scene.start,
             pose_color: ROBOT_COLOR,
+            proposals: &[],
         },
         cache,
     );

@@ -62,7 +62,7 @@ pub fn run(mut app: App) -> Result<(), String> {
     if screenshot.is_some() {
         // every frame waits for the topology of the current revision, so the frame taken
         // shows the finished analysis however fast the machine is
-        app.synchronous = true;
+        app.ctl.synchronous = true;
     }
     let mut h = Handler {
         exit_after,
@@ -86,7 +86,7 @@ pub fn run(mut app: App) -> Result<(), String> {
 impl Handler {
     fn init(&mut self, el: &ActiveEventLoop) -> Result<Gfx, String> {
         let attrs = Window::default_attributes()
-            .with_title(format!("tapom — {}", self.app.doc.path().display()))
+            .with_title(format!("tapom — {}", self.app.ctl.doc.path().display()))
             .with_inner_size(winit::dpi::LogicalSize::new(1400.0, 860.0));
         let window = Arc::new(
             el.create_window(attrs)
