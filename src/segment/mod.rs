@@ -495,17 +495,7 @@ fn segment_group(
     obs.event(&Event::StageStarted {
         stage: "contacts".into(),
     });
-    let mut shapes: Vec<Shape> = kept
-        .iter()
-        .map(|&i| {
-            pieces[i]
-                .as_ref()
-                .and_then(|p| p.fit.as_ref())
-                .expect("fit")
-                .shape
-                .clone()
-        })
-        .collect();
+    let mut shapes = part_shapes(&pieces, &kept);
     // neighbours: the pieces VHACD found touching, and any two parts whose surfaces come
     // within the join distance (holes in a scan can cut the voxel adjacency)
     let slot: HashMap<usize, usize> = kept.iter().enumerate().map(|(k, &i)| (i, k)).collect();
@@ -698,6 +688,20 @@ fn absorb_small(
     }
 }
 
+/// The fitted shapes of the pieces `kept` (each has a fit).
+fn part_shapes(pieces: &[Option<Piece>], kept: &[usize]) -> Vec<Shape> {
+    kept.iter()
+        .map(|&i| {
+            pieces[i]
+                .as_ref()
+                .and_then(|p| p.fit.as_ref())
+                .expect("fit")
+                .shape
+                .clone()
+        })
+        .collect()
+}
+
 /// VHACD's cuts do not follow the members' boundaries, so a piece can hold a corner of its
 /// neighbour: every sample goes to the part whose surface is nearest and the parts are
 /// fitted again, until no sample changes part (at most eight rounds). Returns the rounds
@@ -726,17 +730,7 @@ fn refine(
     };
     let mut rounds = 8;
     for round in 0..8 {
-        let shapes: Vec<Shape> = kept
-            .iter()
-            .map(|&i| {
-                pieces[i]
-                    .as_ref()
-                    .and_then(|p| p.fit.as_ref())
-                    .expect("fit")
-                    .shape
-                    .clone()
-            })
-            .collect();
+        let shapes = part_shapes(pieces, &kept);
         let mut owned: Vec<Vec<u32>> = vec![Vec::new(); kept.len()];
         for &i in work.iter() {
             if let Some(k) = nearest_part(&shapes, i) {
@@ -761,17 +755,7 @@ fn refine(
             break;
         }
     }
-    let shapes: Vec<Shape> = kept
-        .iter()
-        .map(|&i| {
-            pieces[i]
-                .as_ref()
-                .and_then(|p| p.fit.as_ref())
-                .expect("fit")
-                .shape
-                .clone()
-        })
-        .collect();
+    let shapes = part_shapes(pieces, &kept);
     let mut owned: Vec<Vec<u32>> = vec![Vec::new(); kept.len()];
     for &i in group_samples {
         if let Some(k) = nearest_part(&shapes, i) {
