@@ -28,11 +28,24 @@ fn mesh_scene(mesh: &Path) -> String {
 
 /// Segments `mesh` as the only obstacle of a window-like scene and loads the result.
 fn segmented(mesh: &tapom::draw::MeshData, params: &SegmentParams) -> (Scene, Segmentation) {
+    segmented_with(mesh, params, |text| text.to_string())
+}
+
+fn specs(s: &Segmentation) -> Vec<&PartSpec> {
+    s.parts().map(|p| &p.spec).collect()
+}
+
+/// [`segmented`], with the scene's text changed by `edit` first.
+fn segmented_with(
+    mesh: &tapom::draw::MeshData,
+    params: &SegmentParams,
+    edit: impl Fn(&str) -> String,
+) -> (Scene, Segmentation) {
     let dir = tempfile::tempdir().unwrap();
     let obj = dir.path().join("scan.obj");
     synth::write_obj(mesh, &obj, "test scan").unwrap();
     let path = dir.path().join("s.toml");
-    std::fs::write(&path, mesh_scene(&obj)).unwrap();
+    std::fs::write(&path, edit(&mesh_scene(&obj))).unwrap();
     let scene = Scene::load(&path).unwrap();
     let (obstacles, reports) = segment::scene::fill(
         &scene.file.obstacles,
@@ -227,6 +240,60 @@ fn a_scan_with_holes_and_missing_faces_still_gives_the_window() {
 }
 
 #[test]
+fn a_frame_scanned_turned_away_from_the_world_axes_is_cut_along_its_own() {
+    // the frame turned 25 degrees about the vertical through its centre: the boxes follow
+    // the bars' faces, not the world's axes, and the opening is the window's
+    let turn = nalgebra::Isometry3::rotation_wrt_point(
+        nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, 25f64.to_radians()),
+        nalgebra::Point3::new(0.55, 0.0, 0.45),
+    );
+    let mut frame = synth::named("frame").unwrap();
+    for s in &mut frame {
+        s.pose = turn * s.pose;
+    }
+    let mesh = synth::scan(
+        &frame,
+        &synth::ScanSpec {
+            step: 0.005,
+            noise: 0.002,
+            seed: 5,
+            ..Default::default()
+        },
+    );
+    let params = SegmentParams::default();
+    let (scene, seg) = segmented_with(&mesh, &params, |text| {
+        let start = text.lines().find(|l| l.starts_with("start =")).unwrap();
+        let goal = text.lines().find(|l| l.starts_with("goal =")).unwrap();
+        text.replace(goal, &start.replace("start", "goal"))
+    });
+    assert_eq!(shapes(&seg), vec!["box"; 4], "{:#?}", specs(&seg));
+    for p in seg.parts() {
+        assert!(
+            (p.spec.rpy[2] - 25f64.to_radians()).abs() < 0.02
+                || (p.spec.rpy[2] - 25f64.to_radians() + std::f64::consts::FRAC_PI_2).abs() < 0.02,
+            "{:?}",
+            p.spec
+        );
+        assert!(p.fit.q90 <= 2.0 * params.tolerance, "{:?}", p.fit);
+    }
+    let t = topo(&scene);
+    assert_eq!(t.channels.len(), 1);
+    let (_, aperture) = window_channel();
+    let c = &t.channels[0];
+    assert!(
+        within(c.aperture.area, aperture, 0.05),
+        "{}",
+        c.aperture.area
+    );
+    let want = turn.rotation * Vector3::x();
+    assert!(
+        c.plane.normal.dot(&want).abs() > 0.999,
+        "{:?}",
+        c.plane.normal
+    );
+}
+
+#[test]
 fn a_scaffold_scan_gives_tubes_as_cylinders_and_its_two_openings() {
     let mesh = synth::scan(
         &synth::named("scaffold").unwrap(),
@@ -266,6 +333,63 @@ fn a_scaffold_scan_gives_tubes_as_cylinders_and_its_two_openings() {
             c.aperture.area
         );
         assert!(c.plane.normal.x.abs() > 0.999);
+    }
+}
+
+#[test]
+fn a_shelf_scan_gives_its_six_boards_and_the_two_compartment_openings() {
+    // the shelf scene's two sides and three boards with a back panel: boards meet the sides
+    // at T-junctions and the back panel closes every compartment, where convex pieces
+    // would straddle the junctions
+    let truth = synth::named("shelf").unwrap();
+    let mesh = synth::scan(
+        &truth,
+        &synth::ScanSpec {
+            step: 0.006,
+            noise: 0.002,
+            seed: 3,
+            ..Default::default()
+        },
+    );
+    let (scene, seg) = segmented_with(&mesh, &SegmentParams::default(), |text| {
+        // the window's goal pushes the rod through the back panel: stay at the start
+        let start = text.lines().find(|l| l.starts_with("start =")).unwrap();
+        let goal = text.lines().find(|l| l.starts_with("goal =")).unwrap();
+        text.replace(goal, &start.replace("start", "goal"))
+    });
+    assert_eq!(shapes(&seg), vec!["box"; 6], "{:#?}", specs(&seg));
+    for solid in &truth {
+        let tapom::geometry::Primitive::Box { size } = solid.primitive else {
+            unreachable!()
+        };
+        let centre: [f64; 3] = solid.pose.translation.vector.into();
+        assert!(
+            seg.parts().any(|p| {
+                let got = p.spec.size.unwrap();
+                let c = Vector3::from(p.spec.xyz) - Vector3::from(centre);
+                (0..3).all(|k| (got[k] - size[k]).abs() <= 0.006) && c.norm() <= 0.006
+            }),
+            "no part is the board {size:?} at {centre:?}: {:#?}",
+            specs(&seg)
+        );
+    }
+    let t = topo(&scene);
+    assert_eq!(
+        t.channels.len(),
+        2,
+        "{:?}",
+        t.loops
+            .iter()
+            .map(|l| (l.status, &l.reason))
+            .collect::<Vec<_>>()
+    );
+    // hand-computed: 0.50 between the sides, 0.40 and 0.32 between the boards
+    let mut apertures: Vec<f64> = t.channels.iter().map(|c| c.aperture.area).collect();
+    apertures.sort_by(f64::total_cmp);
+    assert!(within(apertures[0], 0.50 * 0.32, 0.05), "{apertures:?}");
+    assert!(within(apertures[1], 0.50 * 0.40, 0.05), "{apertures:?}");
+    for c in &t.channels {
+        assert!(c.plane.normal.x.abs() > 0.999, "{:?}", c.plane.normal);
     }
 }
 

@@ -150,13 +150,17 @@ enum Command {
         /// RMS surface distance (m) a part may have from the scan; merges must fit within it.
         #[arg(long, default_value_t = 0.005)]
         tolerance: f64,
-        /// Most convex pieces one obstacle is cut into before merging.
+        /// How an obstacle is cut into pieces before fitting: `boxes` (its voxels covered
+        /// by the largest boxes: members of boards, bars, tubes) or `vhacd` (convex pieces).
+        #[arg(long, default_value = "boxes")]
+        method: tapom::segment::Method,
+        /// Most pieces one obstacle is cut into before merging.
         #[arg(long, default_value_t = 64)]
         max_pieces: u32,
-        /// Voxel resolution of the convex decomposition (longest side).
+        /// Voxels along an obstacle's longest side when cutting it.
         #[arg(long, default_value_t = 64)]
         resolution: u32,
-        /// Concavity the convex decomposition leaves in a piece (share of the size).
+        /// Concavity VHACD leaves in a piece (share of the size; `--method vhacd` only).
         #[arg(long, default_value_t = 0.002)]
         concavity: f64,
         /// Mesh components closer than this (m) are one obstacle (default: 3 tolerances).
@@ -292,6 +296,7 @@ pub fn run() -> i32 {
             out,
             replace,
             tolerance,
+            method,
             max_pieces,
             resolution,
             concavity,
@@ -305,6 +310,7 @@ pub fn run() -> i32 {
                 replace,
                 params: tapom::segment::SegmentParams {
                     tolerance,
+                    method,
                     max_pieces,
                     resolution,
                     concavity,

@@ -106,6 +106,7 @@ pub fn run(scene_path: &Path, args: &Args) -> Result<i32, Error> {
                         "xyz": p.spec.xyz,
                         "rpy": p.spec.rpy,
                         "rms": p.fit.rms,
+                        "q90": p.fit.q90,
                         "max": p.fit.max,
                         "area": p.area,
                     })).collect::<Vec<_>>(),
@@ -126,18 +127,19 @@ pub fn run(scene_path: &Path, args: &Args) -> Result<i32, Error> {
         );
         for (o, name) in r.segmentation.obstacles.iter().zip(&r.written_as) {
             println!(
-                "  {name}: {} part(s) from {} convex piece(s), {} triangles",
+                "  {name}: {} part(s) from {} piece(s), {} triangles",
                 o.parts.len(),
                 o.pieces,
                 o.triangles
             );
             for p in &o.parts {
                 println!(
-                    "    {:<12} {:<8} {:<32} fit rms {:5.1} mm  max {:5.1} mm",
+                    "    {:<12} {:<8} {:<32} fit rms {:5.1} mm  90 % within {:5.1} mm  max {:5.1} mm",
                     p.spec.name.as_deref().unwrap_or("?"),
                     p.spec.shape,
                     dims(&p.spec),
                     p.fit.rms * 1e3,
+                    p.fit.q90 * 1e3,
                     p.fit.max * 1e3
                 );
             }

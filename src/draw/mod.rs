@@ -845,6 +845,7 @@ mod tests {
                 rpy: [0.0; 3],
             },
             rms: 0.001,
+            q90: 0.0015,
             max: 0.002,
         };
         let proposals = [

@@ -33,8 +33,10 @@ pub struct Proposal {
     pub obstacle: String,
     pub spec: PartSpec,
     /// Root mean square and largest distance (m) of the scan's samples from the part's
-    /// surface.
+    /// surface, and the distance 90 % of them are within (the max counts a sample whose
+    /// normal points into the part, a folded triangle, as 5 cm off).
     pub rms: f64,
+    pub q90: f64,
     pub max: f64,
 }
 
@@ -613,6 +615,7 @@ impl SceneDoc {
                     obstacle: target.clone(),
                     spec: part.spec.clone(),
                     rms: part.fit.rms,
+                    q90: part.fit.q90,
                     max: part.fit.max,
                 });
             }
@@ -1115,6 +1118,7 @@ mod tests {
                 obstacle: "gate".into(),
                 spec: found[0].parts[0].spec.clone(),
                 rms: 0.0008,
+                q90: 0.0015,
                 max: 0.0021,
             }
         );

@@ -191,6 +191,16 @@ pub struct Fit {
 /// surface of a box too, but of the empty one.
 pub const FLIPPED: f64 = 0.05;
 
+/// The distance from a sample (`p`, unit normal `n`) to `shape`'s surface, plus `slack` for
+/// each unit its normal turns away from the surface's there (so `2 slack` for a sample facing
+/// the other way): which part a sample belongs to, where two surfaces are about equally
+/// near. Not [`FLIPPED`]'s flat 5 cm: scans have folded triangles in concave corners, and
+/// such a sample belongs to the face it lies on, not to a member centimetres away.
+pub fn facing_distance(shape: &Shape, p: &Vector3<f64>, n: &Vector3<f64>, slack: f64) -> f64 {
+    let dot = n.dot(&shape.outward_normal(p)).clamp(-1.0, 1.0);
+    shape.surface_distance(p) + slack * (1.0 - dot)
+}
+
 /// The error of `shape` over the samples `idx`.
 pub fn score(shape: Shape, s: &Samples, idx: &[u32]) -> Fit {
     let (mut sum, mut wsum, mut max) = (0.0, 0.0, 0.0f64);
@@ -330,6 +340,13 @@ fn dominant_normal(
         .collect();
     let (_, v) = eigen_sorted(weighted_normal_tensor(s, &inliers));
     Some(v[2])
+}
+
+/// The frame of the normals' dominant directions (the first, then the dominant one across
+/// it), or `None` when the samples have no normals to speak of.
+pub fn dominant_frame(s: &Samples, idx: &[u32]) -> Option<[Vector3<f64>; 3]> {
+    let frames = box_frames(s, idx);
+    (frames.len() == 2).then(|| frames[0])
 }
 
 /// Orthonormal frames to try for a box: from the normals' dominant directions, and from the

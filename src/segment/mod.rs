@@ -8,16 +8,19 @@
 //!    (one sample per triangle, large triangles subdivided).
 //! 2. `components`: components that come within the join distance of each other are one
 //!    obstacle (a frame scanned as separate bars); far apart ones are separate obstacles.
-//! 3. `decomposition`: parry's VHACD cuts each obstacle into convex pieces.
+//! 3. `decomposition`: an obstacle that one primitive fits is that primitive; else its
+//!    solid is voxelised and covered by the largest boxes of voxels ([`boxes`]), or cut into
+//!    VHACD's convex pieces on request ([`Method::Vhacd`]).
 //! 4. `fitting`: each piece gets the best of a box, a cylinder and a sphere.
 //! 5. `merging`: neighbouring pieces whose union one primitive fits within the tolerance are
 //!    merged, best first, so a straight bar is one box and not ten.
 //! 6. `refinement`: every sample goes to the part whose surface is nearest and the parts are
-//!    fitted again (VHACD's cuts do not follow the members' boundaries).
+//!    fitted again (a piece's cut is a voxel off the member's face, or more for VHACD's).
 //! 7. `contacts`: neighbouring parts are made to touch where the scan touches (a fitted face
 //!    sits at the mean of noisy samples, so neighbours can end up a millimetre apart), so the
 //!    contact graph and the loops see the scan's structure.
 
+pub mod boxes;
 pub mod fit;
 pub mod scene;
 pub mod synth;
@@ -30,16 +33,51 @@ use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::time::Instant;
 
+/// How an obstacle that no single primitive fits is cut into pieces before fitting.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// The solid's voxels covered by the largest boxes ([`boxes`]): pieces follow the
+    /// members of boards, bars, tubes and panels, and a junction is never cut across.
+    #[default]
+    Boxes,
+    /// parry's VHACD convex pieces: for shapes that are not built of members (rocks,
+    /// castings), at the price of pieces that straddle junctions.
+    Vhacd,
+}
+
+impl Method {
+    pub const ALL: [Method; 2] = [Method::Boxes, Method::Vhacd];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Boxes => "boxes",
+            Method::Vhacd => "vhacd",
+        }
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown method '{s}' (boxes or vhacd)"))
+    }
+}
+
 /// What the segmenter may do.
 #[derive(Clone, Debug)]
 pub struct SegmentParams {
     /// RMS surface distance (m) a fitted part may have; merges are accepted within it.
     pub tolerance: f64,
-    /// Most convex pieces VHACD may cut one obstacle into (before merging).
+    /// How pieces are cut.
+    pub method: Method,
+    /// Most pieces one obstacle is cut into (before merging).
     pub max_pieces: u32,
-    /// VHACD voxel resolution along the longest side.
+    /// Voxels along the obstacle's longest side, for either method.
     pub resolution: u32,
-    /// VHACD concavity (share of the obstacle's size).
+    /// VHACD concavity (share of the obstacle's size); only for [`Method::Vhacd`].
     pub concavity: f64,
     /// Components closer than this (m) are one obstacle; `None`: three tolerances.
     pub join: Option<f64>,
@@ -49,6 +87,7 @@ impl Default for SegmentParams {
     fn default() -> Self {
         SegmentParams {
             tolerance: 0.005,
+            method: Method::Boxes,
             max_pieces: 64,
             resolution: 64,
             concavity: 0.002,
@@ -109,7 +148,7 @@ pub struct ProposedObstacle {
     pub parts: Vec<ProposedPart>,
     /// Triangles of the mesh it was made from.
     pub triangles: usize,
-    /// Convex pieces VHACD cut it into, before merging.
+    /// Pieces the decomposition cut it into, before merging.
     pub pieces: usize,
 }
 
@@ -188,6 +227,95 @@ pub fn segment(
     })
 }
 
+/// Each triangle's unit normal, averaged twice with those of the triangles sharing a vertex
+/// with it that face within 60 degrees of it (area-weighted). A scan's noise of a few
+/// millimetres on triangles of a few millimetres turns single normals by tens of degrees,
+/// enough to take a sample for the inside of the face it lies on; the threshold keeps the
+/// sharp edges of boards and bars sharp.
+fn smoothed_normals(verts: &[Vector3<f64>], tris: &[[u32; 3]]) -> Vec<Vector3<f64>> {
+    let raw: Vec<Vector3<f64>> = tris
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| verts[i as usize]);
+            (b - a).cross(&(c - a))
+        })
+        .collect();
+    let unit = |v: &Vector3<f64>| v.try_normalize(1e-300).unwrap_or_else(Vector3::z);
+    // triangles around each vertex (compressed rows)
+    let mut start = vec![0u32; verts.len() + 1];
+    for t in tris {
+        for &v in t {
+            start[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..verts.len() {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut around = vec![0u32; start[verts.len()] as usize];
+    for (ti, t) in tris.iter().enumerate() {
+        for &v in t {
+            around[fill[v as usize] as usize] = ti as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    let mut n: Vec<Vector3<f64>> = raw.iter().map(unit).collect();
+    let ring = |v: u32| &around[start[v as usize] as usize..start[v as usize + 1] as usize];
+    // noise across a face folds some triangles over: one whose edge neighbours agree with
+    // each other but not with it takes their normal
+    for _ in 0..2 {
+        let fixed: Vec<Vector3<f64>> = tris
+            .iter()
+            .enumerate()
+            .map(|(ti, t)| {
+                let mut side: Vec<u32> = Vec::with_capacity(3);
+                for e in 0..3 {
+                    let (a, b) = (t[e], t[(e + 1) % 3]);
+                    side.extend(
+                        ring(a)
+                            .iter()
+                            .filter(|&&g| g as usize != ti && ring(b).contains(&g)),
+                    );
+                }
+                let agree = side.len() >= 2
+                    && side.iter().enumerate().all(|(k, &g)| {
+                        side[k + 1..]
+                            .iter()
+                            .all(|&h| n[g as usize].dot(&n[h as usize]) > 0.5)
+                    });
+                let mean = unit(&side.iter().map(|&g| n[g as usize]).sum());
+                if agree && mean.dot(&n[ti]) < 0.5 {
+                    mean
+                } else {
+                    n[ti]
+                }
+            })
+            .collect();
+        n = fixed;
+    }
+    for _ in 0..2 {
+        n = tris
+            .iter()
+            .enumerate()
+            .map(|(ti, t)| {
+                let own = n[ti];
+                let mut sum = Vector3::zeros();
+                for &v in t {
+                    for &g in ring(v) {
+                        // a neighbour of two or three shared vertices counts once per vertex:
+                        // the edge neighbours weigh more, as they should
+                        if n[g as usize].dot(&own) > 0.5 {
+                            sum += n[g as usize] * raw[g as usize].norm();
+                        }
+                    }
+                }
+                unit(&sum)
+            })
+            .collect();
+    }
+    n
+}
+
 /// The welded, sampled mesh.
 struct Surface {
     verts: Vec<Vector3<f64>>,
@@ -260,6 +388,7 @@ impl Surface {
                 *comp_ids.entry(root).or_insert(next)
             })
             .collect();
+        let normals = smoothed_normals(&verts, &tris);
         // samples: a triangle's centroid, or a grid of sub-triangle centroids for a big one
         let (mut lo, mut hi) = (Vector3::repeat(f64::MAX), Vector3::repeat(f64::MIN));
         for v in &verts {
@@ -276,7 +405,7 @@ impl Surface {
             if area.is_nan() || area <= 0.0 {
                 continue;
             }
-            let n = cross / (2.0 * area);
+            let n = normals[ti];
             let longest = (b - a).norm().max((c - b).norm()).max((a - c).norm());
             let k = ((longest / spacing).ceil() as usize).clamp(1, 32);
             let w = area / (k * k) as f64;
@@ -407,7 +536,7 @@ fn segment_group(
     };
 
     // --- decomposition: one primitive for the whole obstacle when one fits (a pipe, a
-    // ball, a lone bar), else VHACD's convex pieces
+    // ball, a lone bar), else the method's pieces
     let t = stage(obs, "decomposition");
     let whole = fit::best(s, &group_samples, tol).map(|(f, _)| f);
     let (pieces_samples, adjacency) = match whole.as_ref().filter(|f| accepts(f, tol)) {
@@ -418,14 +547,33 @@ fn segment_group(
             (vec![group_samples.clone()], BTreeSet::new())
         }
         None => {
-            let (p, a, stray) = decompose(surface, tris, &group_samples, params);
-            obs.event(&Event::Message {
-                text: format!(
-                    "{label}: VHACD cut {} convex piece(s); {stray} stray sample(s) left out",
-                    p.len()
-                ),
-            });
-            (p, a)
+            if params.method == Method::Vhacd {
+                let (p, a, stray) = decompose(surface, tris, &group_samples, params);
+                obs.event(&Event::Message {
+                    text: format!(
+                        "{label}: VHACD cut {} convex piece(s); {stray} stray sample(s) left out",
+                        p.len()
+                    ),
+                });
+                (p, a)
+            } else {
+                let d = boxes::decompose(
+                    s,
+                    &group_samples,
+                    params.resolution,
+                    params.max_pieces as usize,
+                );
+                obs.event(&Event::Message {
+                    text: format!(
+                        "{label}: {} box(es) of {:.1} mm voxels along the {} axes; {} solid voxel(s) left to the nearest box",
+                        d.pieces.len(),
+                        d.voxel * 1e3,
+                        if d.world_frame { "world" } else { "surface's own" },
+                        d.leftover
+                    ),
+                });
+                (d.pieces, d.adjacency)
+            }
         }
     };
     let n_pieces = pieces_samples.len();
@@ -496,7 +644,7 @@ fn segment_group(
         stage: "contacts".into(),
     });
     let mut shapes = part_shapes(&pieces, &kept);
-    // neighbours: the pieces VHACD found touching, and any two parts whose surfaces come
+    // neighbours: the pieces found touching, and any two parts whose surfaces come
     // within the join distance (holes in a scan can cut the voxel adjacency)
     let slot: HashMap<usize, usize> = kept.iter().enumerate().map(|(k, &i)| (i, k)).collect();
     let mut pairs: BTreeSet<(usize, usize)> = adj
@@ -633,7 +781,7 @@ fn rewire(adj: &mut BTreeSet<(usize, usize)>, from: usize, to: usize) {
     }
 }
 
-/// A piece too small to stand alone (a sliver VHACD cut off) joins the neighbour whose part
+/// A piece too small to stand alone (a sliver a cut left over) joins the neighbour whose part
 /// already explains its samples; a few stray triangles that explain nothing are dropped.
 fn absorb_small(
     s: &Samples,
@@ -702,7 +850,7 @@ fn part_shapes(pieces: &[Option<Piece>], kept: &[usize]) -> Vec<Shape> {
         .collect()
 }
 
-/// VHACD's cuts do not follow the members' boundaries, so a piece can hold a corner of its
+/// A cut does not follow the members' boundaries exactly, so a piece can hold a corner of its
 /// neighbour: every sample goes to the part whose surface is nearest and the parts are
 /// fitted again, until no sample changes part (at most eight rounds). Returns the rounds
 /// and whether anything changed.
@@ -721,21 +869,37 @@ fn refine(
     // part anyway); the last step hands every sample to its part
     let work = fit::spread(group_samples, 40 * fit::FIT_SAMPLES);
     let nearest_part = |shapes: &[Shape], i: u32| -> Option<usize> {
-        let p = &s.p[i as usize];
-        let (k, d) = (0..shapes.len())
-            .map(|k| (k, shapes[k].surface_distance(p)))
+        let (p, n) = (&s.p[i as usize], &s.n[i as usize]);
+        // a sample on a board's face beside a T-junction is as near to the end face of the
+        // board resting there as to its own: the face that looks its way owns it
+        let (k, _) = (0..shapes.len())
+            .map(|k| (k, fit::facing_distance(&shapes[k], p, n, tol)))
             .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        let d = shapes[k].surface_distance(p);
         // far from every part: a stray scan point, not evidence for any of them
         (d <= params.join() + 3.0 * tol).then_some(k)
     };
     let mut rounds = 8;
+    let mut owner: Vec<Option<usize>> = vec![None; work.len()];
     for round in 0..8 {
         let shapes = part_shapes(pieces, &kept);
         let mut owned: Vec<Vec<u32>> = vec![Vec::new(); kept.len()];
-        for &i in work.iter() {
-            if let Some(k) = nearest_part(&shapes, i) {
+        let mut moved = 0usize;
+        for (w, &i) in work.iter().enumerate() {
+            let k = nearest_part(&shapes, i);
+            if k != owner[w] {
+                moved += 1;
+                owner[w] = k;
+            }
+            if let Some(k) = k {
                 owned[k].push(i);
             }
+        }
+        // settled: the few samples still moving sit on the seams between parts, where a
+        // refit moves no face
+        if round > 0 && moved * 500 < work.len() {
+            rounds = round + 1;
+            break;
         }
         let mut changed = false;
         for (k, &i) in kept.iter().enumerate() {

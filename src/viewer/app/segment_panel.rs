@@ -75,9 +75,22 @@ impl App {
                     p.tolerance = mm * 1e-3;
                 }
                 ui.end_row();
+                let l = ui.label("method").on_hover_text(
+                    "boxes: the solid covered by the largest boxes (members); vhacd: convex pieces",
+                );
+                egui::ComboBox::from_id_salt("segment_method")
+                    .selected_text(p.method.name())
+                    .show_ui(ui, |ui| {
+                        for m in crate::segment::Method::ALL {
+                            ui.selectable_value(&mut p.method, m, m.name());
+                        }
+                    })
+                    .response
+                    .labelled_by(l.id);
+                ui.end_row();
                 let l = ui
                     .label("max pieces")
-                    .on_hover_text("the most convex pieces the mesh is cut into before merging");
+                    .on_hover_text("the most pieces the mesh is cut into before merging");
                 ui.add(egui::DragValue::new(&mut p.max_pieces).range(1..=512))
                     .labelled_by(l.id);
                 ui.end_row();
@@ -151,8 +164,11 @@ impl App {
                 ui.horizontal_wrapped(|ui| {
                     ui.label(format!("rms {:.1} mm", p.rms * 1e3))
                         .on_hover_text("root mean square distance of the scan from the part");
-                    ui.label(format!("max {:.1} mm", p.max * 1e3))
-                        .on_hover_text("the largest distance of the scan from the part");
+                    ui.label(format!("90 % within {:.1} mm", p.q90 * 1e3))
+                        .on_hover_text("90 % of the scan's samples on the part are this close to it");
+                    ui.label(format!("max {:.1} mm", p.max * 1e3)).on_hover_text(
+                        "the largest distance of the scan from the part (a sample facing into it counts 5 cm)",
+                    );
                     if ui.small_button("Accept").clicked() {
                         action = Some(Action::Accept(i));
                     }
