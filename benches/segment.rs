@@ -8,7 +8,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::path::Path;
 use tapom::draw::MeshData;
 use tapom::events::{Event, NullObserver, Observer};
-use tapom::segment::{segment, synth, SegmentParams};
+use tapom::segment::{segment, synth, Method, SegmentParams};
 
 fn scans() -> Vec<(String, MeshData)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -46,30 +46,39 @@ impl Observer for Stages {
 }
 
 fn bench(c: &mut Criterion) {
-    let params = SegmentParams::default();
     let mut g = c.benchmark_group("segment");
     g.sample_size(10);
     for (name, mesh) in scans() {
-        let mut stages = Stages::default();
-        let s = segment(&mesh, &params, &name, &mut stages).expect("segments");
-        let mut shapes: Vec<&str> = s.parts().map(|p| p.spec.shape.as_str()).collect();
-        shapes.sort();
-        println!(
-            "{name}: {} triangles -> {} obstacle(s), parts {:?}, {:.3} s | {}",
-            s.triangles,
-            s.obstacles.len(),
-            shapes,
-            s.seconds,
-            stages.0.join(", ")
-        );
-        g.bench_function(BenchmarkId::from_parameter(&name), |b| {
-            b.iter(|| {
-                segment(&mesh, &params, &name, &mut NullObserver)
-                    .expect("segments")
-                    .obstacles
-                    .len()
-            })
-        });
+        // the default cut (boxes of voxels) and VHACD's convex pieces, the one it replaced,
+        // on the same scan in the same run
+        for method in Method::ALL {
+            let params = SegmentParams {
+                method,
+                ..Default::default()
+            };
+            let mut stages = Stages::default();
+            let s = segment(&mesh, &params, &name, &mut stages).expect("segments");
+            let mut shapes: Vec<&str> = s.parts().map(|p| p.spec.shape.as_str()).collect();
+            shapes.sort();
+            println!(
+                "{name} [{}]: {} triangles -> {} obstacle(s), {} part(s) {:?}, {:.3} s | {}",
+                method.name(),
+                s.triangles,
+                s.obstacles.len(),
+                shapes.len(),
+                shapes,
+                s.seconds,
+                stages.0.join(", ")
+            );
+            g.bench_function(BenchmarkId::new(method.name(), &name), |b| {
+                b.iter(|| {
+                    segment(&mesh, &params, &name, &mut NullObserver)
+                        .expect("segments")
+                        .obstacles
+                        .len()
+                })
+            });
+        }
     }
     g.finish();
 }

@@ -135,6 +135,10 @@ enum Command {
         /// Where along the trajectory the robot is drawn (0 = start, 1 = goal).
         #[arg(long, default_value_t = 0.5)]
         at: f64,
+        /// Segment every mesh obstacle without parts first (`tapom segment`'s defaults) and
+        /// draw the scene with the proposed parts: the scan's before and after.
+        #[arg(long)]
+        segment: bool,
     },
     /// Propose boxes, cylinders and spheres for every obstacle that has a mesh and no parts
     /// (every obstacle with a mesh with --replace) and write the scene with them to OUT,
@@ -280,6 +284,7 @@ pub fn run() -> i32 {
             camera,
             seed,
             at,
+            segment,
         } => view::render(
             &scene,
             &view::RenderArgs {
@@ -289,6 +294,7 @@ pub fn run() -> i32 {
                 camera: camera.as_deref(),
                 seed,
                 at,
+                segment,
             },
         ),
         Command::Segment {

@@ -75,6 +75,9 @@ pub struct RenderArgs<'a> {
     pub camera: Option<&'a str>,
     pub seed: u64,
     pub at: f64,
+    /// Segment every mesh obstacle without parts first (as `tapom segment` would, default
+    /// settings) and draw the scene with the proposed parts.
+    pub segment: bool,
 }
 
 fn parse_size(s: &str) -> Option<(u32, u32)> {
@@ -100,6 +103,28 @@ pub fn render(scene: &Path, a: &RenderArgs) -> Result<i32, Error> {
         return Err(Error::field(cl, "--at", a.at, "must be in 0..1"));
     }
     let s = tapom::Scene::load(scene)?;
+    let s = if a.segment {
+        let mut file = s.file.clone();
+        let (obstacles, reports) = tapom::segment::scene::fill(
+            &file.obstacles,
+            scene,
+            &tapom::segment::SegmentParams::default(),
+            false,
+            &mut tapom::events::NullObserver,
+        )?;
+        for r in &reports {
+            eprintln!(
+                "segmented {}: {} part(s) in {:.2} s",
+                r.name,
+                r.segmentation.parts().count(),
+                r.segmentation.seconds
+            );
+        }
+        file.obstacles = obstacles;
+        tapom::Scene::from_file(scene, file)?
+    } else {
+        s
+    };
     let camera = match a.camera {
         Some(c) => Some(
             tapom::draw::Camera::parse(c, tapom::draw::Camera::default())
