@@ -1,10 +1,10 @@
 //! Reading meshes (STL, OBJ). Robot meshes only need their points (they become convex hulls
-//! for collision); obstacle meshes are also shown, as triangles, for segmentation. One reader
-//! serves both, so both accept the same files.
+//! for collision, one per piece: see [`load_pieces`]); obstacle meshes are also shown, as
+//! triangles, for segmentation. One reader serves both, so both accept the same files.
 
 use std::path::Path;
 
-/// The vertices of a mesh.
+/// The vertices of a mesh, all pieces together.
 pub fn load_points(path: &Path) -> Result<Vec<[f64; 3]>, String> {
     Ok(load_triangles(path)?
         .positions
@@ -13,14 +13,41 @@ pub fn load_points(path: &Path) -> Result<Vec<[f64; 3]>, String> {
         .collect())
 }
 
+/// The vertices of a mesh, piece by piece. An OBJ's pieces are its objects and groups (`o`
+/// and `g` lines, as VHACD writes one per convex piece); the vertices of a piece are those
+/// its faces use. A plain OBJ and an STL are one piece. Runs that tobj splits only because
+/// the material changes (`usemtl` inside one object) stay one piece.
+pub fn load_pieces(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, String> {
+    let (mesh, starts) = read(path)?;
+    let mut ends: Vec<usize> = starts.iter().skip(1).copied().collect();
+    ends.push(mesh.positions.len());
+    Ok(starts
+        .iter()
+        .zip(ends)
+        .map(|(&a, b)| {
+            mesh.positions[a..b]
+                .iter()
+                .map(|p| p.map(f64::from))
+                .collect::<Vec<_>>()
+        })
+        .filter(|p| !p.is_empty())
+        .collect())
+}
+
 /// Triangles of a mesh (positions and indices), for showing a raw obstacle mesh.
 pub fn load_triangles(path: &Path) -> Result<crate::draw::MeshData, String> {
+    Ok(read(path)?.0)
+}
+
+/// The mesh, and where each piece's positions start in it.
+fn read(path: &Path) -> Result<(crate::draw::MeshData, Vec<usize>), String> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
     let mut out = crate::draw::MeshData::default();
+    let mut starts = vec![0];
     match ext.as_str() {
         "stl" => {
             let mut f = std::fs::File::open(path).map_err(|e| e.to_string())?;
@@ -40,11 +67,22 @@ pub fn load_triangles(path: &Path) -> Result<crate::draw::MeshData, String> {
             };
             let (models, _) =
                 tobj::load_obj(path, &opts).map_err(|e| format!("not a readable OBJ: {e}"))?;
+            starts.clear();
+            let mut last_name: Option<&str> = None;
             for m in &models {
                 let base = out.positions.len() as u32;
+                // tobj starts a new model at every `o`/`g` line and at a material change;
+                // only the former starts a new piece
+                if last_name != Some(m.name.as_str()) {
+                    starts.push(base as usize);
+                    last_name = Some(m.name.as_str());
+                }
                 out.positions
                     .extend(m.mesh.positions.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
                 out.indices.extend(m.mesh.indices.iter().map(|i| i + base));
+            }
+            if starts.is_empty() {
+                starts.push(0);
             }
         }
         other => {
@@ -53,5 +91,84 @@ pub fn load_triangles(path: &Path) -> Result<crate::draw::MeshData, String> {
             ))
         }
     }
-    Ok(out)
+    Ok((out, starts))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CUBE_FACES: &str = "f 1 2 3\nf 1 3 4\nf 5 6 7\nf 5 7 8\n";
+
+    fn cube(x0: f64) -> String {
+        let mut s = String::new();
+        for z in [0.0, 1.0] {
+            for (x, y) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+                s += &format!("v {} {y} {z}\n", x0 + x);
+            }
+        }
+        s
+    }
+
+    fn write(name: &str, text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        (dir, p)
+    }
+
+    #[test]
+    fn obj_objects_and_groups_are_pieces() {
+        // VHACD style: `o` per piece, global vertex numbers
+        let faces2 = "f 9 10 11\nf 9 11 12\nf 13 14 15\nf 13 15 16\n";
+        let text = format!(
+            "o hull_0\n{}{CUBE_FACES}o hull_1\n{}{faces2}",
+            cube(0.0),
+            cube(3.0)
+        );
+        let (_d, p) = write("two.obj", &text);
+        let pieces = load_pieces(&p).unwrap();
+        assert_eq!(pieces.len(), 2);
+        assert_eq!(pieces[0].len(), 8);
+        assert_eq!(pieces[1].len(), 8);
+        assert!(pieces[0].iter().all(|v| v[0] <= 1.0));
+        assert!(pieces[1].iter().all(|v| v[0] >= 3.0));
+        // `g` lines, vertices first, three groups
+        let text = format!(
+            "{}{}{}g a\n{CUBE_FACES}g b\n{faces2}g c\nf 17 18 19\n",
+            cube(0.0),
+            cube(3.0),
+            "v 9 9 9\nv 9 9 10\nv 9 10 9\n"
+        );
+        let (_d, p) = write("groups.obj", &text);
+        let pieces = load_pieces(&p).unwrap();
+        assert_eq!(
+            pieces.iter().map(Vec::len).collect::<Vec<_>>(),
+            vec![8, 8, 3]
+        );
+        // all points together are what load_points gives
+        assert_eq!(load_points(&p).unwrap().len(), 19);
+    }
+
+    #[test]
+    fn plain_obj_and_material_runs_are_one_piece() {
+        let (_d, p) = write("plain.obj", &format!("{}{CUBE_FACES}", cube(0.0)));
+        let pieces = load_pieces(&p).unwrap();
+        assert_eq!(pieces.len(), 1);
+        assert_eq!(pieces[0].len(), 8);
+        // a material change inside one object does not cut it
+        let text = format!(
+            "mtllib m.mtl\no body\n{}usemtl red\nf 1 2 3\nf 1 3 4\nusemtl blue\nf 5 6 7\nf 5 7 8\n",
+            cube(0.0)
+        );
+        let (d, p) = write("mtl.obj", &text);
+        std::fs::write(
+            d.path().join("m.mtl"),
+            "newmtl red\nKd 1 0 0\nnewmtl blue\nKd 0 0 1\n",
+        )
+        .unwrap();
+        let pieces = load_pieces(&p).unwrap();
+        assert_eq!(pieces.len(), 1);
+        assert_eq!(pieces[0].len(), 8);
+    }
 }

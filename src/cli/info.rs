@@ -61,6 +61,20 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
         })
         .collect();
     let spheres = checker.compiled.spheres.len();
+    // per link: its collision shapes, and the pieces and vertex counts of its mesh files
+    let link_geometry: Vec<_> = robot
+        .links
+        .iter()
+        .filter(|l| !l.collision.is_empty())
+        .map(|l| {
+            let meshes: Vec<_> = l
+                .meshes
+                .iter()
+                .map(|m| json!({"file": m.file, "pieces": m.piece_vertices.len(), "vertices": m.piece_vertices, "degenerate_pieces": m.degenerate_pieces}))
+                .collect();
+            json!({"link": l.name, "shapes": l.collision.len(), "meshes": meshes})
+        })
+        .collect();
     if as_json {
         let out = json!({
             "scene": scene.name,
@@ -73,6 +87,7 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
                 "self_collision_pairs": checker.model.self_pairs.len(),
                 "self_collision_pairs_pruned": pruned,
                 "bounding_spheres": spheres,
+                "link_geometry": link_geometry,
             },
             "object": {"shape": scene.object.primitive.kind(), "length": scene.object.length, "half_width": scene.object.half_width, "geometry": format!("{:?}", scene.object.primitive)},
             "obstacles": obstacles,
@@ -114,6 +129,27 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
                 format!(" ({})", pruned.join(", "))
             }
         );
+        for l in robot.links.iter().filter(|l| !l.meshes.is_empty()) {
+            for m in &l.meshes {
+                let name = m.file.file_name().unwrap_or_default().to_string_lossy();
+                let counts: Vec<String> = m.piece_vertices.iter().map(|n| n.to_string()).collect();
+                println!(
+                    "  {:<22} mesh {name}: {} hull{} of {} vertices{}",
+                    l.name,
+                    m.piece_vertices.len(),
+                    if m.piece_vertices.len() == 1 { "" } else { "s" },
+                    counts.join(" + "),
+                    if m.degenerate_pieces > 0 {
+                        format!(
+                            " ({} pieces without a hull: one hull of the whole file)",
+                            m.degenerate_pieces
+                        )
+                    } else {
+                        String::new()
+                    }
+                );
+            }
+        }
         println!(
             "object    {:?}, length {:.3} m",
             scene.object.primitive, scene.object.length

@@ -5,4 +5,4 @@ pub mod ik;
 pub mod model;
 
 pub use ik::IkSolver;
-pub use model::{Joint, JointKind, Link, Robot};
+pub use model::{CollisionMesh, Joint, JointKind, Link, Robot};

@@ -40,10 +40,24 @@ pub struct Link {
     pub name: String,
     /// Joint whose child this link is (`None` for the root).
     pub parent_joint: Option<usize>,
-    /// Collision geometry in the link frame.
+    /// Collision geometry in the link frame. A mesh file gives one convex hull per piece.
     pub collision: Vec<(Pose, Primitive)>,
+    /// The collision mesh files and what they became, in the order of their `<collision>`.
+    pub meshes: Vec<CollisionMesh>,
     /// Visual geometry in the link frame (primitives only; visual meshes are skipped).
     pub visual: Vec<(Pose, Primitive)>,
+}
+
+/// A collision mesh file of a link and the hulls it became: one per piece (an OBJ's `o`/`g`
+/// groups, as VHACD writes them; an STL or a plain OBJ is one piece).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CollisionMesh {
+    pub file: PathBuf,
+    /// Vertex count of each piece's hull input, in file order; one hull each.
+    pub piece_vertices: Vec<usize>,
+    /// Pieces parry builds no hull for (too few points, or all on a line). When there are
+    /// any, the file is one hull of all its vertices instead, as before pieces were read.
+    pub degenerate_pieces: usize,
 }
 
 /// A serial chain with fixed attachments. Links are stored parents-first so forward
@@ -274,39 +288,33 @@ impl Robot {
                 parent_joint = Some(jn);
             }
             rigid_group.push(group);
-            let collision = ul
-                .collision
-                .iter()
-                .map(|c| {
-                    geometry(
-                        path,
-                        base_dir,
-                        &ul.name,
-                        &c.origin,
-                        &c.geometry,
-                        "collision",
-                    )
-                })
-                .collect::<Result<Vec<_>>>()?;
-            let visual = ul
-                .visual
-                .iter()
-                .filter_map(|v| match v.geometry {
-                    urdf_rs::Geometry::Mesh { .. } => None,
-                    _ => Some(geometry(
-                        path,
-                        base_dir,
-                        &ul.name,
-                        &v.origin,
-                        &v.geometry,
-                        "visual",
-                    )),
-                })
-                .collect::<Result<Vec<_>>>()?;
+            let mut collision = Vec::new();
+            let mut meshes = Vec::new();
+            for c in &ul.collision {
+                let (shapes, mesh) = geometry(
+                    path,
+                    base_dir,
+                    &ul.name,
+                    &c.origin,
+                    &c.geometry,
+                    "collision",
+                )?;
+                collision.extend(shapes);
+                meshes.extend(mesh);
+            }
+            let mut visual = Vec::new();
+            for v in &ul.visual {
+                if !matches!(v.geometry, urdf_rs::Geometry::Mesh { .. }) {
+                    let (shapes, _) =
+                        geometry(path, base_dir, &ul.name, &v.origin, &v.geometry, "visual")?;
+                    visual.extend(shapes);
+                }
+            }
             links.push(Link {
                 name: ul.name.clone(),
                 parent_joint,
                 collision,
+                meshes,
                 visual,
             });
         }
@@ -332,6 +340,11 @@ impl Robot {
     }
 }
 
+/// A shape in its link's frame.
+type Shape = (Pose, Primitive);
+
+/// One `<collision>` or `<visual>` element: its shapes (one per mesh piece), and for a mesh
+/// what its file became.
 fn geometry(
     path: &Path,
     base_dir: &Path,
@@ -339,7 +352,7 @@ fn geometry(
     origin: &urdf_rs::Pose,
     g: &urdf_rs::Geometry,
     what: &str,
-) -> Result<(Pose, Primitive)> {
+) -> Result<(Vec<Shape>, Option<CollisionMesh>)> {
     let bad = |m: String| Error::urdf(path, format!("link {link:?} {what}: {m}"));
     let pos = |v: f64, name: &str| -> Result<f64> {
         if v.is_finite() && v > 0.0 {
@@ -348,6 +361,16 @@ fn geometry(
             Err(bad(format!("{name} = {v} must be > 0")))
         }
     };
+    if origin
+        .xyz
+        .0
+        .iter()
+        .chain(origin.rpy.0.iter())
+        .any(|v| !v.is_finite())
+    {
+        return Err(bad("origin has a non-finite number".into()));
+    }
+    let at = pose(origin.xyz.0, origin.rpy.0);
     let prim = match g {
         urdf_rs::Geometry::Box { size } => {
             for (k, v) in size.0.iter().enumerate() {
@@ -374,32 +397,55 @@ fn geometry(
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let file = resolve_mesh(base_dir, filename).ok_or_else(|| bad(format!("mesh {filename:?} not found (looked next to the URDF, its parent folders and ROS_PACKAGE_PATH)")))?;
             let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-            let points = crate::mesh::load_points(&file)
+            let pieces = crate::mesh::load_pieces(&file)
                 .map_err(|e| bad(format!("mesh {}: {e}", file.display())))?;
-            let points: Vec<[f64; 3]> = points
-                .into_iter()
-                .map(|p| [p[0] * s[0], p[1] * s[1], p[2] * s[2]])
+            let hulls: Vec<Primitive> = pieces
+                .iter()
+                .map(|piece| Primitive::ConvexHull {
+                    points: piece
+                        .iter()
+                        .map(|p| [p[0] * s[0], p[1] * s[1], p[2] * s[2]])
+                        .collect(),
+                })
                 .collect();
-            let prim = Primitive::ConvexHull { points };
-            if prim.to_shape().is_none() {
+            if hulls.is_empty() {
                 return Err(bad(format!(
                     "mesh {}: no convex hull (flat or empty)",
                     file.display()
                 )));
             }
-            prim
+            let degenerate = hulls.iter().filter(|h| h.to_shape().is_none()).count();
+            let mut info = CollisionMesh {
+                file: file.clone(),
+                piece_vertices: pieces.iter().map(Vec::len).collect(),
+                degenerate_pieces: degenerate,
+            };
+            let hulls = if degenerate == 0 {
+                hulls
+            } else {
+                // a degenerate piece has no hull: the file is one hull of all its vertices,
+                // which contains every piece (conservative, as before pieces were read)
+                let points: Vec<[f64; 3]> = hulls
+                    .into_iter()
+                    .flat_map(|h| match h {
+                        Primitive::ConvexHull { points } => points,
+                        _ => unreachable!("mesh pieces are hulls"),
+                    })
+                    .collect();
+                info.piece_vertices = vec![points.len()];
+                let all = Primitive::ConvexHull { points };
+                if all.to_shape().is_none() {
+                    return Err(bad(format!(
+                        "mesh {}: no convex hull (flat or empty)",
+                        file.display()
+                    )));
+                }
+                vec![all]
+            };
+            return Ok((hulls.into_iter().map(|h| (at, h)).collect(), Some(info)));
         }
     };
-    if origin
-        .xyz
-        .0
-        .iter()
-        .chain(origin.rpy.0.iter())
-        .any(|v| !v.is_finite())
-    {
-        return Err(bad("origin has a non-finite number".into()));
-    }
-    Ok((pose(origin.xyz.0, origin.rpy.0), prim))
+    Ok((vec![(at, prim)], None))
 }
 
 /// Finds a mesh named in a URDF: a plain path relative to the URDF, `file://`, or
