@@ -62,7 +62,7 @@ pub fn decompose(s: &Samples, idx: &[u32], resolution: u32, max_boxes: usize) ->
         .max(1e-4);
     // the solid from an even spread of the samples: a voxel's band reaches samples
     // 2.5 voxels away, so a spread about a voxel apart still fills it
-    let spread = fit::spread(idx, 100_000);
+    let spread = fit::spread(idx, 60_000);
     let take: Vec<usize> = {
         let pos: std::collections::HashMap<u32, usize> =
             idx.iter().enumerate().map(|(k, &i)| (i, k)).collect();
@@ -213,31 +213,34 @@ impl Grid {
         // nearest sample of each band voxel: squared distance and which side
         let mut near = vec![f32::INFINITY; len];
         let mut vote = vec![0f32; len];
-        let r2 = ((BAND as f64 + 0.5) * h).powi(2);
+        // in voxel units: the grid's padding keeps every neighbour of a sample's voxel
+        // inside it, so the loop needs no bounds checks
+        let r2v = (BAND as f32 + 0.5).powi(2);
         for (p, nrm) in local.iter().zip(normals) {
             let g = (p - origin) / h;
-            let c = [g.x as i32, g.y as i32, g.z as i32];
+            let (gx, gy, gz) = (g.x as f32, g.y as f32, g.z as f32);
+            let (nx, ny, nz) = (nrm.x as f32, nrm.y as f32, nrm.z as f32);
+            let c = [gx as i32, gy as i32, gz as i32];
             for dz in -BAND..=BAND {
+                let z = c[2] + dz;
+                let ez = z as f32 + 0.5 - gz;
                 for dy in -BAND..=BAND {
+                    let y = c[1] + dy;
+                    let ey = y as f32 + 0.5 - gy;
+                    let row = (z as usize * n[1] + y as usize) * n[0];
                     for dx in -BAND..=BAND {
-                        let v = [c[0] + dx, c[1] + dy, c[2] + dz];
-                        if (0..3).any(|k| v[k] < 0 || v[k] as usize >= n[k]) {
+                        let x = c[0] + dx;
+                        let ex = x as f32 + 0.5 - gx;
+                        let d2 = ex * ex + ey * ey + ez * ez;
+                        if d2 > r2v {
                             continue;
                         }
-                        let centre = origin
-                            + Vector3::new(v[0] as f64 + 0.5, v[1] as f64 + 0.5, v[2] as f64 + 0.5)
-                                * h;
-                        let d = centre - p;
-                        let d2 = d.norm_squared();
-                        if d2 > r2 {
-                            continue;
-                        }
-                        let j = at(v[0] as usize, v[1] as usize, v[2] as usize);
-                        near[j] = near[j].min(d2 as f32);
+                        let j = row + x as usize;
+                        near[j] = near[j].min(d2);
                         // the samples around vote, nearer ones louder, on which side of
                         // their tangent planes the centre lies: one noisy sample cannot
                         // flip a voxel
-                        vote[j] += (d.dot(nrm) / (d2 + 0.25 * h * h)) as f32;
+                        vote[j] += (ex * nx + ey * ny + ez * nz) / (d2 + 0.25);
                     }
                 }
             }

@@ -197,6 +197,31 @@ pub const FLIPPED: f64 = 0.05;
 /// near. Not [`FLIPPED`]'s flat 5 cm: scans have folded triangles in concave corners, and
 /// such a sample belongs to the face it lies on, not to a member centimetres away.
 pub fn facing_distance(shape: &Shape, p: &Vector3<f64>, n: &Vector3<f64>, slack: f64) -> f64 {
+    // an axis-aligned box (every box of the voxel decomposition, most fitted parts) in
+    // closed form: this runs for every sample against every part, several rounds
+    if let Shape::Box {
+        center,
+        rotation,
+        size,
+    } = shape
+    {
+        if *rotation == Rotation3::identity() {
+            let l = p - center;
+            let h = Vector3::new(size[0] * 0.5, size[1] * 0.5, size[2] * 0.5);
+            let q = l.abs() - h;
+            let out = q.sup(&Vector3::zeros());
+            let on = out.norm();
+            let (d, normal) = if on > 1e-12 {
+                let c = Vector3::new(l.x.signum(), l.y.signum(), l.z.signum());
+                (on, out.component_mul(&c) / on)
+            } else {
+                let k = q.imax();
+                (-q[k], Vector3::ith(k, l[k].signum()))
+            };
+            let dot = n.dot(&normal).clamp(-1.0, 1.0);
+            return d + slack * (1.0 - dot);
+        }
+    }
     let dot = n.dot(&shape.outward_normal(p)).clamp(-1.0, 1.0);
     shape.surface_distance(p) + slack * (1.0 - dot)
 }
@@ -256,6 +281,21 @@ pub fn best(s: &Samples, idx: &[u32], tol: f64) -> Option<(Fit, Vec<Fit>)> {
         return None;
     }
     let idx = &*spread(idx, FIT_SAMPLES);
+    // a cylinder or sphere far larger than the piece is a plane's stand-in (a board fits a
+    // cylinder of radius 50 m as well as a box): it is the box's to describe
+    let (mut lo, mut hi) = (
+        Vector3::repeat(f64::INFINITY),
+        Vector3::repeat(f64::NEG_INFINITY),
+    );
+    for &i in idx {
+        lo = lo.inf(&s.p[i as usize]);
+        hi = hi.sup(&s.p[i as usize]);
+    }
+    let diag = (hi - lo).norm();
+    let plausible = |f: &Fit| match f.shape {
+        Shape::Box { .. } => true,
+        Shape::Cylinder { radius, .. } | Shape::Sphere { radius, .. } => radius <= diag,
+    };
     let mut all: Vec<Fit> = [
         fit_box(s, idx, tol),
         fit_cylinder(s, idx, tol),
@@ -263,6 +303,7 @@ pub fn best(s: &Samples, idx: &[u32], tol: f64) -> Option<(Fit, Vec<Fit>)> {
     ]
     .into_iter()
     .flatten()
+    .filter(plausible)
     .collect();
     all.sort_by(|a, b| a.trimmed.total_cmp(&b.trimmed));
     Some((all.first()?.clone(), all))

@@ -268,15 +268,18 @@ fn smoothed_normals(verts: &[Vector3<f64>], tris: &[[u32; 3]]) -> Vec<Vector3<f6
             .iter()
             .enumerate()
             .map(|(ti, t)| {
-                let mut side: Vec<u32> = Vec::with_capacity(3);
+                // edge neighbours (a non-manifold edge may have more than one; six is plenty)
+                let (mut buf, mut len) = ([0u32; 6], 0);
                 for e in 0..3 {
                     let (a, b) = (t[e], t[(e + 1) % 3]);
-                    side.extend(
-                        ring(a)
-                            .iter()
-                            .filter(|&&g| g as usize != ti && ring(b).contains(&g)),
-                    );
+                    for &g in ring(a) {
+                        if g as usize != ti && len < buf.len() && ring(b).contains(&g) {
+                            buf[len] = g;
+                            len += 1;
+                        }
+                    }
                 }
+                let side = &buf[..len];
                 let agree = side.len() >= 2
                     && side.iter().enumerate().all(|(k, &g)| {
                         side[k + 1..]
@@ -897,7 +900,7 @@ fn refine(
         }
         // settled: the few samples still moving sit on the seams between parts, where a
         // refit moves no face
-        if round > 0 && moved * 500 < work.len() {
+        if round > 0 && moved * 200 < work.len() {
             rounds = round + 1;
             break;
         }
