@@ -31,6 +31,14 @@ fn segmented(mesh: &tapom::draw::MeshData, params: &SegmentParams) -> (Scene, Se
     segmented_with(mesh, params, |text| text.to_string())
 }
 
+/// The scene's goal set to its start: for structures that the window's goal (the rod pushed
+/// 0.3 m past the opening) would run into.
+fn goal_at_start(text: &str) -> String {
+    let start = text.lines().find(|l| l.starts_with("start =")).unwrap();
+    let goal = text.lines().find(|l| l.starts_with("goal =")).unwrap();
+    text.replace(goal, &start.replace("start", "goal"))
+}
+
 fn specs(s: &Segmentation) -> Vec<&PartSpec> {
     s.parts().map(|p| &p.spec).collect()
 }
@@ -261,11 +269,7 @@ fn a_frame_scanned_turned_away_from_the_world_axes_is_cut_along_its_own() {
         },
     );
     let params = SegmentParams::default();
-    let (scene, seg) = segmented_with(&mesh, &params, |text| {
-        let start = text.lines().find(|l| l.starts_with("start =")).unwrap();
-        let goal = text.lines().find(|l| l.starts_with("goal =")).unwrap();
-        text.replace(goal, &start.replace("start", "goal"))
-    });
+    let (scene, seg) = segmented_with(&mesh, &params, goal_at_start);
     assert_eq!(shapes(&seg), vec!["box"; 4], "{:#?}", specs(&seg));
     for p in seg.parts() {
         assert!(
@@ -351,12 +355,7 @@ fn a_shelf_scan_gives_its_six_boards_and_the_two_compartment_openings() {
             ..Default::default()
         },
     );
-    let (scene, seg) = segmented_with(&mesh, &SegmentParams::default(), |text| {
-        // the window's goal pushes the rod through the back panel: stay at the start
-        let start = text.lines().find(|l| l.starts_with("start =")).unwrap();
-        let goal = text.lines().find(|l| l.starts_with("goal =")).unwrap();
-        text.replace(goal, &start.replace("start", "goal"))
-    });
+    let (scene, seg) = segmented_with(&mesh, &SegmentParams::default(), goal_at_start);
     assert_eq!(shapes(&seg), vec!["box"; 6], "{:#?}", specs(&seg));
     for solid in &truth {
         let tapom::geometry::Primitive::Box { size } = solid.primitive else {

@@ -113,20 +113,8 @@ pub fn decompose(s: &Samples, idx: &[u32], resolution: u32, max_boxes: usize) ->
             }
         }
     }
-    // boxes inside the solid own no samples: drop them, renumbering the adjacency
-    let keep: Vec<usize> = (0..pieces.len())
-        .filter(|&k| !pieces[k].is_empty())
-        .collect();
-    let new_id: std::collections::HashMap<usize, usize> =
-        keep.iter().enumerate().map(|(n, &k)| (k, n)).collect();
-    let adjacency = adjacency
-        .into_iter()
-        .filter_map(|(a, b)| Some((*new_id.get(&a)?, *new_id.get(&b)?)))
-        .collect();
-    let pieces = keep
-        .into_iter()
-        .map(|k| std::mem::take(&mut pieces[k]))
-        .collect();
+    // boxes inside the solid own no samples
+    let (pieces, adjacency) = super::drop_empty(pieces, adjacency);
     Decomposition {
         pieces,
         adjacency,

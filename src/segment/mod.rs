@@ -1033,18 +1033,30 @@ fn decompose(
     }
     // samples more than three voxels from every piece (stray scan points VHACD's fill did
     // not reach) are left out rather than bending some piece's fit; the caller reports them
-    // pieces with no samples (inside the solid) are dropped, renumbering the adjacency
-    let keep: Vec<usize> = (0..out.len()).filter(|&k| !out[k].is_empty()).collect();
+    // pieces with no samples (inside the solid) are dropped
+    let (out, adjacency) = drop_empty(out, adjacency);
+    (out, adjacency, orphans)
+}
+
+/// The pieces that own samples, with the adjacency renumbered to match: either
+/// decomposition can make pieces deep inside the solid that no surface sample is nearest to.
+fn drop_empty(
+    mut pieces: Vec<Vec<u32>>,
+    adjacency: BTreeSet<(usize, usize)>,
+) -> (Vec<Vec<u32>>, BTreeSet<(usize, usize)>) {
+    let keep: Vec<usize> = (0..pieces.len())
+        .filter(|&k| !pieces[k].is_empty())
+        .collect();
     let new_id: HashMap<usize, usize> = keep.iter().enumerate().map(|(n, &k)| (k, n)).collect();
     let adjacency = adjacency
         .into_iter()
         .filter_map(|(a, b)| Some((*new_id.get(&a)?, *new_id.get(&b)?)))
         .collect();
-    let out = keep
+    let pieces = keep
         .into_iter()
-        .map(|k| std::mem::take(&mut out[k]))
+        .map(|k| std::mem::take(&mut pieces[k]))
         .collect();
-    (out, adjacency, orphans)
+    (pieces, adjacency)
 }
 
 fn to_parry(shape: &Shape) -> (parry3d::math::Pose, parry3d::shape::SharedShape) {
