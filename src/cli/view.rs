@@ -102,9 +102,9 @@ pub fn render(scene: &Path, a: &RenderArgs) -> Result<i32, Error> {
     if !(0.0..=1.0).contains(&a.at) {
         return Err(Error::field(cl, "--at", a.at, "must be in 0..1"));
     }
-    let s = tapom::Scene::load(scene)?;
+    let loaded = tapom::Scene::load(scene)?;
     let s = if a.segment {
-        let mut file = s.file.clone();
+        let mut file = loaded.file.clone();
         let (obstacles, reports) = tapom::segment::scene::fill(
             &file.obstacles,
             scene,
@@ -123,7 +123,7 @@ pub fn render(scene: &Path, a: &RenderArgs) -> Result<i32, Error> {
         file.obstacles = obstacles;
         tapom::Scene::from_file(scene, file)?
     } else {
-        s
+        loaded.clone()
     };
     let camera = match a.camera {
         Some(c) => Some(
@@ -134,6 +134,9 @@ pub fn render(scene: &Path, a: &RenderArgs) -> Result<i32, Error> {
     };
     #[cfg(feature = "viewer")]
     {
+        // segmented, the scene is framed as it was loaded, so the before and after pictures
+        // share their camera
+        let camera = camera.or_else(|| a.segment.then(|| tapom::viewer::app::framing(&loaded)));
         let spec = tapom::viewer::RenderSpec {
             layers,
             size,
