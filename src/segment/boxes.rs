@@ -343,14 +343,7 @@ impl Grid {
                     ((j / n[0]) % n[1]) as i32,
                     (j / (n[0] * n[1])) as i32,
                 );
-                for order in [
-                    [0, 1, 2],
-                    [0, 2, 1],
-                    [1, 0, 2],
-                    [1, 2, 0],
-                    [2, 0, 1],
-                    [2, 1, 0],
-                ] {
+                for order in super::AXIS_ORDERS {
                     let (lo, hi) = self.grow(seed, order);
                     // thinner than two voxels: a misjudged skin, not a member
                     if (0..3).any(|k| hi[k] - lo[k] < 1) {

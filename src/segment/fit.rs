@@ -63,20 +63,7 @@ impl Shape {
                 center,
                 rotation,
                 size,
-            } => {
-                let l = rotation.inverse() * (p - center);
-                let q = Vector3::new(
-                    l.x.abs() - size[0] * 0.5,
-                    l.y.abs() - size[1] * 0.5,
-                    l.z.abs() - size[2] * 0.5,
-                );
-                let outside = Vector3::new(q.x.max(0.0), q.y.max(0.0), q.z.max(0.0)).norm();
-                if outside > 0.0 {
-                    outside
-                } else {
-                    -q.x.max(q.y).max(q.z)
-                }
-            }
+            } => box_nearest(&(rotation.inverse() * (p - center)), size).0,
             Shape::Cylinder {
                 center,
                 rotation,
@@ -103,27 +90,7 @@ impl Shape {
                 center,
                 rotation,
                 size,
-            } => {
-                let l = rotation.inverse() * (p - center);
-                let h = Vector3::new(size[0] * 0.5, size[1] * 0.5, size[2] * 0.5);
-                let clamped = Vector3::new(
-                    l.x.clamp(-h.x, h.x),
-                    l.y.clamp(-h.y, h.y),
-                    l.z.clamp(-h.z, h.z),
-                );
-                let out = l - clamped;
-                let local = if out.norm() > 1e-12 {
-                    out.normalize()
-                } else {
-                    // inside: the nearest face's normal
-                    let gaps = [h.x - l.x.abs(), h.y - l.y.abs(), h.z - l.z.abs()];
-                    let k = (0..3)
-                        .min_by(|&a, &b| gaps[a].total_cmp(&gaps[b]))
-                        .expect("three axes");
-                    Vector3::ith(k, l[k].signum())
-                };
-                rotation * local
-            }
+            } => rotation * box_nearest(&(rotation.inverse() * (p - center)), size).1,
             Shape::Cylinder {
                 center,
                 rotation,
@@ -197,33 +164,39 @@ pub const FLIPPED: f64 = 0.05;
 /// near. Not [`FLIPPED`]'s flat 5 cm: scans have folded triangles in concave corners, and
 /// such a sample belongs to the face it lies on, not to a member centimetres away.
 pub fn facing_distance(shape: &Shape, p: &Vector3<f64>, n: &Vector3<f64>, slack: f64) -> f64 {
-    // an axis-aligned box (every box of the voxel decomposition, most fitted parts) in
-    // closed form: this runs for every sample against every part, several rounds
+    // a box's distance and normal from one change of frame: this runs for every sample
+    // against every part, several rounds
     if let Shape::Box {
         center,
         rotation,
         size,
     } = shape
     {
-        if *rotation == Rotation3::identity() {
-            let l = p - center;
-            let h = Vector3::new(size[0] * 0.5, size[1] * 0.5, size[2] * 0.5);
-            let q = l.abs() - h;
-            let out = q.sup(&Vector3::zeros());
-            let on = out.norm();
-            let (d, normal) = if on > 1e-12 {
-                let c = Vector3::new(l.x.signum(), l.y.signum(), l.z.signum());
-                (on, out.component_mul(&c) / on)
-            } else {
-                let k = q.imax();
-                (-q[k], Vector3::ith(k, l[k].signum()))
-            };
-            let dot = n.dot(&normal).clamp(-1.0, 1.0);
-            return d + slack * (1.0 - dot);
-        }
+        let (d, local) = box_nearest(&(rotation.inverse() * (p - center)), size);
+        let dot = n.dot(&(rotation * local)).clamp(-1.0, 1.0);
+        return d + slack * (1.0 - dot);
     }
     let dot = n.dot(&shape.outward_normal(p)).clamp(-1.0, 1.0);
     shape.surface_distance(p) + slack * (1.0 - dot)
+}
+
+/// For a point `l` in a box's own frame (centred, `size` its edges): the unsigned distance
+/// to the box's surface and the outward normal there (inside: the nearest face's).
+fn box_nearest(l: &Vector3<f64>, size: &[f64; 3]) -> (f64, Vector3<f64>) {
+    let h = Vector3::new(size[0] * 0.5, size[1] * 0.5, size[2] * 0.5);
+    let q = l.abs() - h;
+    let out = q.sup(&Vector3::zeros());
+    let on = out.norm();
+    let k = q.imax();
+    let d = if on > 0.0 { on } else { -q[k] };
+    // the direction of a gap under a picometre is noise: the nearest face's normal then
+    let normal = if on > 1e-12 {
+        let c = Vector3::new(l.x.signum(), l.y.signum(), l.z.signum());
+        out.component_mul(&c) / on
+    } else {
+        Vector3::ith(k, l[k].signum())
+    };
+    (d, normal)
 }
 
 /// The error of `shape` over the samples `idx`.

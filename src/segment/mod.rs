@@ -1268,19 +1268,22 @@ pub fn to_spec(shape: &Shape, name: String) -> PartSpec {
     }
 }
 
+/// The six orders of the three axes.
+const AXIS_ORDERS: [[usize; 3]; 6] = [
+    [0, 1, 2],
+    [0, 2, 1],
+    [1, 0, 2],
+    [1, 2, 0],
+    [2, 0, 1],
+    [2, 1, 0],
+];
+
 /// A box's frame with its axes permuted and flipped so that each is as close as possible to
 /// the world axis of the same name (the box is the same set of points).
 fn canonical_box(r: &Rotation3<f64>, size: &[f64; 3]) -> (Rotation3<f64>, [f64; 3]) {
     let cols: [Vector3<f64>; 3] = std::array::from_fn(|k| r * Vector3::ith(k, 1.0));
     let mut best: Option<(f64, [usize; 3])> = None;
-    for perm in [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ] {
+    for perm in AXIS_ORDERS {
         let score: f64 = (0..3).map(|w| cols[perm[w]][w].abs()).sum();
         if best.is_none_or(|(b, _)| score > b) {
             best = Some((score, perm));
