@@ -62,15 +62,14 @@ pub fn decompose(s: &Samples, idx: &[u32], resolution: u32, max_boxes: usize) ->
         .max(1e-4);
     // the solid from an even spread of the samples: a voxel's band reaches samples
     // 2.5 voxels away, so a spread about a voxel apart still fills it
-    let spread = fit::spread(idx, 60_000);
-    let take: Vec<usize> = {
-        let pos: std::collections::HashMap<u32, usize> =
-            idx.iter().enumerate().map(|(k, &i)| (i, k)).collect();
-        spread.iter().map(|i| pos[i]).collect()
-    };
+    let positions: Vec<u32> = (0..idx.len() as u32).collect();
+    let take = fit::spread(&positions, 60_000);
     let grid = Grid::solid(
-        &take.iter().map(|&k| local[k]).collect::<Vec<_>>(),
-        &take.iter().map(|&k| normals[k]).collect::<Vec<_>>(),
+        &take.iter().map(|&k| local[k as usize]).collect::<Vec<_>>(),
+        &take
+            .iter()
+            .map(|&k| normals[k as usize])
+            .collect::<Vec<_>>(),
         lo,
         h,
     );
