@@ -56,7 +56,7 @@ fn assert_error_with(scene: &str, extra: &[(&str, &str)], needles: &[&str]) {
     let (code, err) = info_of(scene, extra);
     assert_eq!(code, 2, "exit code for {needles:?}; stderr: {err}");
     assert!(
-        err.contains(".toml") || err.contains(".urdf"),
+        err.contains(".toml") || err.contains(".urdf") || err.contains(".srdf"),
         "no file named: {err}"
     );
     for n in needles {
@@ -227,6 +227,91 @@ fn zero_and_negative_sizes() {
         "shape = \"cylinder\"\nradius = 0.1",
     );
     assert_error(&cyl, &["obstacles[0].parts[0].length", "missing"]);
+}
+
+#[test]
+fn huge_and_tiny_extents() {
+    // found by a mutation run: a 1e30 m primitive passed validation and made parry's EPA
+    // panic in the contact stage; lengths and coordinates are bounded now
+    assert_error(
+        &ur5e_scene().replace("size = [0.05, 1.0, 1.0]", "size = [0.05, 1e30, 1.0]"),
+        &["obstacles[0].parts[0].size[1]", "1e30", "within"],
+    );
+    assert_error(
+        &ur5e_scene().replace("xyz = [1.5, 0, 0.5]", "xyz = [1.5, 0, 2e4]"),
+        &["obstacles[0].parts[0].xyz[2]", "20000", "within"],
+    );
+    assert_error(
+        &ur5e_scene().replace("size = [0.6, 0.04, 0.04]", "size = [0.6, 1e-9, 0.04]"),
+        &["object.size[1]", "within"],
+    );
+    // and the command that panicked before now refuses it cleanly
+    let dir = temp_files(&[(
+        "scene.toml",
+        &ur5e_scene().replace("size = [0.05, 1.0, 1.0]", "size = [1e30, 1.0, 1.0]"),
+    )]);
+    let out = tapom()
+        .arg("topology")
+        .arg(dir.path().join("scene.toml"))
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        !err.contains("panicked") && err.contains("size[0]"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_ignore_file_and_srdf() {
+    let scene =
+        |extra: &str| ur5e_scene().replace("tip = \"tool0\"", &format!("tip = \"tool0\"\n{extra}"));
+    // an ignore file entry naming a link the URDF does not have
+    assert_error_with(
+        &scene("ignore_file = \"mine.ignore.toml\""),
+        &[(
+            "mine.ignore.toml",
+            "[[disable]]\nlink1 = \"shoulder_link\"\nlink2 = \"elbow_9\"\nreason = \"never\"\n",
+        )],
+        &["mine.ignore.toml", "disable[0].link2", "elbow_9"],
+    );
+    assert_error_with(
+        &scene("ignore_file = \"mine.ignore.toml\""),
+        &[(
+            "mine.ignore.toml",
+            "[[disable]]\nlink1 = \"shoulder_link\"\n",
+        )],
+        &["mine.ignore.toml", "link2"],
+    );
+    assert_error(
+        &scene("srdf = \"nope.srdf\""),
+        &["robot.srdf", "nope.srdf", "does not exist"],
+    );
+    assert_error_with(
+        &scene("srdf = \"r.srdf\""),
+        &[(
+            "r.srdf",
+            "<robot name=\"x\"><disable_collisions link1=\"shoulder_link\"/></robot>",
+        )],
+        &["r.srdf", "disable_collisions[0].link2", "missing"],
+    );
+    assert_error_with(
+        &scene("srdf = \"r.srdf\""),
+        &[(
+            "r.srdf",
+            "<robot name=\"x\"><disable_collisions link1=\"shoulder_link\"",
+        )],
+        &["r.srdf", "XML"],
+    );
+    assert_error_with(
+        &scene("srdf = \"r.srdf\""),
+        &[(
+            "r.srdf",
+            "<robot name=\"x\"><group name=\"arm\"/><disable_collisions link1=\"shoulder_link\" link2=\"wrist_7_link\" reason=\"Never\"/></robot>",
+        )],
+        &["r.srdf", "disable_collisions[0].link2", "wrist_7_link"],
+    );
 }
 
 #[test]

@@ -7,6 +7,7 @@ mod ik;
 mod info;
 mod params;
 mod plan;
+mod robot;
 mod segment;
 mod topology;
 mod view;
@@ -222,12 +223,16 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Set up a new robot from its URDF: the chain, joint limits, IK solver and collision
+    /// geometry, and the self-collision ignore file by MoveIt Setup Assistant's rules.
+    Robot(robot::RobotArgs),
 }
 
 pub fn run() -> i32 {
     let cli = Cli::parse();
     let out = match cli.command {
         Command::Info { scene, json } => info::run(&scene, json),
+        Command::Robot(args) => robot::run(&args),
         Command::Check {
             scene,
             trajectory,

@@ -201,7 +201,7 @@ fn rebase_paths(text: &str, from: &Path, out: &Path) -> Result<String, Error> {
         }
     };
     if let Some(robot) = doc.get_mut("robot").and_then(|r| r.as_table_like_mut()) {
-        for key in ["urdf", "ignore_file"] {
+        for key in ["urdf", "ignore_file", "srdf"] {
             if let Some(item) = robot.get_mut(key) {
                 fix(item);
             }

@@ -4,6 +4,7 @@ pub mod checker;
 pub mod compiled;
 pub mod kernels;
 pub mod kinematics;
+pub mod matrix;
 pub mod model;
 pub mod motion_bounds;
 pub mod narrow;

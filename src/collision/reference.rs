@@ -76,6 +76,16 @@ impl Reference<'_> {
         false
     }
 
+    /// For each body pair of `pairs`, whether the two collide at `q` (joint limits are not
+    /// looked at): what the self-collision matrix samples (`matrix.rs`).
+    pub fn colliding_pairs(&self, q: &[f64], pairs: &[(usize, usize)]) -> Vec<bool> {
+        let posed = self.pose_bodies(q);
+        pairs
+            .iter()
+            .map(|&(a, b)| self.pair_collides(&posed, a, b))
+            .collect()
+    }
+
     /// Full diagnosis of one state: limits, then obstacles, then self-collision.
     pub fn check_state(&self, q: &[f64]) -> StateStatus {
         self.c.counters.states.fetch_add(1, Ordering::Relaxed);

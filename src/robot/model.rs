@@ -76,6 +76,9 @@ pub struct Robot {
     pub tip: usize,
     /// Rigid group of each link: links joined only by fixed joints share a group.
     pub rigid_group: Vec<usize>,
+    /// Every link the URDF names, on the chain or not: a MoveIt SRDF covers the whole robot,
+    /// and a pair off the chain is not a typo.
+    pub urdf_links: Vec<String>,
 }
 
 impl Robot {
@@ -336,6 +339,7 @@ impl Robot {
             active,
             joint_dof,
             rigid_group,
+            urdf_links: u.links.iter().map(|l| l.name.clone()).collect(),
         })
     }
 }

@@ -60,10 +60,14 @@ pub struct RobotSpec {
     /// Extra link pairs never checked for self-collision (adjacent links always are skipped).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub ignore_pairs: Vec<[String; 2]>,
-    /// A TOML file with `pairs = [[a, b], ...]`, relative to the scene. Defaults to
-    /// `<urdf stem>.ignore.toml` next to the URDF when that exists.
+    /// A TOML file of disabled pairs (`[[disable]]` entries as `tapom robot` writes them, or
+    /// `pairs = [[a, b], ...]`), relative to the scene. Defaults to `<urdf stem>.ignore.toml`
+    /// next to the URDF when that exists.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ignore_file: Option<PathBuf>,
+    /// A MoveIt SRDF, relative to the scene: its `disable_collisions` pairs are skipped too.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub srdf: Option<PathBuf>,
     /// Links the grasped object may touch (besides the rigid group of the tip link).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub object_ignore: Vec<String>,

@@ -31,6 +31,7 @@ fn base(name: &str, urdf: PathBuf, obstacles: Vec<ObstacleSpec>) -> SceneFile {
             ik: "auto".into(),
             ignore_pairs: vec![],
             ignore_file: None,
+            srdf: None,
             object_ignore: vec![],
         },
         object: ObjectSpec {

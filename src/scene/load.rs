@@ -89,15 +89,41 @@ impl Scene {
                 p.exists().then_some(p)
             }
         };
+        let mut disabled = Vec::new();
         if let Some(p) = ignore_file {
-            for (i, (a, b)) in read_ignore_file(&p)?.into_iter().enumerate() {
-                let ia = robot.link_index(&a).ok_or_else(|| {
-                    Error::field(&p, format!("pairs[{i}]"), &a, "no such link in the URDF")
-                })?;
-                let ib = robot.link_index(&b).ok_or_else(|| {
-                    Error::field(&p, format!("pairs[{i}]"), &b, "no such link in the URDF")
-                })?;
-                ignore_pairs.push((ia, ib));
+            disabled.push((p.clone(), super::ignore::read_ignore_file(&p)?));
+        }
+        if let Some(f) = &file.robot.srdf {
+            let p = dir.join(f);
+            if !p.exists() {
+                return Err(Error::field(
+                    path,
+                    "robot.srdf",
+                    f,
+                    format!("file {} does not exist", p.display()),
+                ));
+            }
+            disabled.push((p.clone(), super::ignore::read_srdf(&p)?));
+        }
+        for (p, pairs) in disabled {
+            for d in pairs {
+                let index = |name: &str, which: &str| -> Result<Option<usize>> {
+                    match robot.link_index(name) {
+                        Some(i) => Ok(Some(i)),
+                        // a link of the URDF off the planned chain: nothing to skip
+                        None if robot.urdf_links.iter().any(|l| l == name) => Ok(None),
+                        None => Err(Error::field(
+                            &p,
+                            format!("{}.{which}", d.field),
+                            name,
+                            format!("no such link in {}", urdf.display()),
+                        )),
+                    }
+                };
+                let (a, b) = (index(&d.link1, "link1")?, index(&d.link2, "link2")?);
+                if let (Some(a), Some(b)) = (a, b) {
+                    ignore_pairs.push((a, b));
+                }
             }
         }
         let mut object_ignore = Vec::new();
@@ -311,6 +337,13 @@ pub fn placed_part(path: &Path, field: &str, p: &PartSpec) -> Result<(Primitive,
     Ok((primitive, pose))
 }
 
+/// Largest length or coordinate a scene may hold (metres); angles are bounded by the same
+/// number of radians. Far beyond any workcell, and well inside what the f32 fast checker and
+/// parry's GJK/EPA handle: a 1e30 m box passed the old checks and made parry's EPA panic.
+pub const MAX_EXTENT: f64 = 1e4;
+/// Smallest length of a primitive (metres): below it parry's tolerances exceed the shape.
+pub const MIN_LENGTH: f64 = 1e-6;
+
 fn finite3(path: &Path, field: &str, v: [f64; 3]) -> Result<()> {
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(Error::field(
@@ -320,7 +353,31 @@ fn finite3(path: &Path, field: &str, v: [f64; 3]) -> Result<()> {
             "must be a finite number",
         ));
     }
+    if let Some(i) = v.iter().position(|x| x.abs() > MAX_EXTENT) {
+        return Err(Error::field(
+            path,
+            format!("{field}[{i}]"),
+            v[i],
+            format!("must be within [-{MAX_EXTENT:e}, {MAX_EXTENT:e}]"),
+        ));
+    }
     Ok(())
+}
+
+/// A length of a primitive: finite, and within [MIN_LENGTH, MAX_EXTENT].
+fn length_ok(path: &Path, field: String, x: f64) -> Result<f64> {
+    if !x.is_finite() || x <= 0.0 {
+        return Err(Error::field(path, field, x, "must be a finite number > 0"));
+    }
+    if !(MIN_LENGTH..=MAX_EXTENT).contains(&x) {
+        return Err(Error::field(
+            path,
+            field,
+            x,
+            format!("must be within [{MIN_LENGTH:e}, {MAX_EXTENT:e}] m"),
+        ));
+    }
+    Ok(x)
 }
 
 fn pose_of(path: &Path, field: &str, p: &PoseSpec) -> Result<Pose> {
@@ -337,10 +394,7 @@ fn positive(path: &Path, field: String, v: Option<f64>, shape: &str) -> Result<f
             "missing",
             format!("a {shape} needs this field"),
         )),
-        Some(x) if !x.is_finite() || x <= 0.0 => {
-            Err(Error::field(path, field, x, "must be a finite number > 0"))
-        }
-        Some(x) => Ok(x),
+        Some(x) => length_ok(path, field, x),
     }
 }
 
@@ -354,14 +408,7 @@ fn size3(path: &Path, field: &str, v: Option<[f64; 3]>, shape: &str) -> Result<[
         ));
     };
     for (i, x) in s.iter().enumerate() {
-        if !x.is_finite() || *x <= 0.0 {
-            return Err(Error::field(
-                path,
-                format!("{field}.size[{i}]"),
-                *x,
-                "must be a finite number > 0",
-            ));
-        }
+        length_ok(path, format!("{field}.size[{i}]"), *x)?;
     }
     Ok(s)
 }
@@ -469,20 +516,4 @@ fn object_of(path: &Path, o: &ObjectSpec) -> Result<Object> {
             "must be \"box\" or \"cylinder\"",
         )),
     }
-}
-
-#[derive(serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct IgnoreFile {
-    pairs: Vec<[String; 2]>,
-}
-
-fn read_ignore_file(p: &PathBuf) -> Result<Vec<(String, String)>> {
-    let text =
-        std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read ignore file", e))?;
-    let f: IgnoreFile = toml::from_str(&text).map_err(|e| Error::Syntax {
-        path: p.clone(),
-        message: e.to_string().trim_end().to_string(),
-    })?;
-    Ok(f.pairs.into_iter().map(|[a, b]| (a, b)).collect())
 }

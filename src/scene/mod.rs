@@ -3,6 +3,7 @@
 pub mod edit;
 pub mod file;
 pub mod generate;
+pub mod ignore;
 pub mod load;
 
 pub use file::{SceneFile, FORMAT_VERSION};
