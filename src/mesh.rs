@@ -34,6 +34,46 @@ pub fn load_pieces(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, String> {
         .collect())
 }
 
+/// Each piece's vertices and triangles (indices into its own vertices), as [`load_pieces`]
+/// splits them: what a convex decomposition and a volume need.
+pub fn load_piece_meshes(path: &Path) -> Result<Vec<PieceMesh>, String> {
+    let (mesh, starts) = read(path)?;
+    let mut ends: Vec<usize> = starts.iter().skip(1).copied().collect();
+    ends.push(mesh.positions.len());
+    let mut out: Vec<PieceMesh> = starts
+        .iter()
+        .zip(&ends)
+        .map(|(&a, &b)| PieceMesh {
+            points: mesh.positions[a..b]
+                .iter()
+                .map(|p| p.map(f64::from))
+                .collect(),
+            triangles: Vec::new(),
+        })
+        .collect();
+    for t in mesh.indices.chunks_exact(3) {
+        let first = t[0] as usize;
+        let Some(k) = starts.iter().rposition(|&s| s <= first) else {
+            continue;
+        };
+        let (a, b) = (starts[k], ends[k]);
+        if t.iter().all(|&i| (i as usize) >= a && (i as usize) < b) {
+            out[k]
+                .triangles
+                .push([t[0] - a as u32, t[1] - a as u32, t[2] - a as u32]);
+        }
+    }
+    out.retain(|p| !p.points.is_empty());
+    Ok(out)
+}
+
+/// One piece of a mesh file.
+#[derive(Clone, Debug, Default)]
+pub struct PieceMesh {
+    pub points: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
 /// Triangles of a mesh (positions and indices), for showing a raw obstacle mesh.
 pub fn load_triangles(path: &Path) -> Result<crate::draw::MeshData, String> {
     Ok(read(path)?.0)

@@ -70,7 +70,12 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
             let meshes: Vec<_> = l
                 .meshes
                 .iter()
-                .map(|m| json!({"file": m.file, "pieces": m.piece_vertices.len(), "vertices": m.piece_vertices, "degenerate_pieces": m.degenerate_pieces}))
+                .map(|m| {
+                    let mut v = json!(m);
+                    v["pieces"] = json!(m.hull_vertices.len());
+                    v["vertices"] = json!(m.piece_vertices);
+                    v
+                })
                 .collect();
             json!({"link": l.name, "shapes": l.collision.len(), "meshes": meshes})
         })
@@ -131,23 +136,7 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
         );
         for l in robot.links.iter().filter(|l| !l.meshes.is_empty()) {
             for m in &l.meshes {
-                let name = m.file.file_name().unwrap_or_default().to_string_lossy();
-                let counts: Vec<String> = m.piece_vertices.iter().map(|n| n.to_string()).collect();
-                println!(
-                    "  {:<22} mesh {name}: {} hull{} of {} vertices{}",
-                    l.name,
-                    m.piece_vertices.len(),
-                    if m.piece_vertices.len() == 1 { "" } else { "s" },
-                    counts.join(" + "),
-                    if m.degenerate_pieces > 0 {
-                        format!(
-                            " ({} pieces without a hull: one hull of the whole file)",
-                            m.degenerate_pieces
-                        )
-                    } else {
-                        String::new()
-                    }
-                );
+                println!("  {:<22} {}", l.name, m.summary());
             }
         }
         println!(

@@ -36,6 +36,13 @@ pub struct RobotArgs {
     /// Replace an existing ignore file or SRDF.
     #[arg(long)]
     pub force: bool,
+    /// Cut this link's single concave collision mesh into convex pieces (VHACD, cached next
+    /// to the mesh); repeat for more links, or `*` for every link.
+    #[arg(long, value_name = "LINK")]
+    pub decompose: Vec<String>,
+    /// Most vertices a collision hull keeps (bigger hulls become a containing polytope).
+    #[arg(long, default_value_t = tapom::robot::hulls::MAX_HULL_VERTICES)]
+    pub max_hull_vertices: usize,
     /// Print the report only; write no file.
     #[arg(long)]
     pub dry_run: bool,
@@ -71,7 +78,29 @@ pub fn run(args: &RobotArgs) -> Result<i32, Error> {
             }
         }
     }
-    let robot = Robot::from_urdf(&args.urdf, &args.tip)?;
+    if args.max_hull_vertices < 8 {
+        return Err(Error::field(
+            cli,
+            "--max-hull-vertices",
+            args.max_hull_vertices,
+            "must be at least 8 (the box of the axis planes)",
+        ));
+    }
+    let opts = tapom::robot::MeshOptions {
+        decompose: args.decompose.clone(),
+        max_hull_vertices: args.max_hull_vertices,
+    };
+    let robot = Robot::from_urdf_with(&args.urdf, &args.tip, &opts)?;
+    for (i, l) in args.decompose.iter().enumerate() {
+        if l != "*" && robot.link_index(l).is_none() {
+            return Err(Error::field(
+                cli,
+                format!("--decompose[{i}]"),
+                l,
+                format!("no such link on the chain of {}", args.urdf.display()),
+            ));
+        }
+    }
     let ik = IkSolver::new(&robot, &args.ik).map_err(|r| Error::field(cli, "--ik", &args.ik, r))?;
     let m = matrix::compute(&robot, args.samples, args.seed);
 
@@ -118,11 +147,7 @@ pub fn run(args: &RobotArgs) -> Result<i32, Error> {
         .filter(|l| !l.collision.is_empty())
         .map(|l| {
             let (kinds, hull_vertices) = shape_summary(l);
-            let meshes: Vec<_> = l
-                .meshes
-                .iter()
-                .map(|m| json!({"file": m.file, "pieces": m.piece_vertices.len(), "degenerate_pieces": m.degenerate_pieces}))
-                .collect();
+            let meshes: Vec<_> = l.meshes.iter().map(|m| json!(m)).collect();
             json!({
                 "name": l.name,
                 "shapes": kinds.iter().map(|(k, n)| json!({"kind": k, "count": n})).collect::<Vec<_>>(),
@@ -198,6 +223,9 @@ pub fn run(args: &RobotArgs) -> Result<i32, Error> {
             String::new()
         };
         println!("  {:<24} {}{verts}", l.name, shapes.join(", "));
+        for m in &l.meshes {
+            println!("  {:<24}   {}", "", m.summary());
+        }
     }
     let bare: Vec<&str> = robot
         .links

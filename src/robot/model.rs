@@ -5,6 +5,7 @@
 //! bracket) ride along with their parent; a movable joint off the chain is an error, because
 //! its value would be unknown to the planner.
 
+use super::hulls::MeshOptions;
 use crate::error::{Error, Result};
 use crate::geometry::Primitive;
 use crate::math::{pose, Pose};
@@ -50,7 +51,7 @@ pub struct Link {
 
 /// A collision mesh file of a link and the hulls it became: one per piece (an OBJ's `o`/`g`
 /// groups, as VHACD writes them; an STL or a plain OBJ is one piece).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CollisionMesh {
     pub file: PathBuf,
     /// Vertex count of each piece's hull input, in file order; one hull each.
@@ -58,6 +59,50 @@ pub struct CollisionMesh {
     /// Pieces parry builds no hull for (too few points, or all on a line). When there are
     /// any, the file is one hull of all its vertices instead, as before pieces were read.
     pub degenerate_pieces: usize,
+    /// Vertex count of each hull tapom checks, after the bound of `max_hull_vertices`.
+    pub hull_vertices: Vec<usize>,
+    /// Volume the mesh's triangles enclose (m^3, scaled; meaningful for closed meshes).
+    pub mesh_volume: f64,
+    /// Total volume of the hulls (m^3): against `mesh_volume`, how much the hulls add.
+    pub hull_volume: f64,
+    /// The cached convex decomposition the hulls came from, when the link was decomposed.
+    pub decomposition: Option<PathBuf>,
+}
+
+impl CollisionMesh {
+    /// One line for reports: pieces, vertices in and out, volumes, and the decomposition.
+    pub fn summary(&self) -> String {
+        let name = self.file.file_name().unwrap_or_default().to_string_lossy();
+        let n = self.hull_vertices.len();
+        let ins: Vec<String> = self.piece_vertices.iter().map(|v| v.to_string()).collect();
+        let outs: Vec<String> = self.hull_vertices.iter().map(|v| v.to_string()).collect();
+        let mut s = format!(
+            "mesh {name}: {n} hull{} of {} vertices (from {})",
+            if n == 1 { "" } else { "s" },
+            outs.join(" + "),
+            ins.join(" + ")
+        );
+        if self.mesh_volume > 0.0 {
+            s += &format!(
+                ", volume {:.3e} m^3 against the mesh's {:.3e} ({:+.1} %)",
+                self.hull_volume,
+                self.mesh_volume,
+                100.0 * (self.hull_volume / self.mesh_volume - 1.0)
+            );
+        } else {
+            s += &format!(", volume {:.3e} m^3", self.hull_volume);
+        }
+        if let Some(d) = &self.decomposition {
+            s += &format!(", decomposed (cache {})", d.display());
+        }
+        if self.degenerate_pieces > 0 {
+            s += &format!(
+                " ({} pieces without a hull: one hull of the whole file)",
+                self.degenerate_pieces
+            );
+        }
+        s
+    }
 }
 
 /// A serial chain with fixed attachments. Links are stored parents-first so forward
@@ -101,16 +146,27 @@ impl Robot {
         self.active.iter().map(|&j| self.joints[j].limits).collect()
     }
 
-    /// Loads `urdf` and extracts the chain from its root to `tip`.
+    /// Loads `urdf` and extracts the chain from its root to `tip`, meshes as
+    /// [`MeshOptions::default`] treats them.
     pub fn from_urdf(urdf: &Path, tip: &str) -> Result<Robot> {
+        Self::from_urdf_with(urdf, tip, &MeshOptions::default())
+    }
+
+    /// [`Robot::from_urdf`] with the collision meshes decomposed and bounded as `opts` says.
+    pub fn from_urdf_with(urdf: &Path, tip: &str, opts: &MeshOptions) -> Result<Robot> {
         let text =
             std::fs::read_to_string(urdf).map_err(|e| Error::io(urdf, "cannot read URDF", e))?;
         let parsed = urdf_rs::read_from_string(&text)
             .map_err(|e| Error::urdf(urdf, format!("not a valid URDF: {e}")))?;
-        Self::from_parsed(urdf, &parsed, tip)
+        Self::from_parsed(urdf, &parsed, tip, opts)
     }
 
-    fn from_parsed(path: &Path, u: &urdf_rs::Robot, tip: &str) -> Result<Robot> {
+    fn from_parsed(
+        path: &Path,
+        u: &urdf_rs::Robot,
+        tip: &str,
+        opts: &MeshOptions,
+    ) -> Result<Robot> {
         let names: HashMap<&str, usize> = u
             .links
             .iter()
@@ -301,6 +357,7 @@ impl Robot {
                     &c.origin,
                     &c.geometry,
                     "collision",
+                    opts,
                 )?;
                 collision.extend(shapes);
                 meshes.extend(mesh);
@@ -308,8 +365,15 @@ impl Robot {
             let mut visual = Vec::new();
             for v in &ul.visual {
                 if !matches!(v.geometry, urdf_rs::Geometry::Mesh { .. }) {
-                    let (shapes, _) =
-                        geometry(path, base_dir, &ul.name, &v.origin, &v.geometry, "visual")?;
+                    let (shapes, _) = geometry(
+                        path,
+                        base_dir,
+                        &ul.name,
+                        &v.origin,
+                        &v.geometry,
+                        "visual",
+                        opts,
+                    )?;
                     visual.extend(shapes);
                 }
             }
@@ -356,13 +420,17 @@ fn geometry(
     origin: &urdf_rs::Pose,
     g: &urdf_rs::Geometry,
     what: &str,
+    opts: &MeshOptions,
 ) -> Result<(Vec<Shape>, Option<CollisionMesh>)> {
     let bad = |m: String| Error::urdf(path, format!("link {link:?} {what}: {m}"));
+    // the same bounds as a scene's shapes (scene/load.rs): parry's GJK/EPA fail far beyond
     let pos = |v: f64, name: &str| -> Result<f64> {
-        if v.is_finite() && v > 0.0 {
+        if v.is_finite() && v > 0.0 && (1e-6..=1e4).contains(&v) {
             Ok(v)
         } else {
-            Err(bad(format!("{name} = {v} must be > 0")))
+            Err(bad(format!(
+                "{name} = {v} must be > 0 and within [1e-6, 1e4] m"
+            )))
         }
     };
     if origin
@@ -373,6 +441,15 @@ fn geometry(
         .any(|v| !v.is_finite())
     {
         return Err(bad("origin has a non-finite number".into()));
+    }
+    if origin
+        .xyz
+        .0
+        .iter()
+        .chain(origin.rpy.0.iter())
+        .any(|v| v.abs() > 1e4)
+    {
+        return Err(bad("origin has a number beyond 1e4".into()));
     }
     let at = pose(origin.xyz.0, origin.rpy.0);
     let prim = match g {
@@ -401,15 +478,56 @@ fn geometry(
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let file = resolve_mesh(base_dir, filename).ok_or_else(|| bad(format!("mesh {filename:?} not found (looked next to the URDF, its parent folders and ROS_PACKAGE_PATH)")))?;
             let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-            let pieces = crate::mesh::load_pieces(&file)
+            if s.iter()
+                .any(|v| !v.is_finite() || *v == 0.0 || v.abs() > 1e4)
+            {
+                return Err(bad(format!(
+                    "mesh scale {s:?} must be finite, non-zero and within 1e4"
+                )));
+            }
+            let read = crate::mesh::load_piece_meshes(&file)
                 .map_err(|e| bad(format!("mesh {}: {e}", file.display())))?;
-            let hulls: Vec<Primitive> = pieces
+            let scaled = |pts: &[[f64; 3]]| -> Vec<[f64; 3]> {
+                pts.iter()
+                    .map(|p| [p[0] * s[0], p[1] * s[1], p[2] * s[2]])
+                    .collect()
+            };
+            if read.iter().flat_map(|p| &p.points).any(|p| {
+                p.iter().any(|c| {
+                    !c.is_finite() || c.abs() * s[0].abs().max(s[1].abs()).max(s[2].abs()) > 1e4
+                })
+            }) {
+                return Err(bad(format!(
+                    "mesh {}: a vertex is not finite or lies beyond 1e4 m",
+                    file.display()
+                )));
+            }
+            let mesh_volume: f64 = read
                 .iter()
-                .map(|piece| Primitive::ConvexHull {
-                    points: piece
-                        .iter()
-                        .map(|p| [p[0] * s[0], p[1] * s[1], p[2] * s[2]])
-                        .collect(),
+                .map(|p| super::hulls::enclosed_volume(&scaled(&p.points), &p.triangles))
+                .sum();
+            // a single concave piece is cut into convex ones when the link asks for it
+            let (pieces, decomposition) = if opts.decomposes(link) && read.len() == 1 {
+                let (pieces, cache) =
+                    super::hulls::decompose_cached(&file, &read[0].points, &read[0].triangles)
+                        .map_err(|e| bad(format!("mesh {}: {e}", file.display())))?;
+                (pieces, Some(cache))
+            } else {
+                (read.iter().map(|p| p.points.clone()).collect(), None)
+            };
+            let pieces: Vec<Vec<[f64; 3]>> = pieces.iter().map(|p| scaled(p)).collect();
+            let max_v = opts.max_hull_vertices.max(8);
+            let bounded: Vec<Option<Vec<[f64; 3]>>> = pieces
+                .iter()
+                .map(|p| super::hulls::bounded_hull(p, max_v))
+                .collect();
+            // a piece with no volume (a flat plate) keeps its points: parry still makes it a
+            // flat hull, and it has no bound to apply
+            let hulls: Vec<Primitive> = bounded
+                .iter()
+                .zip(&pieces)
+                .map(|(b, p)| Primitive::ConvexHull {
+                    points: b.clone().unwrap_or_else(|| p.clone()),
                 })
                 .collect();
             if hulls.is_empty() {
@@ -418,34 +536,44 @@ fn geometry(
                     file.display()
                 )));
             }
-            let degenerate = hulls.iter().filter(|h| h.to_shape().is_none()).count();
+            let degenerate = bounded
+                .iter()
+                .zip(&hulls)
+                .filter(|(_, h)| h.to_shape().is_none())
+                .count();
             let mut info = CollisionMesh {
                 file: file.clone(),
                 piece_vertices: pieces.iter().map(Vec::len).collect(),
                 degenerate_pieces: degenerate,
+                hull_vertices: Vec::new(),
+                mesh_volume,
+                hull_volume: 0.0,
+                decomposition,
             };
             let hulls = if degenerate == 0 {
                 hulls
             } else {
                 // a degenerate piece has no hull: the file is one hull of all its vertices,
                 // which contains every piece (conservative, as before pieces were read)
-                let points: Vec<[f64; 3]> = hulls
-                    .into_iter()
-                    .flat_map(|h| match h {
-                        Primitive::ConvexHull { points } => points,
-                        _ => unreachable!("mesh pieces are hulls"),
-                    })
-                    .collect();
+                let points: Vec<[f64; 3]> = pieces.concat();
                 info.piece_vertices = vec![points.len()];
-                let all = Primitive::ConvexHull { points };
-                if all.to_shape().is_none() {
-                    return Err(bad(format!(
-                        "mesh {}: no convex hull (flat or empty)",
-                        file.display()
-                    )));
-                }
+                let all = super::hulls::bounded_hull(&points, max_v)
+                    .map(|points| Primitive::ConvexHull { points })
+                    .filter(|h| h.to_shape().is_some())
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "mesh {}: no convex hull (flat or empty)",
+                            file.display()
+                        ))
+                    })?;
                 vec![all]
             };
+            for h in &hulls {
+                if let Primitive::ConvexHull { points } = h {
+                    info.hull_vertices.push(points.len());
+                    info.hull_volume += super::hulls::hull_volume(points);
+                }
+            }
             return Ok((hulls.into_iter().map(|h| (at, h)).collect(), Some(info)));
         }
     };

@@ -71,6 +71,14 @@ pub struct RobotSpec {
     /// Links the grasped object may touch (besides the rigid group of the tip link).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub object_ignore: Vec<String>,
+    /// Links whose single concave collision mesh is cut into convex pieces (VHACD, cached
+    /// next to the mesh); `["*"]` for every link.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub decompose: Vec<String>,
+    /// Most vertices a collision hull keeps (default 64); bigger hulls are replaced by a
+    /// containing polytope of their own supporting planes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_hull_vertices: Option<usize>,
 }
 
 fn default_ik() -> String {

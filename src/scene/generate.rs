@@ -33,6 +33,8 @@ fn base(name: &str, urdf: PathBuf, obstacles: Vec<ObstacleSpec>) -> SceneFile {
             ignore_file: None,
             srdf: None,
             object_ignore: vec![],
+            decompose: vec![],
+            max_hull_vertices: None,
         },
         object: ObjectSpec {
             shape: "box".into(),

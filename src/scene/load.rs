@@ -46,12 +46,14 @@ impl Scene {
                 format!("file {} does not exist", urdf.display()),
             ));
         }
-        let robot = Robot::from_urdf(&urdf, &file.robot.tip).map_err(|e| match e {
-            Error::Urdf { reason, .. } if reason.starts_with("unknown tip link") => {
-                Error::field(path, "robot.tip", &file.robot.tip, reason)
-            }
-            other => other,
-        })?;
+        let mesh_opts = mesh_options_of(path, &file.robot)?;
+        let robot =
+            Robot::from_urdf_with(&urdf, &file.robot.tip, &mesh_opts).map_err(|e| match e {
+                Error::Urdf { reason, .. } if reason.starts_with("unknown tip link") => {
+                    Error::field(path, "robot.tip", &file.robot.tip, reason)
+                }
+                other => other,
+            })?;
         let ik = IkSolver::new(&robot, &file.robot.ik)
             .map_err(|r| Error::field(path, "robot.ik", &file.robot.ik, r))?;
         let link = |field: String, name: &str| -> Result<usize> {
@@ -124,6 +126,11 @@ impl Scene {
                 if let (Some(a), Some(b)) = (a, b) {
                     ignore_pairs.push((a, b));
                 }
+            }
+        }
+        for (i, n) in file.robot.decompose.iter().enumerate() {
+            if n != "*" {
+                link(format!("robot.decompose[{i}]"), n)?;
             }
         }
         let mut object_ignore = Vec::new();
@@ -335,6 +342,26 @@ pub fn placed_part(path: &Path, field: &str, p: &PartSpec) -> Result<(Primitive,
         },
     )?;
     Ok((primitive, pose))
+}
+
+/// How the robot's collision meshes are treated (`robot.decompose`, `robot.max_hull_vertices`).
+fn mesh_options_of(path: &Path, r: &super::file::RobotSpec) -> Result<crate::robot::MeshOptions> {
+    let mut o = crate::robot::MeshOptions {
+        decompose: r.decompose.clone(),
+        ..Default::default()
+    };
+    if let Some(n) = r.max_hull_vertices {
+        if !(8..=100_000).contains(&n) {
+            return Err(Error::field(
+                path,
+                "robot.max_hull_vertices",
+                n,
+                "must be within [8, 100000] (8: the box of the axis planes)",
+            ));
+        }
+        o.max_hull_vertices = n;
+    }
+    Ok(o)
 }
 
 /// Largest length or coordinate a scene may hold (metres); angles are bounded by the same
