@@ -74,6 +74,16 @@ impl Trajectory {
                     "must be a finite number",
                 ));
             }
+            // far outside any joint's range: a re-check at 1e-4 rad would never end on a
+            // continuous joint (limits are checked state by state in the re-check)
+            if let Some(k) = p.iter().position(|v| v.abs() > 1e4) {
+                return Err(Error::field(
+                    path,
+                    format!("points[{i}][{k}]"),
+                    p[k],
+                    "must be within [-1e4, 1e4]",
+                ));
+            }
         }
         if let Some(t) = &self.times {
             if t.len() != self.points.len() {
