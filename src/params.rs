@@ -75,6 +75,11 @@ pub struct PlannerParams {
     // --- collision ---
     /// Joint-space resolution (rad, max-norm) of discrete motion checks.
     pub motion_resolution: f64,
+    // --- time parameterisation ---
+    /// Acceleration limit (rad/s^2, m/s^2 for prismatic joints) of every joint whose URDF
+    /// gives none (the URDF format has no acceleration attribute). 1.0 is MoveIt's default
+    /// when joint_limits.yaml sets none.
+    pub joint_acceleration: f64,
 }
 
 impl Default for PlannerParams {
@@ -109,6 +114,7 @@ impl Default for PlannerParams {
             prm_k: 10,
             shortcut_iters: 200,
             motion_resolution: 5e-3,
+            joint_acceleration: 1.0,
         }
     }
 }
@@ -139,6 +145,7 @@ impl PlannerParams {
             ("time_limit", self.time_limit),
             ("motion_resolution", self.motion_resolution),
             ("range", self.range),
+            ("joint_acceleration", self.joint_acceleration),
         ];
         let nonneg = [
             ("alpha", self.alpha),

@@ -1,5 +1,15 @@
-//! Joint trajectories on disk (`{"joint_names": [...], "points": [[...]], "times": [...]}`)
-//! and the dense re-check every returned path must pass.
+//! Joint trajectories on disk and the dense re-check every returned path must pass.
+//!
+//! Two formats, told apart by what `points` holds:
+//! - tapom's (`tapom plan --out`): `{"joint_names": [...], "points": [[...]], "times": [...],
+//!   "velocities": [[...]], "accelerations": [[...]]}`, the last three optional;
+//! - ROS `trajectory_msgs/JointTrajectory` as JSON (`tapom plan --joint-trajectory`):
+//!   `{"joint_names": [...], "points": [{"positions": [...], "velocities": [...],
+//!   "accelerations": [...], "time_from_start": {"sec": S, "nanosec": N}}]}`.
+//!
+//! Between two points the motion is the polynomial a ROS joint trajectory controller runs:
+//! quintic when both points have accelerations, cubic with velocities only, straight
+//! otherwise. The dense re-check follows that polynomial.
 
 use crate::collision::{Checker, StateStatus};
 use crate::error::{Error, Result};
@@ -7,7 +17,7 @@ use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Trajectory {
     pub joint_names: Vec<String>,
@@ -15,26 +25,217 @@ pub struct Trajectory {
     /// Seconds from the start, one per point, when time-parameterised.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub times: Option<Vec<f64>>,
+    /// Joint velocities at each point (needs `times`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocities: Option<Vec<Vec<f64>>>,
+    /// Joint accelerations at each point (needs `velocities`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accelerations: Option<Vec<Vec<f64>>>,
 }
 
-impl Trajectory {
-    pub fn load(path: &Path) -> Result<Trajectory> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::io(path, "cannot read trajectory", e))?;
-        serde_json::from_str(&text).map_err(|e| Error::Syntax {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+/// `builtin_interfaces/Duration` (ROS 2).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RosDuration {
+    pub sec: i64,
+    pub nanosec: u32,
+}
+
+impl RosDuration {
+    /// The nearest nanosecond to `t` seconds (t >= 0).
+    pub fn from_secs(t: f64) -> RosDuration {
+        let total = (t * 1e9).round() as i64;
+        RosDuration {
+            sec: total.div_euclid(1_000_000_000),
+            nanosec: total.rem_euclid(1_000_000_000) as u32,
+        }
+    }
+
+    pub fn secs(&self) -> f64 {
+        self.sec as f64 + self.nanosec as f64 * 1e-9
+    }
+}
+
+/// `trajectory_msgs/JointTrajectoryPoint`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointTrajectoryPoint {
+    pub positions: Vec<f64>,
+    #[serde(default)]
+    pub velocities: Vec<f64>,
+    #[serde(default)]
+    pub accelerations: Vec<f64>,
+    /// Read and ignored (tapom plans kinematics only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub effort: Vec<f64>,
+    pub time_from_start: RosDuration,
+}
+
+/// `trajectory_msgs/JointTrajectory` as JSON (the field names of the ROS 2 message).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointTrajectory {
+    /// Read and ignored (a stamp and frame, meaningless for a file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub header: Option<serde_json::Value>,
+    pub joint_names: Vec<String>,
+    pub points: Vec<JointTrajectoryPoint>,
+}
+
+impl JointTrajectory {
+    /// Samples of a timed motion.
+    pub fn from_states(
+        joint_names: Vec<String>,
+        states: &[crate::planning::timing::State],
+    ) -> Self {
+        JointTrajectory {
+            header: None,
+            joint_names,
+            points: states
+                .iter()
+                .map(|s| JointTrajectoryPoint {
+                    positions: s.q.clone(),
+                    velocities: s.qd.clone(),
+                    accelerations: s.qdd.clone(),
+                    effort: Vec::new(),
+                    time_from_start: RosDuration::from_secs(s.t),
+                })
+                .collect(),
+        }
     }
 
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Syntax {
+        write_json(path, self)
+    }
+
+    /// tapom's form, checking what only this format can get wrong: per point, velocities
+    /// and accelerations either empty or one per joint (all points alike), nanosec below
+    /// 1e9, times strictly increasing.
+    pub fn into_trajectory(self, path: &Path) -> Result<Trajectory> {
+        let n = self.joint_names.len();
+        let mut times = Vec::with_capacity(self.points.len());
+        for (i, p) in self.points.iter().enumerate() {
+            let d = p.time_from_start;
+            if d.nanosec >= 1_000_000_000 || d.sec < 0 {
+                return Err(Error::field(
+                    path,
+                    format!("points[{i}].time_from_start"),
+                    d,
+                    "needs sec >= 0 and nanosec < 1000000000",
+                ));
+            }
+            let t = d.secs();
+            if let Some(&prev) = times.last() {
+                if t <= prev {
+                    return Err(Error::field(
+                        path,
+                        format!("points[{i}].time_from_start"),
+                        d,
+                        format!("times must increase strictly (the point before is at {prev} s)"),
+                    ));
+                }
+            }
+            times.push(t);
+        }
+        let column = |name: &str, get: &dyn Fn(&JointTrajectoryPoint) -> &Vec<f64>| {
+            let given = self.points.iter().filter(|p| !get(p).is_empty()).count();
+            if given == 0 {
+                return Ok(None);
+            }
+            if let Some(i) = self.points.iter().position(|p| get(p).len() != n) {
+                return Err(Error::field(
+                    path,
+                    format!("points[{i}].{name}"),
+                    get(&self.points[i]),
+                    format!("needs {n} values (one per joint name) on every point, as other points have"),
+                ));
+            }
+            Ok(Some(self.points.iter().map(|p| get(p).clone()).collect()))
+        };
+        let velocities = column("velocities", &|p| &p.velocities)?;
+        let accelerations = column("accelerations", &|p| &p.accelerations)?;
+        if accelerations.is_some() && velocities.is_none() {
+            return Err(Error::field(
+                path,
+                "points[0].velocities",
+                "[]",
+                "accelerations need velocities",
+            ));
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            if p.positions.len() != n {
+                return Err(Error::field(
+                    path,
+                    format!("points[{i}].positions"),
+                    &p.positions,
+                    format!("needs {n} values (one per joint name)"),
+                ));
+            }
+        }
+        Ok(Trajectory {
+            joint_names: self.joint_names,
+            points: self.points.into_iter().map(|p| p.positions).collect(),
+            times: Some(times),
+            velocities,
+            accelerations,
+        })
+    }
+}
+
+fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Syntax {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, "cannot write trajectory", e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "cannot write trajectory", e))
+}
+
+impl Trajectory {
+    /// Reads either format (see the module doc): a JointTrajectory when the first point is
+    /// an object.
+    pub fn load(path: &Path) -> Result<Trajectory> {
+        Ok(Trajectory::load_any(path)?.0)
+    }
+
+    /// [`Trajectory::load`], and whether the file was a ROS JointTrajectory.
+    pub fn load_any(path: &Path) -> Result<(Trajectory, bool)> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::io(path, "cannot read trajectory", e))?;
+        let syntax = |e: serde_json::Error| Error::Syntax {
             path: path.to_path_buf(),
             message: e.to_string(),
-        })?;
-        let tmp = path.with_extension("json.tmp");
-        std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, "cannot write trajectory", e))?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "cannot write trajectory", e))
+        };
+        let value: serde_json::Value = serde_json::from_str(&text).map_err(syntax)?;
+        let ros = value
+            .get("points")
+            .and_then(|p| p.get(0))
+            .is_some_and(|p| p.is_object());
+        if ros {
+            let jt: JointTrajectory = serde_json::from_value(value).map_err(syntax)?;
+            Ok((jt.into_trajectory(path)?, true))
+        } else {
+            Ok((serde_json::from_value(value).map_err(syntax)?, false))
+        }
+    }
+
+    pub fn save(&self, path: &Path) -> Result<()> {
+        write_json(path, self)
+    }
+
+    /// The states of a timed motion in tapom's form.
+    pub fn from_states(
+        joint_names: Vec<String>,
+        states: &[crate::planning::timing::State],
+    ) -> Self {
+        Trajectory {
+            joint_names,
+            points: states.iter().map(|s| s.q.clone()).collect(),
+            times: Some(states.iter().map(|s| s.t).collect()),
+            velocities: Some(states.iter().map(|s| s.qd.clone()).collect()),
+            accelerations: Some(states.iter().map(|s| s.qdd.clone()).collect()),
+        }
     }
 
     /// Checks shape against the scene's robot: joint names, point sizes, finite numbers,
@@ -92,6 +293,53 @@ impl Trajectory {
                     t[i],
                     "times must be finite and non-decreasing",
                 ));
+            }
+        }
+        for (name, rows) in [
+            ("velocities", &self.velocities),
+            ("accelerations", &self.accelerations),
+        ] {
+            let Some(rows) = rows else { continue };
+            let needs = if name == "velocities" {
+                "times"
+            } else {
+                "velocities"
+            };
+            if (name == "velocities" && self.times.is_none())
+                || (name == "accelerations" && self.velocities.is_none())
+            {
+                return Err(Error::field(
+                    path,
+                    name,
+                    "[...]",
+                    format!("{name} need {needs}"),
+                ));
+            }
+            if rows.len() != self.points.len() {
+                return Err(Error::field(
+                    path,
+                    name,
+                    rows.len(),
+                    format!("needs one row per point ({})", self.points.len()),
+                ));
+            }
+            for (i, r) in rows.iter().enumerate() {
+                if r.len() != names.len() {
+                    return Err(Error::field(
+                        path,
+                        format!("{name}[{i}]"),
+                        r,
+                        format!("needs {} values", names.len()),
+                    ));
+                }
+                if let Some(k) = r.iter().position(|v| !v.is_finite()) {
+                    return Err(Error::field(
+                        path,
+                        format!("{name}[{i}][{k}]"),
+                        r[k],
+                        "must be a finite number",
+                    ));
+                }
             }
         }
         Ok(())
@@ -249,4 +497,219 @@ pub fn dense_check_until(
         resolution,
         first_invalid: None,
     })
+}
+
+/// The polynomial between points k and k + 1 of a timed trajectory, per joint, in the
+/// normalised time tau in [0, 1]: coefficients c_0..c_5 of tau^0..tau^5.
+fn segment_poly(tr: &Trajectory, k: usize, out: &mut Vec<[f64; 6]>) {
+    out.clear();
+    let (a, b) = (&tr.points[k], &tr.points[k + 1]);
+    let dt = match &tr.times {
+        Some(t) => t[k + 1] - t[k],
+        None => 0.0,
+    };
+    let vel = tr.velocities.as_ref().filter(|_| dt > 0.0);
+    let acc = tr.accelerations.as_ref().filter(|_| vel.is_some());
+    for j in 0..a.len() {
+        let d = b[j] - a[j];
+        let mut c = [a[j], d, 0.0, 0.0, 0.0, 0.0];
+        if let Some(v) = vel {
+            let (v0, v1) = (v[k][j] * dt, v[k + 1][j] * dt);
+            match acc {
+                Some(ac) => {
+                    let (a0, a1) = (ac[k][j] * dt * dt, ac[k + 1][j] * dt * dt);
+                    c[1] = v0;
+                    c[2] = 0.5 * a0;
+                    c[3] = 10.0 * d - 6.0 * v0 - 4.0 * v1 - 0.5 * (3.0 * a0 - a1);
+                    c[4] = -15.0 * d + 8.0 * v0 + 7.0 * v1 + 0.5 * (3.0 * a0 - 2.0 * a1);
+                    c[5] = 6.0 * d - 3.0 * (v0 + v1) - 0.5 * (a0 - a1);
+                }
+                None => {
+                    c[1] = v0;
+                    c[2] = 3.0 * d - 2.0 * v0 - v1;
+                    c[3] = -2.0 * d + v0 + v1;
+                }
+            }
+        }
+        out.push(c);
+    }
+}
+
+fn poly_at(c: &[f64; 6], tau: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &ck| acc * tau + ck)
+}
+
+/// Largest |dq/dtau| on [0, 1], bounded by the sum of |k c_k|.
+fn slope_bound(c: &[f64; 6]) -> f64 {
+    (1..6).map(|k| k as f64 * c[k].abs()).sum()
+}
+
+/// What the dense re-check of a timed trajectory does at an invalid state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnInvalid {
+    /// Stop and report it.
+    Stop,
+    /// Note it and go on with the next segment (to collect every failing segment).
+    NextSegment,
+}
+
+/// Re-checks every state of the motion the trajectory describes (the interpolating
+/// polynomial between points, see the module doc), at most `resolution` apart on any joint.
+/// Returns the report (its `first_invalid.s` is the share of the segment's time) and every
+/// segment with an invalid state; None when `deadline` passed first.
+pub fn dense_check_motion(
+    checker: &Checker,
+    tr: &Trajectory,
+    resolution: f64,
+    on_invalid: OnInvalid,
+    deadline: Option<std::time::Instant>,
+) -> Option<(CheckReport, Vec<usize>)> {
+    let mut report = CheckReport {
+        valid: true,
+        states_checked: 0,
+        resolution,
+        first_invalid: None,
+    };
+    let mut bad = Vec::new();
+    let mut note = |report: &mut CheckReport, segment: usize, s: f64, q: &[f64], st| {
+        report.valid = false;
+        if report.first_invalid.is_none() {
+            report.first_invalid = Some(InvalidState {
+                segment,
+                s,
+                q: q.to_vec(),
+                status: st,
+            });
+        }
+        bad.push(segment);
+    };
+    let Some(first) = tr.points.first() else {
+        return Some((report, bad));
+    };
+    report.states_checked += 1;
+    let st = checker.check_state(first);
+    if !st.is_valid() {
+        note(&mut report, 0, 0.0, first, st);
+        if on_invalid == OnInvalid::Stop {
+            return Some((report, bad));
+        }
+    }
+    let mut polys = Vec::new();
+    let mut q = vec![0.0; first.len()];
+    for k in 0..tr.points.len() - 1 {
+        segment_poly(tr, k, &mut polys);
+        let bound = polys.iter().map(slope_bound).fold(0.0, f64::max);
+        let n = (bound / resolution).ceil().clamp(1.0, 1e9) as usize;
+        for i in 1..=n {
+            let tau = i as f64 / n as f64;
+            if i == n {
+                q.copy_from_slice(&tr.points[k + 1]);
+            } else {
+                for (qj, c) in q.iter_mut().zip(&polys) {
+                    *qj = poly_at(c, tau);
+                }
+            }
+            report.states_checked += 1;
+            if report.states_checked.is_multiple_of(256)
+                && deadline.is_some_and(|d| std::time::Instant::now() >= d)
+            {
+                return None;
+            }
+            let st = checker.check_state(&q);
+            if !st.is_valid() {
+                note(&mut report, k, tau, &q, st);
+                match on_invalid {
+                    OnInvalid::Stop => return Some((report, bad)),
+                    OnInvalid::NextSegment => break,
+                }
+            }
+        }
+    }
+    Some((report, bad))
+}
+
+/// A joint faster or harder-accelerating than its limit allows.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LimitViolation {
+    /// "velocity" or "acceleration".
+    pub quantity: &'static str,
+    /// Where: `point` (a listed value) or `segment` (the mean over a segment: a motion
+    /// from point k to k + 1 in dt has, at some instant, at least the mean velocity
+    /// |dq| / dt and the mean acceleration |dv| / dt, whatever runs it).
+    pub at: &'static str,
+    pub index: usize,
+    pub joint: String,
+    pub value: f64,
+    pub limit: f64,
+}
+
+/// Checks the velocity and acceleration limits, within `tolerance` (a share of the
+/// limit): the listed velocities and accelerations at every point, and the mean velocity
+/// and acceleration over every segment (see [`LimitViolation::at`]). Without times there
+/// is nothing to check; without accelerations, mean accelerations are checked only where
+/// velocities are listed.
+pub fn check_limits(
+    tr: &Trajectory,
+    lim: &crate::planning::timing::Limits,
+    tolerance: f64,
+) -> Option<LimitViolation> {
+    let times = tr.times.as_ref()?;
+    let over = |value: f64, limit: f64| value.is_nan() || value.abs() > limit * (1.0 + tolerance);
+    let name = |j: usize| tr.joint_names.get(j).cloned().unwrap_or_default();
+    let found = |quantity, at, index, j: usize, value: f64, limit| LimitViolation {
+        quantity,
+        at,
+        index,
+        joint: name(j),
+        value,
+        limit,
+    };
+    for (quantity, rows, limits) in [
+        ("velocity", &tr.velocities, &lim.velocity),
+        ("acceleration", &tr.accelerations, &lim.acceleration),
+    ] {
+        for (i, r) in rows.iter().flatten().enumerate() {
+            if let Some(j) = (0..r.len()).find(|&j| over(r[j], limits[j])) {
+                return Some(found(quantity, "point", i, j, r[j], limits[j]));
+            }
+        }
+    }
+    for k in 0..tr.points.len().saturating_sub(1) {
+        let dt = times[k + 1] - times[k];
+        let (a, b) = (&tr.points[k], &tr.points[k + 1]);
+        for j in 0..a.len() {
+            let d = b[j] - a[j];
+            let v = if dt > 0.0 {
+                d / dt
+            } else if d == 0.0 {
+                0.0
+            } else {
+                f64::INFINITY
+            };
+            if over(v, lim.velocity[j]) {
+                return Some(found("velocity", "segment", k, j, v, lim.velocity[j]));
+            }
+            if let Some(vel) = &tr.velocities {
+                let dv = vel[k + 1][j] - vel[k][j];
+                let acc = if dt > 0.0 {
+                    dv / dt
+                } else if dv == 0.0 {
+                    0.0
+                } else {
+                    f64::INFINITY
+                };
+                if over(acc, lim.acceleration[j]) {
+                    return Some(found(
+                        "acceleration",
+                        "segment",
+                        k,
+                        j,
+                        acc,
+                        lim.acceleration[j],
+                    ));
+                }
+            }
+        }
+    }
+    None
 }

@@ -40,13 +40,14 @@ fn check_accepts_a_free_path_and_reports_the_first_collision() {
     let free = Trajectory {
         joint_names: names.clone(),
         points: vec![scene.start.clone(), mid.clone(), scene.start.clone()],
-        times: None,
+        ..Default::default()
     };
     // straight from start to goal: the rod sweeps through the frame's left bar
     let straight = Trajectory {
         joint_names: names,
         points: vec![scene.start.clone(), scene.goal.clone()],
         times: Some(vec![0.0, 2.0]),
+        ..Default::default()
     };
     let dir = temp_files(&[]);
     free.save(&dir.path().join("free.json")).unwrap();

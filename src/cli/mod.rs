@@ -45,6 +45,10 @@ enum Command {
         /// Do not require the trajectory to start at query.start and end at query.goal.
         #[arg(long)]
         any_endpoints: bool,
+        /// Share by which velocities and accelerations may exceed the limits (URDF velocity;
+        /// URDF acceleration, else the scene's planner.joint_acceleration).
+        #[arg(long, default_value_t = tapom::planning::LIMIT_TOLERANCE)]
+        limit_tolerance: f64,
         /// One JSON object instead of the readable report.
         #[arg(long)]
         json: bool,
@@ -76,9 +80,26 @@ enum Command {
         /// Seed of every random choice.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Write the trajectory JSON here.
+        /// Write the timed trajectory here (tapom's JSON: points, times, velocities,
+        /// accelerations at every time-parameterisation grid point).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write the timed trajectory as a ROS trajectory_msgs/JointTrajectory (JSON),
+        /// sampled at --rate.
+        #[arg(long, value_name = "FILE")]
+        joint_trajectory: Option<PathBuf>,
+        /// Samples per second of --joint-trajectory (the last one exactly at the end).
+        #[arg(
+            long,
+            value_name = "HZ",
+            default_value_t = 100.0,
+            requires = "joint_trajectory"
+        )]
+        rate: f64,
+        /// Write the time parameterisation's geometric path, grid, limits and duration as
+        /// JSON (for scripts/toppra_reference.py).
+        #[arg(long, value_name = "FILE")]
+        timing_path: Option<PathBuf>,
         /// One JSON object instead of the readable report.
         #[arg(long)]
         json: bool,
@@ -233,8 +254,18 @@ pub fn run() -> i32 {
             trajectory,
             resolution,
             any_endpoints,
+            limit_tolerance,
             json,
-        } => check::run(&scene, &trajectory, resolution, any_endpoints, json),
+        } => check::run(
+            &scene,
+            &trajectory,
+            &check::Args {
+                resolution,
+                any_endpoints,
+                limit_tolerance,
+                json,
+            },
+        ),
         Command::Topology {
             scene,
             json,
@@ -254,6 +285,9 @@ pub fn run() -> i32 {
             planner,
             seed,
             out,
+            joint_trajectory,
+            rate,
+            timing_path,
             json,
             no_smooth,
             motion,
@@ -266,6 +300,9 @@ pub fn run() -> i32 {
                 planner: &planner,
                 seed,
                 out: out.as_deref(),
+                joint_trajectory: joint_trajectory.as_deref(),
+                rate,
+                timing_path: timing_path.as_deref(),
                 json,
                 no_smooth,
                 motion: &motion,

@@ -5,7 +5,9 @@ use super::params::ParamOverrides;
 use std::io::IsTerminal;
 use std::path::Path;
 use tapom::events::{Event, Observer};
-use tapom::planning::{self, PlanOptions, PlannerKind};
+use tapom::planning::timing::{GeometricPath, Limits};
+use tapom::planning::{self, PlanOptions, PlannerKind, LIMIT_TOLERANCE};
+use tapom::trajectory::{check_limits, dense_check_motion, JointTrajectory, OnInvalid};
 use tapom::{Error, Scene};
 
 /// Shows the current stage on a terminal.
@@ -35,10 +37,17 @@ impl Observer for Progress {
     }
 }
 
+/// Highest --rate: a JointTrajectory counts time in nanoseconds, and 10 kHz is beyond any
+/// arm controller's cycle.
+const MAX_RATE: f64 = 10_000.0;
+
 pub struct Args<'a> {
     pub planner: &'a str,
     pub seed: u64,
     pub out: Option<&'a Path>,
+    pub joint_trajectory: Option<&'a Path>,
+    pub rate: f64,
+    pub timing_path: Option<&'a Path>,
     pub json: bool,
     pub no_smooth: bool,
     pub motion: &'a str,
@@ -57,6 +66,14 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
             format!("use one of: {}", names.join(", ")),
         )
     })?;
+    if a.joint_trajectory.is_some() && !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= MAX_RATE) {
+        return Err(Error::field(
+            cl,
+            "--rate",
+            a.rate,
+            format!("must be a number of samples per second in (0, {MAX_RATE}]"),
+        ));
+    }
     let scene = Scene::load(path)?;
     let mut params = scene.params.clone();
     a.overrides.apply(&mut params);
@@ -116,9 +133,56 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
     if let Some(b) = &progress.bar {
         b.finish_and_clear();
     }
-    if let (Some(out), Some(traj)) = (a.out, &report.trajectory) {
-        traj.save(out)?;
+    let names = scene.robot.joint_names();
+    if let (Some(out), Some(m)) = (a.out, &report.motion) {
+        m.grid_trajectory(&names).save(out)?;
     }
+    let mut sampled_check = None;
+    if let (Some(file), Some(m)) = (a.joint_trajectory, &report.motion) {
+        let states = m.sample(a.rate);
+        let jt = JointTrajectory::from_states(names.clone(), &states);
+        // re-check what is written, read the way `tapom check` reads it (times rounded to
+        // nanoseconds, the polynomial between samples)
+        let tr = jt.clone().into_trajectory(file)?;
+        let limits = Limits::of(&scene.robot, params.joint_acceleration);
+        let (rep, _) = dense_check_motion(
+            &checker,
+            &tr,
+            opts.recheck_resolution,
+            OnInvalid::Stop,
+            None,
+        )
+        .unwrap_or_else(|| unreachable!("no deadline"));
+        let lim = check_limits(&tr, &limits, LIMIT_TOLERANCE);
+        if rep.valid && lim.is_none() {
+            jt.save(file)?;
+        }
+        sampled_check = Some((rep, lim, jt.points.len()));
+    }
+    if let (Some(file), Some(m)) = (a.timing_path, &report.motion) {
+        let (s, knots) = m.path.knots();
+        let limits = Limits::of(&scene.robot, params.joint_acceleration);
+        let v = serde_json::json!({
+            "scene": report.scene,
+            "joint_names": names,
+            "path": match m.path {
+                GeometricPath::Spline(_) => "natural cubic spline",
+                GeometricPath::Polyline { .. } => "polyline with a stop at every knot",
+            },
+            "s": s,
+            "knots": knots,
+            "grid": m.profile.grid,
+            "velocity": limits.velocity,
+            "acceleration": limits.acceleration,
+            "duration_s": m.duration(),
+            "timing": report.info.get("timing"),
+        });
+        std::fs::write(file, serde_json::to_string(&v).unwrap_or_default())
+            .map_err(|e| Error::io(file, "cannot write the timing path", e))?;
+    }
+    let sampled_ok = sampled_check
+        .as_ref()
+        .is_none_or(|(rep, lim, _)| rep.valid && lim.is_none());
     if a.json {
         println!(
             "{}",
@@ -134,13 +198,18 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
                 "found a path in {:.3} s: {} waypoints ({} raw), joint path length {:.3} rad, {} collision checks, {} iterations",
                 report.time_s, report.waypoints, report.raw_waypoints, report.joint_path_length, report.collision_checks, report.iterations
             );
-            if let Some(t) = report
-                .trajectory
-                .as_ref()
-                .and_then(|t| t.times.as_ref())
-                .and_then(|t| t.last())
-            {
-                println!("  duration {t:.3} s at the URDF velocity limits");
+            if let (Some(t), Some(how)) = (report.duration_s, report.info.get("timing")) {
+                println!(
+                    "  duration {t:.3} s: {} ({} knots inserted, {} rounds); rest-to-rest {:.3} s, {:.3} s at the velocity limits alone",
+                    how["method"].as_str().unwrap_or("?"),
+                    how["inserted_knots"],
+                    how["rounds"],
+                    how["rest_to_rest_s"].as_f64().unwrap_or(0.0),
+                    how["rest_to_rest_velocity_only_s"].as_f64().unwrap_or(0.0)
+                );
+                if let Some(f) = how.get("fallback").and_then(|f| f.as_str()) {
+                    println!("  timing fallback: {f}");
+                }
             }
         } else {
             let why = report
@@ -179,5 +248,32 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
             println!("  trajectory written to {}", out.display());
         }
     }
-    Ok(if report.success { 0 } else { 1 })
+    if let (Some(file), Some((rep, lim, n))) = (a.joint_trajectory, &sampled_check) {
+        // on stderr, so that --json stays one object on stdout
+        if sampled_ok {
+            eprintln!(
+                "joint trajectory written to {} ({n} points at {} Hz, re-checked: {} states, limits within {} %)",
+                file.display(),
+                a.rate,
+                rep.states_checked,
+                LIMIT_TOLERANCE * 100.0
+            );
+        } else {
+            eprintln!(
+                "{}: not written: the motion sampled at {} Hz fails the re-check: {}",
+                file.display(),
+                a.rate,
+                match (&rep.first_invalid, lim) {
+                    (Some(bad), _) =>
+                        format!("segment {} (s = {:.4}): {}", bad.segment, bad.s, bad.status),
+                    (None, Some(l)) => format!(
+                        "{} {} of {} at {} {} exceeds {}",
+                        l.joint, l.quantity, l.value, l.at, l.index, l.limit
+                    ),
+                    (None, None) => String::new(),
+                }
+            );
+        }
+    }
+    Ok(if report.success && sampled_ok { 0 } else { 1 })
 }

@@ -15,6 +15,7 @@ pub mod smooth;
 pub mod space;
 pub mod stepper;
 pub mod tapom;
+pub mod timing;
 pub mod tree;
 pub mod validity;
 
@@ -129,8 +130,14 @@ pub struct PlanReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub high_level: Option<serde_json::Value>,
     pub info: serde_json::Map<String, serde_json::Value>,
+    /// The planner's waypoints, with the times the timed motion passes them.
     #[serde(skip)]
     pub trajectory: Option<Trajectory>,
+    /// Duration (s) of the timed motion.
+    pub duration_s: Option<f64>,
+    /// The timed motion the arm runs (`tapom plan --out`, `--joint-trajectory`).
+    #[serde(skip)]
+    pub motion: Option<timing::Timed>,
 }
 
 /// Counts stage times from the event stream while forwarding events to the caller's observer.
@@ -149,6 +156,35 @@ impl Observer for Timing<'_> {
         }
         self.inner.event(e);
     }
+}
+
+/// Share of a limit by which a written trajectory may exceed it: TOPP-RA meets the limits
+/// exactly at its grid points only; between them they drift with the path's tangent. The
+/// same tolerance is `tapom check --limit-tolerance`'s default.
+pub const LIMIT_TOLERANCE: f64 = 0.01;
+
+/// Times the re-checked path: [`timing::smooth_time`] with the dense re-check of every grid
+/// sample's motion (the polynomial between samples, as `tapom check` runs it) until `end`.
+fn time_final_path(
+    checker: &Checker,
+    path: &[Config],
+    names: &[String],
+    limits: &timing::Limits,
+    opts: &PlanOptions,
+    end: Instant,
+) -> Result<timing::Outcome, timing::TimingError> {
+    let mut check = |tr: &Trajectory| {
+        crate::trajectory::dense_check_motion(
+            checker,
+            tr,
+            opts.recheck_resolution,
+            crate::trajectory::OnInvalid::NextSegment,
+            Some(end),
+        )
+        .map(|(_, bad)| bad)
+        .ok_or_else(|| "the smoothed path's re-check ran past the time limit".to_string())
+    };
+    timing::smooth_time(path, names, limits, LIMIT_TOLERANCE, &mut check)
 }
 
 /// Plans the scene's query with one planner; never panics on a failed search.
@@ -304,6 +340,8 @@ pub fn plan(
         }),
         info: raw.info.clone(),
         trajectory: None,
+        duration_s: None,
+        motion: None,
     };
     if let Some(path) = raw.path {
         timing.event(&Event::RawPath {
@@ -380,27 +418,59 @@ pub fn plan(
             );
         }
         if let Some(final_path) = final_path {
-            let vmax: Vec<f64> = scene
-                .robot
-                .active
-                .iter()
-                .map(|&j| scene.robot.joints[j].velocity)
-                .collect();
-            let amax: Vec<Option<f64>> = scene
-                .robot
-                .active
-                .iter()
-                .map(|&j| scene.robot.joints[j].acceleration)
-                .collect();
-            let times = smooth::time_parameterize(&final_path, &vmax, &amax);
+            let names = scene.robot.joint_names();
+            let limits = timing::Limits::of(&scene.robot, params.joint_acceleration);
+            let outcome = crate::events::stage(&mut timing, "timing", |_| {
+                time_final_path(checker, &final_path, &names, &limits, opts, end)
+            });
+            // what the rest-to-rest timing of issue 15 gave (velocity limits only, a stop at
+            // every waypoint): the "before" of BENCHMARKS.md
+            let vmax = limits.velocity.clone();
+            let old = smooth::time_parameterize(&final_path, &vmax, &vec![None; vmax.len()]);
+            let mut how = serde_json::json!({
+                "rest_to_rest_velocity_only_s": old.last().copied().unwrap_or(0.0),
+                "rest_to_rest_s": timing::rest_to_rest(&final_path, &limits).map(|t| t.duration()).ok(),
+                "velocity_limits": limits.velocity,
+                "acceleration_limits": limits.acceleration,
+            });
+            let times = match outcome {
+                Ok(o) => {
+                    how["method"] = if o.smooth {
+                        "toppra on a natural cubic spline through the waypoints (no stops)"
+                    } else {
+                        "rest-to-rest (a stop at every waypoint)"
+                    }
+                    .into();
+                    how["rounds"] = o.rounds.into();
+                    how["inserted_knots"] = o.inserted.into();
+                    how["duration_s"] = o.timed.duration().into();
+                    if let Some(why) = &o.fallback {
+                        how["fallback"] = why.clone().into();
+                    }
+                    let s = timing::chord_lengths(&final_path);
+                    let t = s.iter().map(|&si| o.timed.time_at(si)).collect();
+                    report.duration_s = Some(o.timed.duration());
+                    report.motion = Some(o.timed);
+                    t
+                }
+                Err(e) => {
+                    // cannot happen with positive limits; the waypoints keep the old times
+                    how["method"] = "none".into();
+                    how["error"] = e.to_string().into();
+                    report.duration_s = old.last().copied();
+                    old
+                }
+            };
+            report.info.insert("timing".into(), how);
             report.success = true;
             report.stage = None;
             report.waypoints = final_path.len();
             report.joint_path_length = smooth::length(&final_path);
             report.trajectory = Some(Trajectory {
-                joint_names: scene.robot.joint_names(),
+                joint_names: names,
                 points: final_path,
                 times: Some(times),
+                ..Default::default()
             });
         }
     }
