@@ -54,6 +54,7 @@ def compare(d):
         "path": d["path"],
         "knots": len(knots),
         "inserted_knots": d["timing"].get("inserted_knots"),
+        "rounds": d["timing"].get("rounds"),
         "before_velocity_only_s": d["timing"].get("rest_to_rest_velocity_only_s"),
         "rest_to_rest_s": d["timing"].get("rest_to_rest_s"),
         "tapom_s": d["duration_s"],
@@ -126,14 +127,14 @@ def main():
             print(json.dumps(r))
     else:
         print(
-            "| scene | knots (inserted) | path | before: rest-to-rest, velocity only (s) "
+            "| scene | knots (inserted, rounds) | path | before: rest-to-rest, velocity only (s) "
             "| rest-to-rest within both limits (s) | tapom TOPP-RA (s) | toppra, same grid (s) "
             "| ratio | toppra, own grid (s) | ratio |"
         )
         print("|---|---|---|---|---|---|---|---|---|---|")
         for r in rows:
             print(
-                f"| {r['scene']} | {r['knots']} ({r['inserted_knots']}) | "
+                f"| {r['scene']} | {r['knots']} ({r['inserted_knots']}, {r['rounds']}) | "
                 f"{'spline' if r['path'].startswith('natural') else 'polyline (fallback)'} | "
                 f"{r['before_velocity_only_s']:.3f} | {r['rest_to_rest_s']:.3f} | {r['tapom_s']:.3f} | "
                 f"{r['toppra_same_grid_s']:.3f} | {r['ratio_same_grid']:.4f} | "

@@ -163,3 +163,217 @@ fn urdf_meshes_become_convex_hulls() {
     let max = points.iter().map(|p| p[0]).fold(0.0, f64::max);
     assert!((max - 0.2).abs() < 1e-6, "scale applied: {max}");
 }
+
+/// `plan --joint-trajectory FILE --rate HZ` writes a ROS JointTrajectory that `tapom check`
+/// reads back and accepts: samples every 1/rate s from 0, the last exactly at the end (the
+/// plan's duration, to the nanosecond), the ends at rest on query.start and query.goal. The
+/// `--out` file (every grid point) passes too, with the same duration.
+#[test]
+fn a_written_joint_trajectory_round_trips_through_check() {
+    let dir = temp_files(&[]);
+    let jt = dir.path().join("window_jt.json");
+    let out = dir.path().join("window.json");
+    let plan = tapom_json([
+        OsString::from("plan"),
+        scene_path("window.toml").into(),
+        "--json".into(),
+        "--out".into(),
+        out.clone().into(),
+        "--joint-trajectory".into(),
+        jt.clone().into(),
+        "--rate".into(),
+        "50".into(),
+    ]);
+    let duration = plan["duration_s"].as_f64().unwrap();
+    assert!(duration > 1.0, "{plan}");
+    let text = std::fs::read_to_string(&jt).unwrap();
+    let raw: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let pts = raw["points"].as_array().unwrap();
+    assert_eq!(pts.len(), (duration * 50.0).floor() as usize + 2);
+    assert_eq!(pts[1]["time_from_start"]["sec"], 0);
+    assert_eq!(pts[1]["time_from_start"]["nanosec"], 20_000_000);
+    let last = &pts[pts.len() - 1];
+    let t_end = last["time_from_start"]["sec"].as_f64().unwrap()
+        + last["time_from_start"]["nanosec"].as_f64().unwrap() * 1e-9;
+    assert!((t_end - duration).abs() <= 5e-10, "{t_end} vs {duration}");
+    assert!(last["velocities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|v| v == 0.0));
+    assert_eq!(raw["joint_names"].as_array().unwrap().len(), 6);
+    for file in [&jt, &out] {
+        let v = tapom_json([
+            OsString::from("check"),
+            scene_path("window.toml").into(),
+            file.clone().into(),
+            "--json".into(),
+        ]);
+        assert_eq!(v["valid"], true, "{v}");
+        assert_eq!(v["within_limits"], true, "{v}");
+        assert_eq!(v["interpolation"], "quintic");
+        assert!((v["duration_s"].as_f64().unwrap() - duration).abs() < 1e-9);
+        // the motion between samples is re-checked at 1e-4 rad: far more states than points
+        assert!(v["states_checked"].as_u64().unwrap() > 10 * v["points"].as_u64().unwrap());
+    }
+    let v = tapom_json([
+        OsString::from("check"),
+        scene_path("window.toml").into(),
+        jt.into(),
+        "--json".into(),
+    ]);
+    assert_eq!(v["format"], "joint_trajectory");
+}
+
+/// One JointTrajectory point: time, positions, velocities, accelerations.
+type Sample = (f64, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// A JointTrajectory file as JSON text.
+fn joint_trajectory(names: &[String], pts: &[Sample]) -> String {
+    let points: Vec<serde_json::Value> = pts
+        .iter()
+        .map(|(t, q, v, a)| {
+            let d = tapom::trajectory::RosDuration::from_secs(*t);
+            serde_json::json!({"positions": q, "velocities": v, "accelerations": a,
+                "time_from_start": {"sec": d.sec, "nanosec": d.nanosec}})
+        })
+        .collect();
+    serde_json::json!({"joint_names": names, "points": points}).to_string()
+}
+
+/// `check` refuses a JointTrajectory that is too fast or collides, and names the problem:
+/// the planned one replayed twice as fast (every velocity doubled, every acceleration
+/// quadrupled: over the limits), and a slow straight move start -> goal through the
+/// window's bar. Malformed files are bad input (exit 2) naming the field.
+#[test]
+fn check_refuses_a_joint_trajectory_over_the_limits_or_in_collision() {
+    let dir = temp_files(&[]);
+    let jt = dir.path().join("jt.json");
+    let plan = tapom()
+        .arg("plan")
+        .arg(scene_path("window.toml"))
+        .arg("--joint-trajectory")
+        .arg(&jt)
+        .output()
+        .unwrap();
+    assert_eq!(plan.status.code(), Some(0));
+    let check = |file: &std::path::Path| {
+        let o = tapom()
+            .arg("check")
+            .arg(scene_path("window.toml"))
+            .arg(file)
+            .output()
+            .unwrap();
+        (
+            o.status.code().unwrap(),
+            String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr),
+        )
+    };
+    let traj = Trajectory::load(&jt).unwrap();
+    let scene = Scene::load(scene_path("window.toml")).unwrap();
+    let names = scene.robot.joint_names();
+    let fast: Vec<_> = (0..traj.points.len())
+        .map(|i| {
+            (
+                traj.times.as_ref().unwrap()[i] / 2.0,
+                traj.points[i].clone(),
+                traj.velocities.as_ref().unwrap()[i]
+                    .iter()
+                    .map(|v| v * 2.0)
+                    .collect(),
+                traj.accelerations.as_ref().unwrap()[i]
+                    .iter()
+                    .map(|a| a * 4.0)
+                    .collect(),
+            )
+        })
+        .collect();
+    let f = dir.path().join("fast.json");
+    std::fs::write(&f, joint_trajectory(&names, &fast)).unwrap();
+    let (code, text) = check(&f);
+    assert_eq!(code, 1, "{text}");
+    assert!(text.contains("collision-free"), "{text}");
+    assert!(
+        text.contains("INVALID: joint") && text.contains("exceeds the limit"),
+        "{text}"
+    );
+
+    // 20 s from start to goal on a straight line: slow, but through the bar
+    let zero = vec![0.0; 6];
+    let straight = [
+        (0.0, scene.start.clone(), zero.clone(), zero.clone()),
+        (20.0, scene.goal.clone(), zero.clone(), zero.clone()),
+    ];
+    let f = dir.path().join("straight.json");
+    std::fs::write(&f, joint_trajectory(&names, &straight)).unwrap();
+    let (code, text) = check(&f);
+    assert_eq!(code, 1, "{text}");
+    assert!(text.contains("INVALID at segment 0"), "{text}");
+    assert!(text.contains("within the limits"), "{text}");
+
+    let bad = [
+        (
+            joint_trajectory(
+                &names,
+                &[
+                    (0.0, scene.start.clone(), zero.clone(), zero.clone()),
+                    (0.0, scene.start.clone(), zero.clone(), zero.clone()),
+                ],
+            ),
+            "`points[1].time_from_start`",
+        ),
+        (
+            joint_trajectory(
+                &names,
+                &[
+                    (0.0, scene.start.clone(), zero.clone(), zero.clone()),
+                    (1.0, scene.start.clone(), vec![0.0; 5], zero.clone()),
+                ],
+            ),
+            "`points[1].velocities`",
+        ),
+        (
+            joint_trajectory(
+                &names[..5],
+                &[(0.0, scene.start[..5].to_vec(), vec![], vec![])],
+            ),
+            "`joint_names`",
+        ),
+    ];
+    for (text, field) in bad {
+        let f = dir.path().join("bad.json");
+        std::fs::write(&f, text).unwrap();
+        let (code, msg) = check(&f);
+        assert_eq!(code, 2, "{msg}");
+        assert!(msg.contains(field) && msg.contains("bad.json"), "{msg}");
+    }
+}
+
+/// `--rate` must be a positive number of samples per second: the error names the flag and
+/// the value, before any planning.
+#[test]
+fn a_bad_rate_is_refused_with_the_flag_and_value() {
+    let dir = temp_files(&[]);
+    for (rate, shown) in [
+        ("0", "0.0"),
+        ("-5", "-5.0"),
+        ("nan", "NaN"),
+        ("1e9", "1000000000.0"),
+    ] {
+        let o = tapom()
+            .arg("plan")
+            .arg(scene_path("window.toml"))
+            .arg("--joint-trajectory")
+            .arg(dir.path().join("jt.json"))
+            .args(["--rate", rate])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{rate}: {err}");
+        assert!(
+            err.contains("`--rate`") && err.contains(&format!("= {shown}:")),
+            "{rate}: {err}"
+        );
+        assert!(!dir.path().join("jt.json").exists());
+    }
+}

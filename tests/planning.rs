@@ -1019,3 +1019,79 @@ fn tapom_solves_the_hard_scenes_where_rrt_connect_does_not() {
         }
     }
 }
+
+/// Issue 15 item 7: the bundled cube_frame path runs without stops. The timed motion is the
+/// spline (not the rest-to-rest fallback); at every interior waypoint the arm moves (speed
+/// well above 0: it stops only at the ends); its grid samples are within the velocity and
+/// acceleration limits and pass the dense re-check of the motion between them (the
+/// polynomial `tapom check` runs); and it is faster than stopping at every waypoint within
+/// the same limits.
+#[test]
+fn the_timed_path_of_a_bundled_scene_does_not_stop_at_its_waypoints() {
+    use tapom::planning::timing::{chord_lengths, rest_to_rest, GeometricPath, Limits};
+    use tapom::trajectory::{check_limits, dense_check_motion, OnInvalid};
+    let (scene, r, _) = run("cube_frame.toml", PlannerKind::Tapom, 1);
+    assert_solved(&scene, &r);
+    let how = &r.info["timing"];
+    let m = r.motion.as_ref().expect("a timed motion");
+    assert!(
+        matches!(m.path, GeometricPath::Spline(_)),
+        "fell back: {how}"
+    );
+    let wp = &r.trajectory.as_ref().unwrap().points;
+    assert!(wp.len() >= 3, "{} waypoints: no interior one", wp.len());
+    let s = chord_lengths(wp);
+    for (k, &sk) in s.iter().enumerate().take(wp.len() - 1).skip(1) {
+        let st = m.at(m.time_at(sk));
+        // the knot is passed exactly
+        for (a, b) in st.q.iter().zip(&wp[k]) {
+            assert!(
+                (a - b).abs() < 1e-9,
+                "waypoint {k}: {:?} vs {:?}",
+                st.q,
+                wp[k]
+            );
+        }
+        let speed = st.qd.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(speed > 0.05, "waypoint {k}: speed {speed} rad/s");
+    }
+    let limits = Limits::of(&scene.robot, params(&scene).joint_acceleration);
+    let names = scene.robot.joint_names();
+    let samples = m.grid_trajectory(&names);
+    for (i, (v, a)) in samples
+        .velocities
+        .as_ref()
+        .unwrap()
+        .iter()
+        .zip(samples.accelerations.as_ref().unwrap())
+        .enumerate()
+    {
+        for j in 0..v.len() {
+            assert!(v[j].abs() <= limits.velocity[j] + 1e-9, "grid {i}: {v:?}");
+            assert!(
+                a[j].abs() <= limits.acceleration[j] + 1e-9,
+                "grid {i}: {a:?}"
+            );
+        }
+    }
+    assert_eq!(
+        check_limits(&samples, &limits, planning::LIMIT_TOLERANCE),
+        None
+    );
+    let (rep, bad) = dense_check_motion(
+        &scene.checker(),
+        &samples,
+        1e-4,
+        OnInvalid::NextSegment,
+        None,
+    )
+    .unwrap();
+    assert!(rep.valid && bad.is_empty(), "{:?}", rep.first_invalid);
+    let stops = rest_to_rest(wp, &limits).unwrap().duration();
+    assert!(
+        m.duration() < 0.95 * stops,
+        "{} s vs {stops} s rest-to-rest",
+        m.duration()
+    );
+    assert_eq!(r.duration_s, Some(m.duration()));
+}

@@ -270,7 +270,9 @@ pub fn run_one(
             .map(|(_, t)| t)
             .fold(0.0, |a, b| a + b)
     };
-    let simplify_s = stage_time("smoothing");
+    // post-processing, as OMPL's simplification time: shortcutting and the time
+    // parameterisation (with its re-check of the smoothed path)
+    let simplify_s = stage_time("smoothing") + stage_time("timing");
     let run = Run {
         scene: scene.name.clone(),
         planner: variant.label.clone(),

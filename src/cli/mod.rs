@@ -93,7 +93,8 @@ enum Command {
             long,
             value_name = "HZ",
             default_value_t = 100.0,
-            requires = "joint_trajectory"
+            requires = "joint_trajectory",
+            allow_negative_numbers = true
         )]
         rate: f64,
         /// Write the time parameterisation's geometric path, grid, limits and duration as

@@ -173,16 +173,25 @@ fn time_final_path(
     opts: &PlanOptions,
     end: Instant,
 ) -> Result<timing::Outcome, timing::TimingError> {
+    // A candidate that fails usually fails over far more than 10 re-check steps, so a pass
+    // at 10 times the step finds where to insert knots at a tenth of the cost; only a
+    // candidate that passes it gets the full-resolution re-check, which alone accepts it.
     let mut check = |tr: &Trajectory| {
-        crate::trajectory::dense_check_motion(
-            checker,
-            tr,
-            opts.recheck_resolution,
-            crate::trajectory::OnInvalid::NextSegment,
-            Some(end),
-        )
-        .map(|(_, bad)| bad)
-        .ok_or_else(|| "the smoothed path's re-check ran past the time limit".to_string())
+        for resolution in [10.0 * opts.recheck_resolution, opts.recheck_resolution] {
+            let bad = crate::trajectory::dense_check_motion(
+                checker,
+                tr,
+                resolution,
+                crate::trajectory::OnInvalid::NextSegment,
+                Some(end),
+            )
+            .map(|(_, bad)| bad)
+            .ok_or_else(|| "the smoothed path's re-check ran past the time limit".to_string())?;
+            if !bad.is_empty() {
+                return Ok(bad);
+            }
+        }
+        Ok(Vec::new())
     };
     timing::smooth_time(path, names, limits, LIMIT_TOLERANCE, &mut check)
 }
