@@ -713,3 +713,140 @@ pub fn check_limits(
     }
     None
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::timing::Limits;
+
+    fn one_joint(
+        points: &[f64],
+        times: &[f64],
+        v: Option<&[f64]>,
+        a: Option<&[f64]>,
+    ) -> Trajectory {
+        let rows = |x: &[f64]| x.iter().map(|&x| vec![x]).collect();
+        Trajectory {
+            joint_names: vec!["j".into()],
+            points: rows(points),
+            times: Some(times.to_vec()),
+            velocities: v.map(rows),
+            accelerations: a.map(rows),
+        }
+    }
+
+    /// q = t^3 on [0, 1]: the quintic through (0, 0, 0) and (1, 3, 6) is t^3 itself, and
+    /// so is the cubic through positions and velocities alone; with time 2 s the same
+    /// motion in tau = t / 2 has q' = 3 * 2 at the end (v = 3 rad/s there).
+    #[test]
+    fn the_interpolating_polynomial_reproduces_a_cubic() {
+        let mut c = Vec::new();
+        segment_poly(
+            &one_joint(
+                &[0.0, 1.0],
+                &[0.0, 1.0],
+                Some(&[0.0, 3.0]),
+                Some(&[0.0, 6.0]),
+            ),
+            0,
+            &mut c,
+        );
+        assert_eq!(c[0], [0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+        segment_poly(
+            &one_joint(&[0.0, 1.0], &[0.0, 1.0], Some(&[0.0, 3.0]), None),
+            0,
+            &mut c,
+        );
+        assert_eq!(c[0], [0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+        segment_poly(
+            &one_joint(
+                &[0.0, 1.0],
+                &[0.0, 2.0],
+                Some(&[0.0, 1.5]),
+                Some(&[0.0, 1.5]),
+            ),
+            0,
+            &mut c,
+        );
+        assert_eq!(c[0], [0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(poly_at(&c[0], 0.5), 0.125);
+        // without velocities: the straight line
+        segment_poly(&one_joint(&[0.0, 1.0], &[0.0, 1.0], None, None), 0, &mut c);
+        assert_eq!(c[0], [0.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    }
+
+    /// Limits 1 rad/s and 2 rad/s^2: a listed velocity of 1.5 is refused at its point; 3 rad
+    /// in 1 s with both ends listed at rest is refused as a mean velocity of 3 over the
+    /// segment; 0.5 rad in 1 s from rest to 1 rad/s is a mean acceleration of 1 (fine), and
+    /// to 1 rad/s in 0.25 s (0.125 rad) one of 4 (refused). The tolerance admits 1 %.
+    #[test]
+    fn limits_are_checked_at_points_and_over_segments() {
+        let lim = Limits {
+            velocity: vec![1.0],
+            acceleration: vec![2.0],
+        };
+        let v = check_limits(
+            &one_joint(&[0.0, 0.5], &[0.0, 1.0], Some(&[0.0, 1.5]), None),
+            &lim,
+            0.01,
+        )
+        .unwrap();
+        assert_eq!(
+            (v.quantity, v.at, v.index, v.value),
+            ("velocity", "point", 1, 1.5)
+        );
+        let v = check_limits(
+            &one_joint(&[0.0, 3.0], &[0.0, 1.0], Some(&[0.0, 0.0]), None),
+            &lim,
+            0.01,
+        )
+        .unwrap();
+        assert_eq!(
+            (v.quantity, v.at, v.index, v.value),
+            ("velocity", "segment", 0, 3.0)
+        );
+        assert_eq!(
+            check_limits(
+                &one_joint(&[0.0, 0.5], &[0.0, 1.0], Some(&[0.0, 1.0]), None),
+                &lim,
+                0.01
+            ),
+            None
+        );
+        let v = check_limits(
+            &one_joint(&[0.0, 0.125], &[0.0, 0.25], Some(&[0.0, 1.0]), None),
+            &lim,
+            0.01,
+        )
+        .unwrap();
+        assert_eq!(
+            (v.quantity, v.at, v.value),
+            ("acceleration", "segment", 4.0)
+        );
+        // 1 % over passes, 2 % does not
+        assert_eq!(
+            check_limits(
+                &one_joint(
+                    &[0.0, 0.0],
+                    &[0.0, 1.0],
+                    Some(&[0.0, 0.0]),
+                    Some(&[2.02, 0.0])
+                ),
+                &lim,
+                0.01
+            ),
+            None
+        );
+        assert!(check_limits(
+            &one_joint(
+                &[0.0, 0.0],
+                &[0.0, 1.0],
+                Some(&[0.0, 0.0]),
+                Some(&[2.04, 0.0])
+            ),
+            &lim,
+            0.01
+        )
+        .is_some());
+    }
+}

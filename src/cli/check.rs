@@ -109,8 +109,12 @@ pub fn run(scene_path: &Path, traj_path: &Path, a: &Args) -> Result<i32, Error> 
                 v.limit,
                 a.limit_tolerance * 100.0
             ),
-            (None, Some(d)) => println!(
+            (None, Some(d)) if traj.velocities.is_some() => println!(
                 "duration {d:.3} s, velocities and accelerations within the limits (+{} %)",
+                a.limit_tolerance * 100.0
+            ),
+            (None, Some(d)) => println!(
+                "duration {d:.3} s, mean velocities within the limits (+{} %; no velocities listed, so accelerations are not checked)",
                 a.limit_tolerance * 100.0
             ),
             (None, None) => println!("no times: velocity and acceleration limits not checked"),
