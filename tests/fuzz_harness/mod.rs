@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use tapom::collision::matrix;
 use tapom::robot::Robot;
-use tapom::trajectory::{dense_check, Trajectory};
+use tapom::trajectory::Trajectory;
 use tapom::Scene;
 
 /// An input that runs this long counts as a hang.
@@ -186,8 +186,9 @@ link2 = "wrist_3_link"
 reason = "default"
 "#;
 
-/// Start and goal of the window scene, with times: a trajectory `tapom check` accepts.
-fn trajectory_seed() -> String {
+/// Start, middle and goal of the window scene with times, velocities and accelerations
+/// (tapom's format), and the same as a ROS JointTrajectory: files `tapom check` accepts.
+fn trajectory_seeds() -> Vec<Vec<u8>> {
     let scene = Scene::load(root().join("scenes/window.toml")).expect("window");
     let mid: Vec<f64> = scene
         .start
@@ -195,12 +196,32 @@ fn trajectory_seed() -> String {
         .zip(&scene.goal)
         .map(|(a, b)| 0.5 * (a + b))
         .collect();
+    let n = scene.start.len();
     let t = Trajectory {
         joint_names: scene.robot.joint_names(),
-        points: vec![scene.start.clone(), mid, scene.goal.clone()],
+        points: vec![scene.start.clone(), mid.clone(), scene.goal.clone()],
         times: Some(vec![0.0, 1.0, 2.0]),
+        velocities: Some(vec![vec![0.0; n], vec![0.1; n], vec![0.0; n]]),
+        accelerations: Some(vec![vec![0.0; n]; 3]),
     };
-    serde_json::to_string_pretty(&t).expect("json")
+    let mut ros = format!(
+        "{{\"header\": {{\"frame_id\": \"\"}}, \"joint_names\": {:?}, \"points\": [",
+        scene.robot.joint_names()
+    );
+    for (k, p) in [&scene.start, &mid, &scene.goal].iter().enumerate() {
+        ros += &format!(
+            "{}{{\"positions\": {:?}, \"velocities\": {:?}, \"accelerations\": {:?}, \"time_from_start\": {{\"sec\": {k}, \"nanosec\": 500000000}}}}",
+            if k > 0 { ", " } else { "" },
+            p,
+            vec![0.0; n],
+            vec![0.0; n]
+        );
+    }
+    ros += "]}";
+    vec![
+        serde_json::to_string_pretty(&t).expect("json").into_bytes(),
+        ros.into_bytes(),
+    ]
 }
 
 impl Ctx {
@@ -297,7 +318,7 @@ pub fn targets() -> Vec<Target> {
         Target {
             name: "trajectory",
             file: "path.json",
-            seeds: vec![trajectory_seed().into_bytes()],
+            seeds: trajectory_seeds(),
             run: run_trajectory,
         },
     ]
@@ -388,9 +409,17 @@ fn run_trajectory(p: &Path, _: &Ctx) -> Result<(), String> {
         static WINDOW: Scene = Scene::load(root().join("scenes/window.toml")).expect("window");
     }
     WINDOW.with(|scene| {
-        let t = Trajectory::load(p).map_err(err)?;
+        let (t, _ros) = Trajectory::load_any(p).map_err(err)?;
         t.validate(p, scene).map_err(err)?;
-        let _ = dense_check(&scene.checker(), &t.points, 1e-2);
+        let limits = tapom::planning::timing::Limits::of(&scene.robot, 1.0);
+        let _ = tapom::trajectory::check_limits(&t, &limits, 0.01);
+        let _ = tapom::trajectory::dense_check_motion(
+            &scene.checker(),
+            &t,
+            1e-2,
+            tapom::trajectory::OnInvalid::Stop,
+            None,
+        );
         Ok(())
     })
 }
