@@ -30,7 +30,9 @@ pub fn run(
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     let sols = scene
         .ik
-        .solve(&scene.robot, &target, Some(&scene.start), &mut rng);
+        .solve_accepting(&scene.robot, &target, Some(&scene.start), &mut rng, |q| {
+            checker.is_valid(q)
+        });
     let rows: Vec<_> = sols.iter().map(|q| (q, checker.check_state(q))).collect();
     if as_json {
         let v: Vec<_> = rows.iter().map(|(q, st)| serde_json::json!({"q": q, "valid": st.is_valid(), "status": st.to_string()})).collect();

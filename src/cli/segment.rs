@@ -189,7 +189,8 @@ fn rebase_paths(text: &str, from: &Path, out: &Path) -> Result<String, Error> {
     let fix = |item: &mut toml_edit::Item| {
         if let Some(s) = item.as_str() {
             let p = Path::new(s);
-            if p.is_relative() {
+            // a `package://` URL is found the same way from any folder
+            if p.is_relative() && !s.contains("://") {
                 let target = normalize(&from_dir.join(p));
                 let rel = relative(&target, &out_dir);
                 let decor = item.as_value().map(|v| v.decor().clone());

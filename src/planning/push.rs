@@ -119,7 +119,11 @@ fn track(
     rng: &mut impl Rng,
 ) -> Option<Config> {
     let target = scene.tip_target_for_object(object);
-    let mut sols = scene.ik.solve(&scene.robot, &target, Some(from), rng);
+    let mut sols = scene
+        .ik
+        .solve_accepting(&scene.robot, &target, Some(from), rng, |q| {
+            distance(q, from) <= max_step && p.valid(q)
+        });
     sols.sort_by(|a, b| distance(a, from).total_cmp(&distance(b, from)));
     let q = sols.into_iter().next()?;
     (distance(&q, from) <= max_step && p.edge_valid(from, &q)).then_some(q)
@@ -183,7 +187,9 @@ pub fn sample_passage<R: Rng>(
             // object entirely before it), then push on to the exit and pull back to the entry
             let pose = Isometry3::from_parts(Translation3::from(aim), rot);
             let target = scene.tip_target_for_object(&pose);
-            let mut mids = scene.ik.solve(&scene.robot, &target, Some(hint), rng);
+            let mut mids = scene
+                .ik
+                .solve_accepting(&scene.robot, &target, Some(hint), rng, |q| p.valid(q));
             mids.sort_by(|a, b| distance(a, hint).total_cmp(&distance(b, hint)));
             let q0 = mids.into_iter().find(|q| p.valid(q))?;
             (aim, rot, q0, 0.0)

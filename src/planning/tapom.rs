@@ -92,7 +92,10 @@ pub fn keyframes<R: Rng>(
         let poses = sampling::sample_channel_poses(ch, p.validity.checker, &s, 1, overall, rng);
         let Some(pose) = poses.first() else { continue };
         let target = scene.tip_target_for_object(pose);
-        for q in scene.ik.solve(&scene.robot, &target, Some(&hint), rng) {
+        let sols = scene
+            .ik
+            .solve_accepting(&scene.robot, &target, Some(&hint), rng, |q| p.valid(q));
+        for q in sols {
             if out.len() < params.n_key
                 && p.valid(&q)
                 && !out.iter().any(|k| distance(k, &q) < 1e-6)

@@ -100,14 +100,52 @@ impl Robot {
 
     /// Loads `urdf` and extracts the chain from its root to `tip`.
     pub fn from_urdf(urdf: &Path, tip: &str) -> Result<Robot> {
+        Self::from_urdf_locked(urdf, tip, &[])
+    }
+
+    /// Like [`Robot::from_urdf`], with the named movable joints locked at the given values:
+    /// each becomes a fixed joint at that value. That is how a description with a gripper
+    /// (Panda's two prismatic fingers branch off the arm) becomes one serial chain, and how
+    /// an arm is planned with some joints held. A locked joint's error starts with
+    /// "locked joint" so the scene loader can name its field.
+    pub fn from_urdf_locked(urdf: &Path, tip: &str, locked: &[(String, f64)]) -> Result<Robot> {
         let text =
             std::fs::read_to_string(urdf).map_err(|e| Error::io(urdf, "cannot read URDF", e))?;
         let parsed = urdf_rs::read_from_string(&text)
             .map_err(|e| Error::urdf(urdf, format!("not a valid URDF: {e}")))?;
-        Self::from_parsed(urdf, &parsed, tip)
+        Self::from_parsed(urdf, &parsed, tip, locked)
     }
 
-    fn from_parsed(path: &Path, u: &urdf_rs::Robot, tip: &str) -> Result<Robot> {
+    fn from_parsed(
+        path: &Path,
+        u: &urdf_rs::Robot,
+        tip: &str,
+        locked: &[(String, f64)],
+    ) -> Result<Robot> {
+        for (name, v) in locked {
+            let Some(j) = u.joints.iter().find(|j| &j.name == name) else {
+                return Err(Error::urdf(
+                    path,
+                    format!("locked joint {name:?}: no such joint in the URDF"),
+                ));
+            };
+            let movable = !matches!(j.joint_type, urdf_rs::JointType::Fixed);
+            let continuous = matches!(j.joint_type, urdf_rs::JointType::Continuous);
+            if !movable {
+                return Err(Error::urdf(
+                    path,
+                    format!("locked joint {name:?}: already fixed"),
+                ));
+            }
+            let (lo, hi) = (j.limit.lower, j.limit.upper);
+            let inside = lo - 1e-12 <= *v && *v <= hi + 1e-12;
+            if !v.is_finite() || (!continuous && !inside) {
+                return Err(Error::urdf(
+                    path,
+                    format!("locked joint {name:?}: value {v} is outside its limits [{lo}, {hi}]"),
+                ));
+            }
+        }
         let names: HashMap<&str, usize> = u
             .links
             .iter()
@@ -213,7 +251,9 @@ impl Robot {
             let mut group = links.len();
             if let Some(ji) = parent_of[li] {
                 let uj = &u.joints[ji];
+                let lock = locked.iter().find(|(n, _)| n == &uj.name).map(|(_, v)| *v);
                 let kind = match &uj.joint_type {
+                    _ if lock.is_some() => JointKind::Fixed,
                     urdf_rs::JointType::Revolute => JointKind::Revolute,
                     urdf_rs::JointType::Continuous => JointKind::Continuous,
                     urdf_rs::JointType::Prismatic => JointKind::Prismatic,
@@ -226,7 +266,7 @@ impl Robot {
                     return Err(Error::urdf(
                         path,
                         format!(
-                            "not a serial chain to {tip:?}: movable joint {:?} branches off (only fixed joints may hang off the chain)",
+                            "not a serial chain to {tip:?}: movable joint {:?} branches off (only fixed joints may hang off the chain; a scene can lock it with robot.locked_joints)",
                             uj.name
                         ),
                     ));
@@ -267,10 +307,20 @@ impl Robot {
                 };
                 let acc = uj.limit.acceleration;
                 let jn = joints.len();
+                let mut origin = pose(uj.origin.xyz.0, uj.origin.rpy.0);
+                if let Some(v) = lock {
+                    // the joint's motion at the locked value folded into its fixed origin
+                    origin = match &uj.joint_type {
+                        urdf_rs::JointType::Prismatic => {
+                            origin * nalgebra::Translation3::from(axis.into_inner() * v)
+                        }
+                        _ => origin * nalgebra::UnitQuaternion::from_axis_angle(&axis, v),
+                    };
+                }
                 joints.push(Joint {
                     name: uj.name.clone(),
                     kind,
-                    origin: pose(uj.origin.xyz.0, uj.origin.rpy.0),
+                    origin,
                     axis,
                     parent: new_index[names[uj.parent.link.as_str()]],
                     child: links.len(),
@@ -395,7 +445,7 @@ fn geometry(
             radius: pos(*radius, "radius")?,
         },
         urdf_rs::Geometry::Mesh { filename, scale } => {
-            let file = resolve_mesh(base_dir, filename).ok_or_else(|| bad(format!("mesh {filename:?} not found (looked next to the URDF, its parent folders and ROS_PACKAGE_PATH)")))?;
+            let file = resolve_resource(base_dir, filename).ok_or_else(|| bad(format!("mesh {filename:?} not found (looked next to the URDF, its parent folders and ROS_PACKAGE_PATH)")))?;
             let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
             let pieces = crate::mesh::load_pieces(&file)
                 .map_err(|e| bad(format!("mesh {}: {e}", file.display())))?;
@@ -448,9 +498,11 @@ fn geometry(
     Ok((vec![(at, prim)], None))
 }
 
-/// Finds a mesh named in a URDF: a plain path relative to the URDF, `file://`, or
-/// `package://pkg/rest`, looked up in ROS_PACKAGE_PATH and in the URDF's parent folders.
-fn resolve_mesh(base_dir: &Path, filename: &str) -> Option<PathBuf> {
+/// Finds a file named the way ROS names them (a URDF's meshes, a scene's `robot.urdf`): a
+/// plain path relative to `base_dir`, `file://`, or `package://pkg/rest`, looked up in each
+/// ROS_PACKAGE_PATH folder (as `<folder>/pkg/rest` or `<folder>/rest`) and then in
+/// `base_dir`'s parent folders. `None` when no candidate exists.
+pub fn resolve_resource(base_dir: &Path, filename: &str) -> Option<PathBuf> {
     if let Some(rest) = filename.strip_prefix("file://") {
         let p = PathBuf::from(rest);
         return p.exists().then_some(p);

@@ -46,7 +46,9 @@ pub struct PoseSpec {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
-    /// Path to the URDF, relative to the scene file.
+    /// Path to the URDF, relative to the scene file, or a ROS `package://pkg/rest` URL found
+    /// through ROS_PACKAGE_PATH the way the URDF's own meshes are (so a scene can name a
+    /// description installed by a package manager, e.g. example-robot-data's Panda).
     pub urdf: PathBuf,
     /// Robot root link in the world.
     #[serde(default)]
@@ -67,6 +69,10 @@ pub struct RobotSpec {
     /// Links the grasped object may touch (besides the rigid group of the tip link).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub object_ignore: Vec<String>,
+    /// Movable joints held at a value (joint name -> rad or m): each becomes a fixed joint.
+    /// A gripper's fingers that branch off the arm must be locked for the arm to be one chain.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub locked_joints: std::collections::BTreeMap<String, f64>,
 }
 
 fn default_ik() -> String {

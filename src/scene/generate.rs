@@ -32,6 +32,7 @@ fn base(name: &str, urdf: PathBuf, obstacles: Vec<ObstacleSpec>) -> SceneFile {
             ignore_pairs: vec![],
             ignore_file: None,
             object_ignore: vec![],
+            locked_joints: Default::default(),
         },
         object: ObjectSpec {
             shape: "box".into(),

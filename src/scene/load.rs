@@ -37,21 +37,31 @@ impl Scene {
         }
         let dir = path.parent().unwrap_or(Path::new("."));
         let base = pose_of(path, "robot.base", &file.robot.base)?;
-        let urdf = dir.join(&file.robot.urdf);
-        if !urdf.exists() {
-            return Err(Error::field(
-                path,
-                "robot.urdf",
-                &file.robot.urdf,
-                format!("file {} does not exist", urdf.display()),
-            ));
-        }
-        let robot = Robot::from_urdf(&urdf, &file.robot.tip).map_err(|e| match e {
-            Error::Urdf { reason, .. } if reason.starts_with("unknown tip link") => {
-                Error::field(path, "robot.tip", &file.robot.tip, reason)
-            }
-            other => other,
-        })?;
+        let urdf = urdf_of(path, dir, &file.robot.urdf)?;
+        let locked: Vec<(String, f64)> = file
+            .robot
+            .locked_joints
+            .iter()
+            .map(|(k, v)| (k.clone(), *v))
+            .collect();
+        let robot =
+            Robot::from_urdf_locked(&urdf, &file.robot.tip, &locked).map_err(|e| match e {
+                Error::Urdf { reason, .. } if reason.starts_with("unknown tip link") => {
+                    Error::field(path, "robot.tip", &file.robot.tip, reason)
+                }
+                Error::Urdf { reason, .. } if reason.starts_with("locked joint") => {
+                    // the joint's name is the second word in quotes: name that entry
+                    let name = reason.split('"').nth(1).unwrap_or_default().to_string();
+                    let v = file
+                        .robot
+                        .locked_joints
+                        .get(&name)
+                        .copied()
+                        .unwrap_or(f64::NAN);
+                    Error::field(path, format!("robot.locked_joints.{name}"), v, reason)
+                }
+                other => other,
+            })?;
         let ik = IkSolver::new(&robot, &file.robot.ik)
             .map_err(|r| Error::field(path, "robot.ik", &file.robot.ik, r))?;
         let link = |field: String, name: &str| -> Result<usize> {
@@ -170,6 +180,36 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// The scene's `robot.urdf`: a path relative to the scene's folder, or a `package://` URL
+/// resolved like a URDF's meshes (ROS_PACKAGE_PATH, then the scene's parent folders).
+fn urdf_of(path: &Path, dir: &Path, urdf: &Path) -> Result<PathBuf> {
+    let text = urdf.to_string_lossy();
+    if text.starts_with("package://") || text.starts_with("file://") {
+        return crate::robot::model::resolve_resource(dir, &text).ok_or_else(|| {
+            let rpp = std::env::var("ROS_PACKAGE_PATH").unwrap_or_default();
+            Error::field(
+                path,
+                "robot.urdf",
+                &text,
+                format!(
+                    "not found in ROS_PACKAGE_PATH ({}) nor the scene's parent folders; for example-robot-data set ROS_PACKAGE_PATH to its cmeel.prefix/share folder",
+                    if rpp.is_empty() { "unset".to_string() } else { rpp }
+                ),
+            )
+        });
+    }
+    let p = dir.join(urdf);
+    if !p.exists() {
+        return Err(Error::field(
+            path,
+            "robot.urdf",
+            urdf,
+            format!("file {} does not exist", p.display()),
+        ));
+    }
+    Ok(p)
 }
 
 /// Start and goal: one finite value per actuated joint (limits and collisions come later,

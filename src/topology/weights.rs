@@ -56,7 +56,9 @@ pub fn w_reach<R: Rng>(
         let target = scene.tip_target_for_object(p);
         let sols = scene
             .ik
-            .solve(&scene.robot, &target, Some(&scene.start), rng);
+            .solve_accepting(&scene.robot, &target, Some(&scene.start), rng, |q| {
+                checker.is_valid(q)
+            });
         if sols.iter().any(|q| checker.is_valid(q)) {
             ok += 1;
         }

@@ -83,6 +83,8 @@ pub struct IkSolver {
     pub numeric: numeric::NumericParams,
     /// Random restarts of the numerical solver per query.
     pub restarts: usize,
+    /// Further restarts `solve_accepting` may spend while no solution is accepted.
+    pub extra_restarts: usize,
 }
 
 impl IkSolver {
@@ -93,6 +95,7 @@ impl IkSolver {
             kind: SolverKind::Numeric,
             numeric: numeric::NumericParams::default(),
             restarts: 12,
+            extra_restarts: 36,
         };
         match spec {
             "numeric" => Ok(numeric),
@@ -141,6 +144,23 @@ impl IkSolver {
         hint: Option<&[f64]>,
         rng: &mut R,
     ) -> Vec<Vec<f64>> {
+        self.solve_accepting(robot, target, hint, rng, |_| true)
+    }
+
+    /// Like [`IkSolver::solve`], but the numerical solver keeps restarting (up to
+    /// [`IkSolver::extra_restarts`] more) until one solution passes `accept` (the caller's
+    /// collision check). A redundant arm has a continuum of solutions per pose and a
+    /// descent lands on any of them, often one whose links touch; a closed form already
+    /// returns every branch, so there it is the same as `solve`. All solutions found are
+    /// returned, accepted or not, in the order found: the caller still filters.
+    pub fn solve_accepting<R: Rng>(
+        &self,
+        robot: &Robot,
+        target: &Pose,
+        hint: Option<&[f64]>,
+        rng: &mut R,
+        mut accept: impl FnMut(&[f64]) -> bool,
+    ) -> Vec<Vec<f64>> {
         let limits = robot.limits();
         let mut out: Vec<Vec<f64>> = Vec::new();
         match &self.kind {
@@ -155,17 +175,33 @@ impl IkSolver {
                 }
             }
             SolverKind::Numeric => {
-                for k in 0..self.restarts.max(1) {
-                    let seed: Vec<f64> = match (k, hint) {
-                        (0, Some(h)) => h.to_vec(),
-                        _ => limits
-                            .iter()
-                            .map(|&(lo, hi)| rng.random_range(lo..=hi))
-                            .collect(),
+                let centres = numeric::limit_centres(robot);
+                let base = self.restarts.max(1);
+                let mut accepted = false;
+                for k in 0..base + self.extra_restarts {
+                    // the extra restarts only while nothing is accepted, and only when the
+                    // pose is reachable at all (an unreachable one does not cost them)
+                    if k >= base && (accepted || out.is_empty()) {
+                        break;
+                    }
+                    // the hint's descent pulls towards the hint (the nearest solution to it
+                    // for a redundant arm); random ones towards the middle of the limits
+                    let (seed, rest): (Vec<f64>, &[f64]) = match (k, hint) {
+                        (0, Some(h)) => (h.to_vec(), h),
+                        _ => (
+                            limits
+                                .iter()
+                                .map(|&(lo, hi)| rng.random_range(lo..=hi))
+                                .collect(),
+                            &centres,
+                        ),
                     };
-                    if let Some(q) = numeric::solve_from(robot, target, &seed, &self.numeric) {
+                    if let Some(q) =
+                        numeric::solve_towards(robot, target, &seed, rest, &self.numeric)
+                    {
                         // the same configuration up to full turns: report it once, nearest the hint
                         let q = shift_turns(robot, &q, &limits, hint);
+                        accepted |= accept(&q);
                         push_distinct(&mut out, q);
                     }
                 }

@@ -1,0 +1,365 @@
+//! Redundant arms and public robot descriptions (issue 15, items 5 and 6).
+//!
+//! - Numeric IK on 7-DOF arms: random valid configurations (in limits, collision-free in
+//!   their scene) -> FK pose -> IK must give back a valid solution that reaches the pose to
+//!   1e-6 for at least 99 % of the poses. On a 7-DOF URDF written here (always runs) and on
+//!   example-robot-data's Panda.
+//! - Every scene in `scenes/robots/` (public descriptions from example-robot-data, found
+//!   through ROS_PACKAGE_PATH) loads, has a valid start and goal, and is planned by
+//!   RRT-Connect and TAPOM with a fixed seed and iteration budgets; the path passes the dense
+//!   re-check.
+//!
+//! The package is optional: `pip install example-robot-data` and ROS_PACKAGE_PATH set to its
+//! `cmeel.prefix/share` folder. Without it the tests that need it print why and pass, except
+//! under TAPOM_CI (set by `.ci/run`), where they fail.
+
+mod common;
+
+use rand::{Rng, SeedableRng};
+use std::path::PathBuf;
+use tapom::collision::{Checker, MotionCheck};
+use tapom::events::NullObserver;
+use tapom::math::pose_error;
+use tapom::planning::{self, PlanOptions, PlannerKind};
+use tapom::trajectory::dense_check;
+use tapom::Scene;
+
+/// A 7-DOF arm with the Panda's joint frames and limits, and its own primitive geometry: a
+/// capsule per link, so folded configurations collide with the arm itself.
+const ARM7_URDF: &str = r#"<robot name="arm7">
+  <link name="l0"><collision><origin xyz="0 0 0.1"/><geometry><cylinder radius="0.08" length="0.2"/></geometry></collision></link>
+  <link name="l1"><collision><origin xyz="0 0 -0.1"/><geometry><capsule radius="0.05" length="0.1"/></geometry></collision></link>
+  <link name="l2"><collision><origin xyz="0 -0.15 0" rpy="1.5707963267948966 0 0"/><geometry><capsule radius="0.05" length="0.15"/></geometry></collision></link>
+  <link name="l3"><collision><origin xyz="0.04 0 -0.06"/><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <link name="l4"><collision><origin xyz="-0.04 0.19 0" rpy="1.5707963267948966 0 0"/><geometry><capsule radius="0.045" length="0.2"/></geometry></collision></link>
+  <link name="l5"><collision><origin xyz="0 0 -0.12"/><geometry><capsule radius="0.04" length="0.1"/></geometry></collision></link>
+  <link name="l6"><collision><origin xyz="0.044 0 0"/><geometry><sphere radius="0.045"/></geometry></collision></link>
+  <link name="l7"><collision><origin xyz="0 0 0.06"/><geometry><cylinder radius="0.04" length="0.08"/></geometry></collision></link>
+  <link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="l0"/><child link="l1"/><origin xyz="0 0 0.333"/><axis xyz="0 0 1"/><limit lower="-2.8973" upper="2.8973" effort="1" velocity="2"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin rpy="-1.5707963267948966 0 0"/><axis xyz="0 0 1"/><limit lower="-1.7628" upper="1.7628" effort="1" velocity="2"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/><origin xyz="0 -0.316 0" rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/><limit lower="-2.8973" upper="2.8973" effort="1" velocity="2"/></joint>
+  <joint name="j4" type="revolute"><parent link="l3"/><child link="l4"/><origin xyz="0.0825 0 0" rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/><limit lower="-3.0718" upper="-0.0698" effort="1" velocity="2"/></joint>
+  <joint name="j5" type="revolute"><parent link="l4"/><child link="l5"/><origin xyz="-0.0825 0.384 0" rpy="-1.5707963267948966 0 0"/><axis xyz="0 0 1"/><limit lower="-2.8973" upper="2.8973" effort="1" velocity="2"/></joint>
+  <joint name="j6" type="revolute"><parent link="l5"/><child link="l6"/><origin rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/><limit lower="-0.0175" upper="3.7525" effort="1" velocity="2"/></joint>
+  <joint name="j7" type="revolute"><parent link="l6"/><child link="l7"/><origin xyz="0.088 0 0" rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/><limit lower="-2.8973" upper="2.8973" effort="1" velocity="2"/></joint>
+  <joint name="jt" type="fixed"><parent link="l7"/><child link="tool"/><origin xyz="0 0 0.2"/></joint>
+</robot>"#;
+
+/// The arm alone with a short rod at its tool, no obstacles: validity is limits and
+/// self-collision (rod included).
+const ARM7_SCENE: &str = r#"name = "arm7"
+[robot]
+urdf = "arm7.urdf"
+tip = "tool"
+ik = "numeric"
+[object]
+shape = "box"
+size = [0.2, 0.03, 0.03]
+grasp = { xyz = [0, 0, 0.02] }
+[query]
+start = [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
+goal = [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
+"#;
+
+fn package_root() -> Option<PathBuf> {
+    let v = std::env::var_os("ROS_PACKAGE_PATH")?;
+    std::env::split_paths(&v).find(|p| p.join("example-robot-data/robots").is_dir())
+}
+
+/// The folder holding `example-robot-data`, or `None` after printing why the caller skips
+/// (a failure under TAPOM_CI).
+fn example_robot_data(test: &str) -> Option<PathBuf> {
+    let found = package_root();
+    if found.is_none() {
+        let why = "example-robot-data not found: no ROS_PACKAGE_PATH entry holds \
+                   example-robot-data/robots (pip install example-robot-data; \
+                   ROS_PACKAGE_PATH=<site-packages>/cmeel.prefix/share)";
+        if std::env::var_os("TAPOM_CI").is_some() {
+            panic!("TAPOM_CI is set but {why}");
+        }
+        eprintln!("skipping {test}: {why}");
+    }
+    found
+}
+
+/// Uniform in the limits until valid.
+fn random_valid(c: &Checker, limits: &[(f64, f64)], rng: &mut impl Rng) -> Vec<f64> {
+    loop {
+        let q: Vec<f64> = limits
+            .iter()
+            .map(|&(lo, hi)| rng.random_range(lo..=hi))
+            .collect();
+        if c.is_valid(&q) {
+            return q;
+        }
+    }
+}
+
+/// Round trip over `n` random valid configurations of the scene's arm; returns the rate
+/// of poses given back a valid solution on the pose (1e-6 m and rad), after checking every
+/// returned solution is in limits and on the pose.
+fn round_trip(scene: &Scene, n: usize, seed: u64) -> f64 {
+    let robot = &scene.robot;
+    assert_eq!(robot.dof(), 7, "a redundant arm");
+    let c = scene.checker();
+    let limits = robot.limits();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let mut solved = 0;
+    let mut failed = Vec::new();
+    for _ in 0..n {
+        let q = random_valid(&c, &limits, &mut rng);
+        let target = robot.fk_tip(&q);
+        // no hint: the planner's hint is a nearby state, this asks for any solution
+        let sols = scene
+            .ik
+            .solve_accepting(robot, &target, None, &mut rng, |s| c.is_valid(s));
+        for s in &sols {
+            let (dp, dr) = pose_error(&robot.fk_tip(s), &target);
+            assert!(
+                dp < 1e-6 && dr < 1e-6,
+                "{s:?} misses {q:?}: {dp} m {dr} rad"
+            );
+            for (j, (&v, &(lo, hi))) in s.iter().zip(&limits).enumerate() {
+                assert!(lo <= v && v <= hi, "joint {j}: {v} outside [{lo}, {hi}]");
+            }
+        }
+        if sols.iter().any(|s| c.is_valid(s)) {
+            solved += 1;
+        } else {
+            failed.push(q);
+        }
+    }
+    let rate = solved as f64 / n as f64;
+    println!(
+        "{}: {solved}/{n} poses ({:.1} %) given a valid IK solution; first misses: {:?}",
+        scene.name,
+        100.0 * rate,
+        &failed[..failed.len().min(3)]
+    );
+    rate
+}
+
+#[test]
+fn seven_dof_round_trip_on_a_urdf_of_its_own() {
+    let dir = common::temp_files(&[("arm7.urdf", ARM7_URDF), ("arm7.toml", ARM7_SCENE)]);
+    let scene = Scene::load(dir.path().join("arm7.toml")).unwrap();
+    assert_eq!(scene.ik.name(), "numeric");
+    // the rod is long enough to hit the arm: some random states are invalid
+    let c = scene.checker();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+    let limits = scene.robot.limits();
+    let invalid = (0..500)
+        .filter(|_| {
+            let q: Vec<f64> = limits
+                .iter()
+                .map(|&(lo, hi)| rng.random_range(lo..=hi))
+                .collect();
+            !c.is_valid(&q)
+        })
+        .count();
+    assert!(invalid > 10, "only {invalid}/500 random states collide");
+    let rate = round_trip(&scene, 400, 11);
+    assert!(rate >= 0.99, "{:.1} % < 99 %", 100.0 * rate);
+}
+
+#[test]
+fn seven_dof_ik_is_deterministic_and_lands_near_the_hint() {
+    let dir = common::temp_files(&[("arm7.urdf", ARM7_URDF), ("arm7.toml", ARM7_SCENE)]);
+    let scene = Scene::load(dir.path().join("arm7.toml")).unwrap();
+    let robot = &scene.robot;
+    let q = [0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.4];
+    let target = robot.fk_tip(&q);
+    let solve = |seed| {
+        scene.ik.solve(
+            robot,
+            &target,
+            Some(&q),
+            &mut rand_pcg::Pcg64::seed_from_u64(seed),
+        )
+    };
+    assert_eq!(solve(5), solve(5), "same seed, same solutions");
+    // from the answer itself the first descent stays there (the null-space pull is towards
+    // the hint)
+    let first = &solve(5)[0];
+    let d: f64 = first.iter().zip(&q).map(|(a, b)| (a - b).abs()).sum();
+    assert!(d < 1e-9, "{first:?} is {d} from the hint");
+    // a redundant arm has many solutions per pose: restarts find distinct ones
+    assert!(solve(5).len() >= 3, "{:?}", solve(5));
+    // from a hint 0.2 rad off in every joint, the hint's descent lands at least as near the
+    // hint as the configuration the pose came from (which is sqrt(7) * 0.2 rad away)
+    let hint: Vec<f64> = q.iter().map(|v| v + 0.2).collect();
+    let near = &scene.ik.solve(
+        robot,
+        &target,
+        Some(&hint),
+        &mut rand_pcg::Pcg64::seed_from_u64(1),
+    )[0];
+    let (dp, dr) = pose_error(&robot.fk_tip(near), &target);
+    assert!(dp < 1e-6 && dr < 1e-6);
+    let dist = near
+        .iter()
+        .zip(&hint)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        dist <= 7f64.sqrt() * 0.2 + 1e-6,
+        "{near:?} is {dist} rad from the hint"
+    );
+}
+
+#[test]
+fn panda_round_trip() {
+    if example_robot_data("panda_round_trip").is_none() {
+        return;
+    }
+    let scene = Scene::load(common::scene_path("robots/panda_window.toml")).unwrap();
+    assert_eq!(scene.ik.name(), "numeric");
+    let rate = round_trip(&scene, 300, 7);
+    assert!(rate >= 0.99, "{:.1} % < 99 %", 100.0 * rate);
+}
+
+fn robot_scenes() -> Vec<PathBuf> {
+    let dir = common::root().join("scenes/robots");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn plan_opts(planner: PlannerKind, seed: u64) -> PlanOptions {
+    PlanOptions {
+        planner,
+        seed,
+        motion: MotionCheck::CERTIFIED,
+        smooth: true,
+        recheck_resolution: 1e-4,
+        cancel: None,
+    }
+}
+
+#[test]
+fn every_public_robot_scene_plans_through_its_window() {
+    if example_robot_data("every_public_robot_scene_plans_through_its_window").is_none() {
+        return;
+    }
+    let scenes = robot_scenes();
+    assert!(scenes.len() >= 3, "{scenes:?}");
+    let doc = std::fs::read_to_string(common::root().join("scenes/README.md")).unwrap();
+    for path in &scenes {
+        let stem = path.file_stem().unwrap().to_string_lossy().to_string();
+        assert!(
+            doc.contains(&format!("`robots/{stem}`")),
+            "scenes/README.md does not document robots/{stem}"
+        );
+        let scene = Scene::load(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let checker = scene.checker();
+        scene.validate_query(&checker).unwrap();
+        // the start and goal are on opposite sides of the window's plane: the rod must pass
+        // through (object centres' x straddles the frame's x)
+        let frame_x = scene.parts[0].pose.translation.x;
+        let xs = [&scene.start, &scene.goal].map(|q| scene.object_pose(q).translation.x);
+        assert!(
+            xs[0] < frame_x - 0.1 && xs[1] > frame_x + 0.05,
+            "{stem}: object x {xs:?} vs frame {frame_x}"
+        );
+        let mut p = scene.params.clone();
+        p.b_min_iters = 300;
+        p.time_limit = 60.0;
+        for planner in [PlannerKind::RrtConnect, PlannerKind::Tapom] {
+            let r = planning::plan(
+                &scene,
+                &checker,
+                &p,
+                &plan_opts(planner, 1),
+                &mut NullObserver,
+            );
+            assert!(
+                r.success,
+                "{stem} {}: stage {:?} {:?}",
+                r.planner,
+                r.stage,
+                r.info.get("failure")
+            );
+            assert_eq!(r.recheck_failures, 0);
+            let t = r.trajectory.as_ref().unwrap();
+            assert_eq!(t.points.first(), Some(&scene.start));
+            assert_eq!(t.points.last(), Some(&scene.goal));
+            let rep = dense_check(&checker, &t.points, 1e-4);
+            assert!(rep.valid, "{stem} {}: {:?}", r.planner, rep.first_invalid);
+            println!(
+                "{stem} {}: {} waypoints, {:.3} s, {} checks",
+                r.planner, r.waypoints, r.time_s, r.collision_checks
+            );
+        }
+    }
+}
+
+#[test]
+fn a_package_url_that_does_not_resolve_names_the_field() {
+    let dir = common::temp_files(&[(
+        "s.toml",
+        &ARM7_SCENE.replace("arm7.urdf", "package://no-such-package/robot.urdf"),
+    )]);
+    let e = Scene::load(dir.path().join("s.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("robot.urdf") && e.contains("no-such-package"),
+        "{e}"
+    );
+    assert!(e.contains("ROS_PACKAGE_PATH"), "{e}");
+}
+
+#[test]
+fn locked_joints_become_fixed_and_bad_ones_name_the_field() {
+    let scene_with = |lock: &str| {
+        ARM7_SCENE.replace(
+            "ik = \"numeric\"",
+            &format!("ik = \"numeric\"\nlocked_joints = {{ {lock} }}"),
+        )
+    };
+    let load = |lock: &str| {
+        let text = scene_with(lock);
+        let dir = common::temp_files(&[("arm7.urdf", ARM7_URDF), ("s.toml", &text)]);
+        Scene::load(dir.path().join("s.toml"))
+    };
+    // locking j7 at 0.5 leaves six joints, and the tip sits where the 7-joint arm puts it
+    // with j7 = 0.5
+    let six = load("j7 = 0.5").map_err(|e| e.to_string());
+    let Err(e) = &six else {
+        panic!("a 6-value query for a 6-joint arm should not load: {six:?}")
+    };
+    assert!(
+        e.contains("query.start") && e.contains("needs 6 values"),
+        "{e}"
+    );
+    let dir = common::temp_files(&[("arm7.urdf", ARM7_URDF)]);
+    let urdf = dir.path().join("arm7.urdf");
+    let full = tapom::robot::Robot::from_urdf(&urdf, "tool").unwrap();
+    let locked =
+        tapom::robot::Robot::from_urdf_locked(&urdf, "tool", &[("j7".into(), 0.5)]).unwrap();
+    assert_eq!(locked.dof(), 6);
+    let q6 = [0.3, -0.5, 0.2, -2.0, 0.1, 1.8];
+    let (dp, dr) = pose_error(
+        &locked.fk_tip(&q6),
+        &full.fk_tip(&[0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.5]),
+    );
+    assert!(dp < 1e-12 && dr < 1e-12, "{dp} {dr}");
+    for (lock, field) in [
+        ("j7 = 3.5", "robot.locked_joints.j7"),
+        ("nope = 0.0", "robot.locked_joints.nope"),
+        ("jt = 0.0", "robot.locked_joints.jt"),
+    ] {
+        let e = load(lock).unwrap_err().to_string();
+        assert!(e.contains(field), "{lock}: {e}");
+    }
+    assert!(load("j7 = 3.5")
+        .unwrap_err()
+        .to_string()
+        .contains("outside its limits"));
+}
