@@ -1,11 +1,24 @@
-//! Reading meshes (STL, OBJ). Robot meshes only need their points (they become convex hulls
-//! for collision, one per piece: see [`load_pieces`]); obstacle meshes are also shown, as
-//! triangles, for segmentation. One reader serves both, so both accept the same files.
+//! Reading meshes (STL, OBJ, and COLLADA for points only). Robot meshes only need their
+//! points (they become convex hulls for collision, one per piece: see [`load_pieces`]);
+//! obstacle meshes are also shown, as triangles, for segmentation. One reader serves both,
+//! so both accept the same STL and OBJ files; COLLADA (`.dae`, which many public robot
+//! descriptions ship) is read for its points only, so it serves robot links, not obstacles.
+
+mod collada;
 
 use std::path::Path;
 
+fn is_collada(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("dae"))
+}
+
 /// The vertices of a mesh, all pieces together.
 pub fn load_points(path: &Path) -> Result<Vec<[f64; 3]>, String> {
+    if is_collada(path) {
+        return Ok(collada::pieces(path)?.into_iter().flatten().collect());
+    }
     Ok(load_triangles(path)?
         .positions
         .iter()
@@ -16,8 +29,12 @@ pub fn load_points(path: &Path) -> Result<Vec<[f64; 3]>, String> {
 /// The vertices of a mesh, piece by piece. An OBJ's pieces are its objects and groups (`o`
 /// and `g` lines, as VHACD writes one per convex piece); the vertices of a piece are those
 /// its faces use. A plain OBJ and an STL are one piece. Runs that tobj splits only because
-/// the material changes (`usemtl` inside one object) stay one piece.
+/// the material changes (`usemtl` inside one object) stay one piece. A COLLADA file's pieces
+/// are its placed geometries (`instance_geometry`), in metres.
 pub fn load_pieces(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, String> {
+    if is_collada(path) {
+        return collada::pieces(path);
+    }
     let (mesh, starts) = read(path)?;
     let mut ends: Vec<usize> = starts.iter().skip(1).copied().collect();
     ends.push(mesh.positions.len());
@@ -87,7 +104,7 @@ fn read(path: &Path) -> Result<(crate::draw::MeshData, Vec<usize>), String> {
         }
         other => {
             return Err(format!(
-                "unsupported mesh format {other:?} (use .stl or .obj)"
+                "unsupported mesh format {other:?} (use .stl or .obj; .dae is read for robot links only)"
             ))
         }
     }
@@ -115,6 +132,69 @@ mod tests {
         let p = dir.path().join(name);
         std::fs::write(&p, text).unwrap();
         (dir, p)
+    }
+
+    /// Two placed geometries: a unit triangle under a node that scales by 2 and then
+    /// translates by (1, 0, 0) (document order: translate, then scale, so p -> 2p + x), and
+    /// the same triangle under a row-major matrix that moves it by (0, 0, 5); the file is in
+    /// millimetres (unit meter = 0.001).
+    const DAE: &str = r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="millimeter" meter="0.001"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="tri" name="tri"><mesh>
+      <source id="tri-pos">
+        <float_array id="tri-pos-array" count="9">0 0 0 1 0 0 0 1 0</float_array>
+        <technique_common><accessor source="#tri-pos-array" count="3" stride="3"/></technique_common>
+      </source>
+      <vertices id="tri-vtx"><input semantic="POSITION" source="#tri-pos"/></vertices>
+      <triangles count="1"><input semantic="VERTEX" source="#tri-vtx" offset="0"/><p>0 1 2</p></triangles>
+    </mesh></geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="Scene">
+      <node id="a"><translate>1 0 0</translate><scale>2 2 2</scale>
+        <instance_geometry url="#tri"/></node>
+      <node id="b"><matrix>1 0 0 0 0 1 0 0 0 0 1 5 0 0 0 1</matrix>
+        <instance_geometry url="#tri"/></node>
+    </visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#Scene"/></scene>
+</COLLADA>"##;
+
+    #[test]
+    fn collada_placed_geometries_are_pieces_in_metres() {
+        let (_d, p) = write("tri.dae", DAE);
+        let pieces = load_pieces(&p).unwrap();
+        let close = |a: &[f64; 3], b: [f64; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
+        assert_eq!(pieces.len(), 2);
+        for (got, want) in
+            pieces[0]
+                .iter()
+                .zip([[0.001, 0.0, 0.0], [0.003, 0.0, 0.0], [0.001, 0.002, 0.0]])
+        {
+            assert!(close(got, want), "{got:?} != {want:?}");
+        }
+        for (got, want) in
+            pieces[1]
+                .iter()
+                .zip([[0.0, 0.0, 0.005], [0.001, 0.0, 0.005], [0.0, 0.001, 0.005]])
+        {
+            assert!(close(got, want), "{got:?} != {want:?}");
+        }
+        assert_eq!(load_points(&p).unwrap().len(), 6);
+        // not for obstacles: no triangles are read
+        assert!(load_triangles(&p).unwrap_err().contains("robot links only"));
+        // Y_UP is refused rather than guessed
+        let (_d2, y) = write("y.dae", &DAE.replace("Z_UP", "Y_UP"));
+        assert!(load_pieces(&y).unwrap_err().contains("up_axis Y_UP"));
+        let (_d3, bad) = write(
+            "bad.dae",
+            &DAE.replace("0 1 0</float_array>", "0 x 0</float_array>"),
+        );
+        assert!(load_pieces(&bad)
+            .unwrap_err()
+            .contains("not a finite number"));
     }
 
     #[test]
