@@ -43,6 +43,10 @@ pub struct RobotArgs {
     /// Most vertices a collision hull keeps (bigger hulls become a containing polytope).
     #[arg(long, default_value_t = tapom::robot::hulls::MAX_HULL_VERTICES)]
     pub max_hull_vertices: usize,
+    /// Hold a movable joint at a value (JOINT=VALUE, repeatable), as a scene's
+    /// `robot.locked_joints` does: a gripper's fingers that branch off the arm.
+    #[arg(long, value_name = "JOINT=VALUE")]
+    pub lock: Vec<String>,
     /// Print the report only; write no file.
     #[arg(long)]
     pub dry_run: bool,
@@ -90,7 +94,22 @@ pub fn run(args: &RobotArgs) -> Result<i32, Error> {
         decompose: args.decompose.clone(),
         max_hull_vertices: args.max_hull_vertices,
     };
-    let robot = Robot::from_urdf_with(&args.urdf, &args.tip, &opts)?;
+    let mut locked = Vec::new();
+    for (i, l) in args.lock.iter().enumerate() {
+        let v = l
+            .split_once('=')
+            .and_then(|(n, v)| Some((n.trim().to_string(), v.trim().parse::<f64>().ok()?)));
+        let Some(v) = v else {
+            return Err(Error::field(
+                cli,
+                format!("--lock[{i}]"),
+                l,
+                "must be JOINT=VALUE, e.g. panda_finger_joint1=0.02",
+            ));
+        };
+        locked.push(v);
+    }
+    let robot = Robot::from_urdf_with(&args.urdf, &args.tip, &opts, &locked)?;
     for (i, l) in args.decompose.iter().enumerate() {
         if l != "*" && robot.link_index(l).is_none() {
             return Err(Error::field(

@@ -35,6 +35,7 @@ fn base(name: &str, urdf: PathBuf, obstacles: Vec<ObstacleSpec>) -> SceneFile {
             object_ignore: vec![],
             decompose: vec![],
             max_hull_vertices: None,
+            locked_joints: Default::default(),
         },
         object: ObjectSpec {
             shape: "box".into(),
