@@ -157,6 +157,15 @@ fn the_written_ignore_file_and_srdf_are_what_scenes_read() {
     assert_eq!(via_file["start"]["valid"], true, "{via_file}");
 }
 
+/// `tapom robot URDF --tip far --samples 100` with `extra` flags.
+fn robot(urdf: &str, extra: &[&str]) -> std::process::Output {
+    tapom()
+        .args(["robot", urdf, "--tip", "far", "--samples", "100"])
+        .args(extra)
+        .output()
+        .expect("runs")
+}
+
 #[test]
 fn an_existing_ignore_file_is_not_replaced_without_force() {
     let dir = temp_files(&[
@@ -164,41 +173,16 @@ fn an_existing_ignore_file_is_not_replaced_without_force() {
         ("m.ignore.toml", "pairs = []\n"),
     ]);
     let urdf_path = path_str(&dir.path().join("m.urdf"));
-    let out = tapom()
-        .args(["robot", &urdf_path, "--tip", "far", "--samples", "100"])
-        .output()
-        .expect("runs");
+    let out = robot(&urdf_path, &[]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("--out") && err.contains("--force"), "{err}");
     let kept = std::fs::read_to_string(dir.path().join("m.ignore.toml")).expect("kept");
     assert_eq!(kept, "pairs = []\n", "the user's file is untouched");
     // --dry-run writes nothing; --force replaces
-    let out = tapom()
-        .args([
-            "robot",
-            &urdf_path,
-            "--tip",
-            "far",
-            "--samples",
-            "100",
-            "--dry-run",
-        ])
-        .output()
-        .expect("runs");
+    let out = robot(&urdf_path, &["--dry-run"]);
     assert_eq!(out.status.code(), Some(0));
-    let out = tapom()
-        .args([
-            "robot",
-            &urdf_path,
-            "--tip",
-            "far",
-            "--samples",
-            "100",
-            "--force",
-        ])
-        .output()
-        .expect("runs");
+    let out = robot(&urdf_path, &["--force"]);
     assert_eq!(
         out.status.code(),
         Some(0),
