@@ -1,8 +1,9 @@
-//! Reading meshes (STL, OBJ, and COLLADA for points only). Robot meshes only need their
-//! points (they become convex hulls for collision, one per piece: see [`load_pieces`]);
-//! obstacle meshes are also shown, as triangles, for segmentation. One reader serves both,
-//! so both accept the same STL and OBJ files; COLLADA (`.dae`, which many public robot
-//! descriptions ship) is read for its points only, so it serves robot links, not obstacles.
+//! Reading meshes (STL, OBJ, COLLADA). Robot collision meshes only need their points (they
+//! become convex hulls, one per piece: see [`load_pieces`]); a robot's visual meshes are
+//! drawn as they look, triangles with their materials' colours ([`load_visual`]); obstacle
+//! meshes are also shown, as triangles, for segmentation. One reader serves all three, so
+//! they accept the same STL and OBJ files; COLLADA (`.dae`, which many public robot
+//! descriptions ship) serves robot links, not obstacles.
 
 mod collada;
 
@@ -104,6 +105,114 @@ pub struct PieceMesh {
 /// Triangles of a mesh (positions and indices), for showing a raw obstacle mesh.
 pub fn load_triangles(path: &Path) -> Result<crate::draw::MeshData, String> {
     Ok(read(path)?.0)
+}
+
+/// A part of a visual mesh that has one colour: its triangles (positions in the file's
+/// units, STL and OBJ; metres for COLLADA) and its material's RGBA in [0, 1] as the file
+/// gives it (sRGB), `None` when the file has no material for it.
+#[derive(Clone, Debug, Default)]
+pub struct ColoredMesh {
+    pub mesh: crate::draw::MeshData,
+    pub color: Option<[f32; 4]>,
+}
+
+/// A visual mesh as it looks, one [`ColoredMesh`] per material: an STL is one uncoloured
+/// part; an OBJ's parts are its material runs, coloured by the MTL's `Kd` (and `d`) when
+/// the library is found; a COLLADA file's are its placed geometries' material groups.
+pub fn load_visual(path: &Path) -> Result<Vec<ColoredMesh>, String> {
+    let f32s = |p: &[f64; 3]| [p[0] as f32, p[1] as f32, p[2] as f32];
+    let mut out = Vec::new();
+    if is_collada(path) {
+        for piece in collada::colored(path)? {
+            out.push(ColoredMesh {
+                mesh: compact(
+                    &piece.points.iter().map(f32s).collect::<Vec<_>>(),
+                    piece.triangles.iter().flatten().copied(),
+                ),
+                color: piece.color,
+            });
+        }
+        return Ok(out);
+    }
+    let is_obj = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    if !is_obj {
+        return Ok(vec![ColoredMesh {
+            mesh: read(path)?.0,
+            color: None,
+        }]);
+    }
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, materials) =
+        tobj::load_obj(path, &opts).map_err(|e| format!("not a readable OBJ: {e}"))?;
+    // a missing or broken MTL leaves the parts uncoloured, as other viewers do
+    let materials = materials.unwrap_or_default();
+    for m in &models {
+        let n = m.mesh.positions.len() / 3;
+        if m.mesh.indices.iter().any(|&i| i as usize >= n) {
+            return Err(format!(
+                "object {:?}: a face index beyond its vertices",
+                m.name
+            ));
+        }
+        let color = m
+            .mesh
+            .material_id
+            .and_then(|k| materials.get(k))
+            .and_then(|mat| {
+                mat.diffuse.map(|d| {
+                    let c = |x: f32| {
+                        if x.is_finite() {
+                            x.clamp(0.0, 1.0)
+                        } else {
+                            1.0
+                        }
+                    };
+                    [
+                        c(d[0]),
+                        c(d[1]),
+                        c(d[2]),
+                        mat.dissolve.map(c).unwrap_or(1.0),
+                    ]
+                })
+            });
+        out.push(ColoredMesh {
+            mesh: crate::draw::MeshData {
+                positions: m
+                    .mesh
+                    .positions
+                    .chunks_exact(3)
+                    .map(|p| [p[0], p[1], p[2]])
+                    .collect(),
+                indices: m.mesh.indices.clone(),
+                ..Default::default()
+            },
+            color,
+        });
+    }
+    out.retain(|c| !c.mesh.indices.is_empty());
+    Ok(out)
+}
+
+/// The positions the triangles use, renumbered in first-use order.
+fn compact(positions: &[[f32; 3]], indices: impl Iterator<Item = u32>) -> crate::draw::MeshData {
+    let mut map = vec![u32::MAX; positions.len()];
+    let mut out = crate::draw::MeshData::default();
+    for i in indices {
+        let slot = &mut map[i as usize];
+        if *slot == u32::MAX {
+            *slot = out.positions.len() as u32;
+            out.positions.push(positions[i as usize]);
+        }
+        out.indices.push(*slot);
+    }
+    out
 }
 
 /// The mesh, and where each piece's positions start in it.

@@ -363,3 +363,62 @@ fn locked_joints_become_fixed_and_bad_ones_name_the_field() {
         .to_string()
         .contains("outside its limits"));
 }
+
+/// Every public robot is drawn as it looks: each link's visual meshes (STL, COLLADA) are
+/// read without a warning, every link with a `<visual>` gets mesh instances of its own, and
+/// the materials give the robots more than one colour. (What the colours are is checked on
+/// a fixture by hand, tests/look.rs.)
+#[test]
+fn every_public_robot_is_drawn_from_its_visual_meshes() {
+    use tapom::draw::{DrawList, MeshCache, Paint, RobotGeometry, Shape, ROBOT_COLOR};
+    if example_robot_data("every_public_robot_is_drawn_from_its_visual_meshes").is_none() {
+        return;
+    }
+    for path in robot_scenes() {
+        let stem = path.file_stem().unwrap().to_string_lossy().to_string();
+        let scene = Scene::load(&path).unwrap();
+        let summary = tapom::robot::visual::VisualSummary::of(&scene.robot.links);
+        assert!(summary.meshes >= scene.robot.dof(), "{stem}: {summary:?}");
+        assert!(summary.missing.is_empty(), "{stem}: {summary:?}");
+        let mut cache = MeshCache::default();
+        let mut list = DrawList::new();
+        let paint = Paint::Look { base: ROBOT_COLOR };
+        list.robot(
+            &scene,
+            &scene.start,
+            paint,
+            RobotGeometry::Visual,
+            &mut cache,
+        );
+        assert!(cache.warnings.is_empty(), "{stem}: {:?}", cache.warnings);
+        let meshes: Vec<_> = list
+            .instances
+            .iter()
+            .filter(|i| matches!(i.shape, Shape::Mesh(_)))
+            .collect();
+        assert!(
+            meshes.len() >= summary.meshes,
+            "{stem}: {} instances",
+            meshes.len()
+        );
+        let triangles: usize = cache.meshes.iter().map(|m| m.indices.len() / 3).sum();
+        let mut colors: Vec<[u32; 4]> = meshes
+            .iter()
+            .map(|i| i.color.map(|c| (c * 1000.0) as u32))
+            .collect();
+        colors.sort();
+        colors.dedup();
+        println!(
+            "{stem}: {} visual meshes, {} parts, {triangles} triangles, {} colours",
+            summary.meshes,
+            meshes.len(),
+            colors.len()
+        );
+        assert!(
+            triangles > 1000 * scene.robot.dof(),
+            "{stem}: {triangles} triangles"
+        );
+        // measured: Jaco 3, Panda 8, UR5 10, xArm7 2 (its URDF's white and grey materials)
+        assert!(colors.len() >= 2, "{stem}: one colour");
+    }
+}

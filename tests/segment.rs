@@ -522,6 +522,7 @@ fn bad_meshes_and_parameters_are_refused_with_the_reason() {
     let flat = tapom::draw::MeshData {
         positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]],
         indices: vec![0, 1, 2],
+        ..Default::default()
     };
     let e = segment::segment(&flat, &p, "m", &mut NullObserver).unwrap_err();
     assert!(e.contains("zero area"), "{e}");

@@ -1030,6 +1030,9 @@ fn readme_screenshots_match_what_tapom_render_draws() {
     assert!(list.len() >= 3);
     let mut removed = 0;
     for s in list {
+        if s.scene.starts_with("scenes/robots/") && !have_example_robot_data(&s.file) {
+            continue;
+        }
         let golden = image::open(root().join("screenshots").join(&s.file))
             .unwrap()
             .to_rgba8();
@@ -1106,6 +1109,24 @@ fn readme_screenshots_match_what_tapom_render_draws() {
     assert!(removed >= 6, "{removed} layers left out");
 }
 
+/// Whether the public robot descriptions that `scenes/robots/` names are found (through
+/// ROS_PACKAGE_PATH); when not, says why the caller skips, and fails under TAPOM_CI.
+fn have_example_robot_data(what: &str) -> bool {
+    let found = std::env::var_os("ROS_PACKAGE_PATH").is_some_and(|v| {
+        std::env::split_paths(&v).any(|p| p.join("example-robot-data/robots").is_dir())
+    });
+    if !found {
+        let why = "example-robot-data not found: no ROS_PACKAGE_PATH entry holds \
+                   example-robot-data/robots (pip install example-robot-data; \
+                   ROS_PACKAGE_PATH=<site-packages>/cmeel.prefix/share)";
+        if std::env::var_os("TAPOM_CI").is_some() {
+            panic!("TAPOM_CI is set but {why}");
+        }
+        eprintln!("skipping {what}: {why}");
+    }
+    found
+}
+
 #[test]
 fn render_refuses_bad_arguments() {
     let bin = env!("CARGO_BIN_EXE_tapom");
@@ -1161,12 +1182,24 @@ fn the_window_opens_and_draws_under_xvfb() {
     if gpu().is_none() {
         return;
     }
+    let mut shots = vec![("app-window.png", "scenes/window.toml")];
+    // the app with a mesh robot as it looks
+    if have_example_robot_data("app-panda.png") {
+        shots.push(("app-panda.png", "scenes/robots/panda_window.toml"));
+    }
+    for (name, scene) in shots {
+        app_window_matches(name, scene);
+    }
+}
+
+/// Opens `scene` in a window under Xvfb and compares its last frame with screenshots/`name`.
+fn app_window_matches(name: &str, scene: &str) {
     let xdg = tempfile::tempdir().unwrap();
-    let shot = xdg.path().join("app-window.png");
+    let shot = xdg.path().join(name);
     let o = std::process::Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1400x900x24"])
         .arg(env!("CARGO_BIN_EXE_tapom"))
-        .args(["view", "scenes/window.toml"])
+        .args(["view", scene])
         .current_dir(root())
         .env("TAPOM_VIEW_EXIT_AFTER", "30")
         .env("TAPOM_VIEW_SCREENSHOT", &shot)
@@ -1177,19 +1210,19 @@ fn the_window_opens_and_draws_under_xvfb() {
     assert!(o.status.success(), "{err}");
     assert!(err.contains("drew 30 frames"), "{err}");
     let got = image::open(&shot).unwrap().to_rgba8();
-    let golden = image::open(root().join("screenshots/app-window.png"))
+    let golden = image::open(root().join("screenshots").join(name))
         .unwrap()
         .to_rgba8();
     assert_eq!(got.dimensions(), (1400, 860), "the window's inner size");
     assert_eq!(got.dimensions(), golden.dimensions());
     let (total, worst) = compare(&got, &golden);
     eprintln!(
-        "app-window.png: window vs golden: {total} px differ, at most {worst} in a window \
+        "{name}: window vs golden: {total} px differ, at most {worst} in a window \
          (limit {WINDOW_LIMIT})"
     );
     assert!(
         worst <= WINDOW_LIMIT,
-        "the app window differs from screenshots/app-window.png: {worst} px in one window, \
+        "the app window differs from screenshots/{name}: {worst} px in one window, \
          {total} in all"
     );
 }
@@ -1217,4 +1250,62 @@ fn without_a_display_view_says_what_to_do() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no/such.toml"));
+}
+
+/// A mesh robot is drawn in its materials' colours where its links project (the fixture of
+/// tests/look.rs: a grey STL base, a red and a blue OBJ cube, a green COLLADA pyramid), the
+/// collision layer shows the checked boxes in orange there, and the missing visual mesh is
+/// reported in the note.
+#[test]
+fn a_mesh_robot_is_drawn_in_its_materials_colours() {
+    if gpu().is_none() {
+        return;
+    }
+    let scene = tapom::Scene::load(root().join("tests/fixtures/look/look.toml")).unwrap();
+    let camera = Camera {
+        target: glam::Vec3::new(0.0, 0.0, 0.4),
+        yaw: 0.3,
+        pitch: 0.2,
+        distance: 1.6,
+        fov_y: 45f32.to_radians(),
+    };
+    let (w, h) = (320u32, 320u32);
+    let render = |layers: &str| {
+        let spec = tapom::viewer::RenderSpec {
+            layers: tapom::draw::Layers::parse(layers).unwrap(),
+            size: (w, h),
+            camera: Some(camera),
+            seed: 1,
+            at: 0.0,
+        };
+        tapom::viewer::render_scene(&scene, &spec).unwrap()
+    };
+    let (look, note) = render("robot");
+    let note = note.unwrap_or_default();
+    assert!(
+        note.contains("\"tip\"") && note.contains("gone.stl"),
+        "{note}"
+    );
+    let at = |img: &image::RgbaImage, p: [f32; 3]| {
+        let s = camera
+            .project(glam::Vec3::from(p), w as f32, h as f32)
+            .unwrap();
+        img.get_pixel(s.x as u32, s.y as u32).0
+    };
+    let dominant =
+        |px: [u8; 4], k: usize| (0..3).all(|j| j == k || px[k] as i32 > 3 * px[j] as i32 + 20);
+    let red = at(&look, [0.0, 0.0, 0.25]);
+    assert!(dominant(red, 0), "the red cube: {red:?}");
+    let green = at(&look, [0.0, 0.0, 0.57]);
+    assert!(dominant(green, 1), "the green pyramid: {green:?}");
+    let grey = at(&look, [0.0, 0.0, 0.1]);
+    let spread = grey[..3].iter().max().unwrap() - grey[..3].iter().min().unwrap();
+    assert!(spread <= 2 && grey[0] > 40, "the grey base: {grey:?}");
+    // the collision layer on: the orange box around the red cube hides it
+    let (both, _) = render("robot,collision");
+    let tinted = at(&both, [0.0, 0.0, 0.25]);
+    assert!(
+        tinted[1] as i32 > red[1] as i32 + 20 && tinted[0] > 100,
+        "{red:?} -> {tinted:?}"
+    );
 }

@@ -93,6 +93,7 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
                 "self_collision_pairs_pruned": pruned,
                 "bounding_spheres": spheres,
                 "link_geometry": link_geometry,
+                "visual": tapom::robot::visual::VisualSummary::of(&robot.links),
             },
             "object": {"shape": scene.object.primitive.kind(), "length": scene.object.length, "half_width": scene.object.half_width, "geometry": format!("{:?}", scene.object.primitive)},
             "obstacles": obstacles,
@@ -139,6 +140,10 @@ pub fn run(path: &Path, as_json: bool) -> Result<i32, Error> {
                 println!("  {:<22} {}", l.name, m.summary());
             }
         }
+        println!(
+            "  look: {}",
+            tapom::robot::visual::VisualSummary::of(&robot.links).line()
+        );
         println!(
             "object    {:?}, length {:.3} m",
             scene.object.primitive, scene.object.length

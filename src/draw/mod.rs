@@ -15,6 +15,7 @@ use crate::topology::{LoopStatus, NodeId};
 use crate::trace::Trace;
 use glam::{Mat3, Mat4, Quat, Vec3};
 use std::collections::HashMap;
+use std::path::Path;
 use std::sync::Arc;
 
 /// Unit shapes the renderer instances (unit cube [-0.5, 0.5]^3, cylinder of radius 1 and
@@ -52,11 +53,74 @@ pub struct Polygon {
     pub color: [f32; 4],
 }
 
-/// Triangles, for convex hulls of robot meshes and raw obstacle meshes.
+/// Triangles: convex hulls of robot meshes, raw obstacle meshes, a robot's visual meshes.
 #[derive(Clone, Debug, Default)]
 pub struct MeshData {
     pub positions: Vec<[f32; 3]>,
     pub indices: Vec<u32>,
+    /// One per position, or empty: then the renderer shades each face flat (hulls and
+    /// scans, whose facets are what the user should see).
+    pub normals: Vec<[f32; 3]>,
+}
+
+impl MeshData {
+    /// The same triangles with smooth normals where neighbouring faces meet at less than
+    /// `crease_deg`, and sharp edges elsewhere: how CAD exports of robot links look. Each
+    /// corner gets the area-weighted normal of the faces around its vertex that lie within
+    /// the crease angle of its own face, so corners are split (three vertices per face).
+    pub fn smoothed(&self, crease_deg: f32) -> MeshData {
+        let tri = |t: &[u32]| -> Option<[Vec3; 3]> {
+            let g = |k: u32| self.positions.get(k as usize).map(|p| Vec3::from(*p));
+            Some([g(t[0])?, g(t[1])?, g(t[2])?])
+        };
+        let faces: Vec<(Vec3, [u32; 3], [Vec3; 3])> = self
+            .indices
+            .chunks_exact(3)
+            .filter_map(|t| {
+                let p = tri(t)?;
+                // twice the area, along the face normal
+                Some(((p[1] - p[0]).cross(p[2] - p[0]), [t[0], t[1], t[2]], p))
+            })
+            .collect();
+        let mut around: Vec<Vec<u32>> = vec![Vec::new(); self.positions.len()];
+        for (f, (_, t, _)) in faces.iter().enumerate() {
+            for &k in t {
+                around[k as usize].push(f as u32);
+            }
+        }
+        let cos = crease_deg.to_radians().cos();
+        let mut out = MeshData::default();
+        for (n, t, p) in &faces {
+            let own = n.normalize_or_zero();
+            for (c, &k) in t.iter().enumerate() {
+                let mut sum = Vec3::ZERO;
+                for &g in &around[k as usize] {
+                    let m = faces[g as usize].0;
+                    if m.normalize_or_zero().dot(own) >= cos {
+                        sum += m;
+                    }
+                }
+                let normal = if sum.length_squared() > 0.0 {
+                    sum.normalize()
+                } else {
+                    own
+                };
+                out.indices.push(out.positions.len() as u32);
+                out.positions.push(p[c].into());
+                out.normals.push(normal.into());
+            }
+        }
+        out
+    }
+}
+
+/// One coloured part of a robot link's visual mesh, as the cache holds it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VisualPart {
+    /// Into [`MeshCache::meshes`].
+    pub mesh: usize,
+    /// The material's colour, linear RGBA; `None`: the link's URDF colour or the robot's.
+    pub color: Option<[f32; 4]>,
 }
 
 /// Meshes by name, appended only: the renderer uploads each once (ids never change).
@@ -64,9 +128,59 @@ pub struct MeshData {
 pub struct MeshCache {
     pub meshes: Vec<Arc<MeshData>>,
     by_key: HashMap<String, usize>,
+    /// Visual mesh files as read (scaled), or `None` when the file could not be read.
+    visuals: HashMap<String, Option<Vec<VisualPart>>>,
+    /// What could not be drawn as asked and why (a visual mesh that is missing or
+    /// unreadable, drawn as its link's collision geometry instead); each said once. The app
+    /// shows them and `tapom render` prints them.
+    pub warnings: Vec<String>,
+    warned: std::collections::HashSet<String>,
 }
 
 impl MeshCache {
+    /// Records a warning unless the same one was recorded before.
+    pub fn warn(&mut self, message: String) {
+        if self.warned.insert(message.clone()) {
+            self.warnings.push(message);
+        }
+    }
+
+    /// A robot link's visual mesh file, read once and scaled, in coloured parts with smooth
+    /// normals; `None` (with a warning, once) when it cannot be read.
+    pub fn visual(&mut self, link: &str, file: &Path, scale: [f64; 3]) -> Option<&[VisualPart]> {
+        let key = format!("{}|{scale:?}", file.display());
+        if !self.visuals.contains_key(&key) {
+            let parts = match crate::mesh::load_visual(file) {
+                Ok(parts) => {
+                    let mut out = Vec::new();
+                    for (k, part) in parts.into_iter().enumerate() {
+                        let mut m = part.mesh;
+                        for p in &mut m.positions {
+                            for (c, s) in p.iter_mut().zip(scale) {
+                                *c *= s as f32;
+                            }
+                        }
+                        let id = self.get_or(&format!("visual/{key}/{k}"), || m.smoothed(40.0));
+                        out.push(VisualPart {
+                            mesh: id,
+                            color: part.color.map(srgba_to_linear),
+                        });
+                    }
+                    Some(out)
+                }
+                Err(e) => {
+                    self.warn(format!(
+                        "link {link:?}: visual mesh {}: {e}; drawn as its collision geometry",
+                        file.display()
+                    ));
+                    None
+                }
+            };
+            self.visuals.insert(key.clone(), parts);
+        }
+        self.visuals[&key].as_deref()
+    }
+
     pub fn get_or(&mut self, key: &str, make: impl FnOnce() -> MeshData) -> usize {
         if let Some(&i) = self.by_key.get(key) {
             return i;
@@ -92,7 +206,11 @@ pub struct Layers {
     pub obstacles: bool,
     /// Raw (unsegmented) obstacle meshes, translucent.
     pub meshes: bool,
+    /// The robot as it looks (its URDF `<visual>` geometry and colours).
     pub robot: bool,
+    /// The robot's collision geometry, what the checker tests (translucent over the robot
+    /// when both are on).
+    pub collision: bool,
     pub contacts: bool,
     pub loops: bool,
     pub channels: bool,
@@ -110,6 +228,7 @@ impl Default for Layers {
             obstacles: true,
             meshes: true,
             robot: true,
+            collision: false,
             contacts: false,
             loops: false,
             channels: true,
@@ -123,11 +242,12 @@ impl Default for Layers {
 }
 
 impl Layers {
-    pub const NAMES: [&'static str; 12] = [
+    pub const NAMES: [&'static str; 13] = [
         "grid",
         "obstacles",
         "meshes",
         "robot",
+        "collision",
         "contacts",
         "loops",
         "channels",
@@ -144,6 +264,7 @@ impl Layers {
             obstacles: false,
             meshes: false,
             robot: false,
+            collision: false,
             contacts: false,
             loops: false,
             channels: false,
@@ -161,6 +282,7 @@ impl Layers {
             "obstacles" => &mut self.obstacles,
             "meshes" => &mut self.meshes,
             "robot" => &mut self.robot,
+            "collision" => &mut self.collision,
             "contacts" => &mut self.contacts,
             "loops" => &mut self.loops,
             "channels" => &mut self.channels,
@@ -197,6 +319,43 @@ impl Layers {
     }
 }
 
+impl Layers {
+    /// Which of the robot's geometries these layers show, for every robot drawn (the pose,
+    /// ghost keyframes, the trajectory): the collision layer alone shows collision shapes.
+    pub fn robot_geometry(&self) -> RobotGeometry {
+        match (self.robot, self.collision) {
+            (true, true) => RobotGeometry::Both,
+            (false, true) => RobotGeometry::Collision,
+            _ => RobotGeometry::Visual,
+        }
+    }
+}
+
+/// A robot's visual geometry, its collision geometry, or both: the collision shapes inside a
+/// faint ghost of the visual meshes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RobotGeometry {
+    Visual,
+    Collision,
+    Both,
+}
+
+/// How a robot is coloured: as it looks (its materials' colours; `base` for what has none,
+/// and its alpha for all), or in one colour (ghost keyframes, a pose in collision), so the
+/// colour says what it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Paint {
+    Look { base: [f32; 4] },
+    Tint([f32; 4]),
+}
+
+/// The collision shapes when drawn with the robot's look: orange, inside a faint ghost of
+/// the visual meshes. (A translucent overlay instead flickers: hulls lie within a millimetre
+/// of the visual surface over much of a link, and the two depth-fight.)
+pub const COLLISION_OVERLAY: [f32; 4] = [0.95, 0.45, 0.1, 1.0];
+/// The opacity of the visual meshes around the collision shapes.
+pub const GHOST_ALPHA: f32 = 0.3;
+
 /// What to emphasise: the UI's selection and hover state.
 #[derive(Clone, Debug, Default)]
 pub struct Highlight {
@@ -227,7 +386,7 @@ pub struct View<'a> {
     /// the trajectory layer is on) the robot is drawn there instead of at `pose`.
     pub trajectory: Option<(&'a [Vec<f64>], f64)>,
     pub pose: &'a [f64],
-    pub pose_color: [f32; 4],
+    pub pose_paint: Paint,
     /// Segmentation proposals the user has not accepted or rejected yet (drawn with the
     /// obstacles layer).
     pub proposals: &'a [Proposal],
@@ -270,15 +429,27 @@ pub fn loop_color_srgb(s: LoopStatus) -> [u8; 3] {
 
 /// sRGB bytes to the renderer's linear RGBA.
 pub fn linear(c: [u8; 3]) -> [f32; 4] {
-    let f = |u: u8| {
-        let x = u as f32 / 255.0;
-        if x <= 0.04045 {
-            x / 12.92
-        } else {
-            ((x + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let f = |u: u8| srgb_to_linear(u as f32 / 255.0);
     [f(c[0]), f(c[1]), f(c[2]), 1.0]
+}
+
+fn srgb_to_linear(x: f32) -> f32 {
+    if x <= 0.04045 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// A material colour as files give it (sRGB RGBA in [0, 1]: URDF `rgba`, MTL `Kd`, COLLADA
+/// `diffuse`, shown on screen as written, as RViz shows them) to the renderer's linear RGBA.
+pub fn srgba_to_linear(c: [f32; 4]) -> [f32; 4] {
+    [
+        srgb_to_linear(c[0]),
+        srgb_to_linear(c[1]),
+        srgb_to_linear(c[2]),
+        c[3],
+    ]
 }
 
 pub fn palette(i: usize) -> [f32; 4] {
@@ -359,11 +530,12 @@ impl DrawList {
         list.planner(v.scene, v.trace, v.layers, cache);
         match v.trajectory {
             Some((points, at)) if v.layers.trajectory => {
-                list.trajectory(v.scene, points, at, cache);
+                list.trajectory(v.scene, points, at, v.layers.robot_geometry(), cache);
             }
             _ => {
-                if v.layers.robot {
-                    list.robot(v.scene, v.pose, v.pose_color, cache);
+                if v.layers.robot || v.layers.collision {
+                    let g = v.layers.robot_geometry();
+                    list.robot(v.scene, v.pose, v.pose_paint, g, cache);
                 }
             }
         }
@@ -527,24 +699,131 @@ impl DrawList {
         }
     }
 
-    /// The robot's links and the grasped object at `q`.
-    pub fn robot(&mut self, scene: &Scene, q: &[f64], color: [f32; 4], cache: &mut MeshCache) {
+    /// The robot's links and the grasped object at `q`. A link is drawn as it looks when
+    /// all its visual geometry can be drawn, and as its collision geometry otherwise (no
+    /// `<visual>`, or a visual mesh missing: the cache warns once).
+    pub fn robot(
+        &mut self,
+        scene: &Scene,
+        q: &[f64],
+        paint: Paint,
+        geometry: RobotGeometry,
+        cache: &mut MeshCache,
+    ) {
         if q.len() != scene.robot.dof() {
             return;
         }
+        let (Paint::Look { base: plain } | Paint::Tint(plain)) = paint;
+        let alpha = plain[3];
         let frames = scene.robot.fk_all(q);
         for (l, link) in scene.robot.links.iter().enumerate() {
-            for (k, (local, prim)) in link.collision.iter().enumerate() {
-                let pose = scene.base * frames[l] * local;
-                self.primitive(&pose, prim, color, cache, &format!("link/{l}/{k}"));
+            let at = scene.base * frames[l];
+            let look = match (geometry, paint) {
+                (RobotGeometry::Both, Paint::Look { mut base }) => {
+                    base[3] *= GHOST_ALPHA;
+                    Paint::Look { base }
+                }
+                (RobotGeometry::Both, Paint::Tint(mut c)) => {
+                    c[3] *= GHOST_ALPHA;
+                    Paint::Tint(c)
+                }
+                _ => paint,
+            };
+            let visual =
+                geometry != RobotGeometry::Collision && self.link_visual(link, &at, look, cache);
+            let collision_color = match geometry {
+                RobotGeometry::Both if visual => {
+                    let mut c = COLLISION_OVERLAY;
+                    c[3] = c[3].min(alpha);
+                    Some(c)
+                }
+                _ if !visual => Some(plain),
+                _ => None,
+            };
+            if let Some(c) = collision_color {
+                for (k, (local, prim)) in link.collision.iter().enumerate() {
+                    let pose = at * local;
+                    self.primitive(&pose, prim, c, cache, &format!("link/{l}/{k}"));
+                }
             }
         }
         let obj = scene.object_pose(q) * scene.object.shape_offset;
-        let mut oc = [0.95, 0.75, 0.2, color[3]];
-        if color[3] >= 1.0 {
+        let mut oc = [0.95, 0.75, 0.2, alpha];
+        if alpha >= 1.0 {
             oc[3] = 1.0;
         }
         self.primitive(&obj, &scene.object.primitive, oc, cache, "object");
+    }
+
+    /// A link's `<visual>` elements at the link pose `at`; `false` (nothing drawn) when it
+    /// has none or one of its meshes cannot be drawn.
+    fn link_visual(
+        &mut self,
+        link: &crate::robot::Link,
+        at: &Pose,
+        paint: Paint,
+        cache: &mut MeshCache,
+    ) -> bool {
+        use crate::robot::VisualGeometry;
+        if link.visual.is_empty() {
+            return false;
+        }
+        let color = |own: Option<[f32; 4]>, urdf: Option<[f32; 4]>| -> [f32; 4] {
+            match paint {
+                Paint::Tint(c) => c,
+                Paint::Look { base } => {
+                    let mut c = own.or(urdf.map(srgba_to_linear)).unwrap_or(base);
+                    c[3] *= base[3];
+                    c
+                }
+            }
+        };
+        // every mesh first, so a link is never half drawn
+        let mut meshes: Vec<Vec<VisualPart>> = Vec::new();
+        for vis in &link.visual {
+            if let VisualGeometry::Mesh {
+                filename,
+                file,
+                scale,
+            } = &vis.geometry
+            {
+                let parts = match file {
+                    Some(f) => cache.visual(&link.name, f, *scale).map(<[_]>::to_vec),
+                    None => {
+                        cache.warn(format!(
+                            "link {:?}: visual mesh {filename:?} not found (looked next to the URDF, its parent folders and ROS_PACKAGE_PATH); drawn as its collision geometry",
+                            link.name
+                        ));
+                        None
+                    }
+                };
+                match parts {
+                    Some(p) => meshes.push(p),
+                    None => return false,
+                }
+            }
+        }
+        let mut meshes = meshes.into_iter();
+        for (k, vis) in link.visual.iter().enumerate() {
+            let pose = at * vis.origin;
+            match &vis.geometry {
+                VisualGeometry::Primitive(p) => {
+                    let key = format!("visual/{}/{k}", link.name);
+                    self.primitive(&pose, p, color(None, vis.color), cache, &key);
+                }
+                VisualGeometry::Mesh { .. } => {
+                    let m = mat(&pose);
+                    for part in meshes.next().unwrap_or_default() {
+                        self.instances.push(Instance {
+                            shape: Shape::Mesh(part.mesh),
+                            transform: m,
+                            color: color(part.color, vis.color),
+                        });
+                    }
+                }
+            }
+        }
+        true
     }
 
     /// Contacts, loops, channels, the channel graph and the ranked paths, from the trace.
@@ -676,7 +955,7 @@ impl DrawList {
                     [0.7, 0.7, 0.75, 0.12]
                 };
                 if kept || !trace.selected.contains_key(ch) {
-                    self.robot(scene, q, c, cache);
+                    self.robot(scene, q, Paint::Tint(c), layers.robot_geometry(), cache);
                 }
                 self.sphere(centre(q), 0.012, [0.55, 0.9, 0.55, 1.0]);
             }
@@ -737,6 +1016,7 @@ impl DrawList {
         scene: &Scene,
         points: &[Vec<f64>],
         at: f64,
+        geometry: RobotGeometry,
         cache: &mut MeshCache,
     ) {
         if points.is_empty() {
@@ -748,7 +1028,8 @@ impl DrawList {
             .collect();
         self.polyline(&pts, false, [1.0, 0.85, 0.3, 1.0], 3.0);
         let q = interpolate(points, at);
-        self.robot(scene, &q, [0.85, 0.85, 0.9, 1.0], cache);
+        let base = [0.85, 0.85, 0.9, 1.0];
+        self.robot(scene, &q, Paint::Look { base }, geometry, cache);
     }
 }
 
@@ -778,6 +1059,7 @@ pub fn hull_mesh(points: &[[f64; 3]]) -> MeshData {
     MeshData {
         positions: vs.iter().map(|p| [p.x, p.y, p.z]).collect(),
         indices: tris.iter().flatten().copied().collect(),
+        ..Default::default()
     }
 }
 
@@ -864,7 +1146,7 @@ mod tests {
                 },
                 trajectory: None,
                 pose: &scene.start,
-                pose_color: ROBOT_COLOR,
+                pose_paint: Paint::Look { base: ROBOT_COLOR },
                 proposals: &proposals,
             };
             DrawList::compose(&view, &mut MeshCache::default())
@@ -894,7 +1176,8 @@ mod tests {
         let scene = window();
         let mut cache = MeshCache::default();
         let mut list = DrawList::new();
-        list.robot(&scene, &scene.start, [1.0; 4], &mut cache);
+        let (white, g) = (Paint::Tint([1.0; 4]), RobotGeometry::Collision);
+        list.robot(&scene, &scene.start, white, g, &mut cache);
         let shapes: usize = scene.robot.links.iter().map(|l| l.collision.len()).sum();
         assert!(
             list.instances.len() > shapes,
@@ -903,12 +1186,53 @@ mod tests {
         );
         // drawn twice: the hull meshes are made once
         let n = cache.meshes.len();
-        list.robot(&scene, &scene.goal, [1.0; 4], &mut cache);
+        list.robot(&scene, &scene.goal, white, g, &mut cache);
         assert_eq!(cache.meshes.len(), n);
         // a wrong-length configuration draws nothing rather than panicking
         let before = list.instances.len();
-        list.robot(&scene, &[0.0; 2], [1.0; 4], &mut cache);
+        list.robot(&scene, &[0.0; 2], white, g, &mut cache);
         assert_eq!(list.instances.len(), before);
+    }
+
+    #[test]
+    fn the_collision_layer_draws_the_checked_shapes_over_the_look() {
+        // the bundled UR5e's visuals are its capsules again, in named colours it never
+        // defines: drawn in the base colour, one instance per shape as the collision ones
+        let scene = window();
+        let mut cache = MeshCache::default();
+        let count = |g: RobotGeometry, cache: &mut MeshCache| {
+            let mut list = DrawList::new();
+            list.robot(
+                &scene,
+                &scene.start,
+                Paint::Look { base: ROBOT_COLOR },
+                g,
+                cache,
+            );
+            list.instances
+        };
+        let visual = count(RobotGeometry::Visual, &mut cache);
+        let collision = count(RobotGeometry::Collision, &mut cache);
+        let both = count(RobotGeometry::Both, &mut cache);
+        let visual_elements: usize = scene.robot.links.iter().map(|l| l.visual.len()).sum();
+        assert_eq!(visual_elements, 7);
+        assert_eq!(visual.len(), collision.len());
+        // both: the look as a ghost, then every collision shape (the object once)
+        assert_eq!(both.len(), 2 * visual.len() - 1);
+        let overlay = both.iter().filter(|i| i.color == COLLISION_OVERLAY).count();
+        assert_eq!(overlay, visual.len() - 1);
+        let ghosts = both.iter().filter(|i| i.color[3] == GHOST_ALPHA).count();
+        assert_eq!(ghosts, visual.len() - 1);
+        assert!(visual.iter().all(|i| i.color[3] == 1.0));
+        // the layers pick the geometry
+        let mut l = Layers::none();
+        l.collision = true;
+        assert_eq!(l.robot_geometry(), RobotGeometry::Collision);
+        l.robot = true;
+        assert_eq!(l.robot_geometry(), RobotGeometry::Both);
+        assert_eq!(Layers::default().robot_geometry(), RobotGeometry::Visual);
+        assert!(!Layers::default().collision);
+        assert!(Layers::parse("all").unwrap().collision);
     }
 
     #[test]

@@ -6,6 +6,7 @@
 //! its value would be unknown to the planner.
 
 use super::hulls::MeshOptions;
+use super::visual::{material_color, Visual, VisualGeometry};
 use crate::error::{Error, Result};
 use crate::geometry::Primitive;
 use crate::math::{pose, Pose};
@@ -45,8 +46,8 @@ pub struct Link {
     pub collision: Vec<(Pose, Primitive)>,
     /// The collision mesh files and what they became, in the order of their `<collision>`.
     pub meshes: Vec<CollisionMesh>,
-    /// Visual geometry in the link frame (primitives only; visual meshes are skipped).
-    pub visual: Vec<(Pose, Primitive)>,
+    /// What the link looks like (its `<visual>` elements), for drawing only.
+    pub visual: Vec<Visual>,
 }
 
 /// A collision mesh file of a link and the hulls it became: one per piece (an OBJ's `o`/`g`
@@ -416,7 +417,21 @@ impl Robot {
             }
             let mut visual = Vec::new();
             for v in &ul.visual {
-                if !matches!(v.geometry, urdf_rs::Geometry::Mesh { .. }) {
+                let color = material_color(path, &ul.name, v.material.as_ref(), &u.materials)?;
+                if let urdf_rs::Geometry::Mesh { filename, scale } = &v.geometry {
+                    // located now, read when drawn (robot/visual.rs)
+                    check_origin(path, &ul.name, "visual", &v.origin)?;
+                    let scale = check_scale(path, &ul.name, "visual", scale.map(|s| s.0))?;
+                    visual.push(Visual {
+                        origin: pose(v.origin.xyz.0, v.origin.rpy.0),
+                        geometry: VisualGeometry::Mesh {
+                            filename: filename.clone(),
+                            file: resolve_resource(base_dir, filename),
+                            scale,
+                        },
+                        color,
+                    });
+                } else {
                     let (shapes, _) = geometry(
                         path,
                         base_dir,
@@ -426,7 +441,11 @@ impl Robot {
                         "visual",
                         opts,
                     )?;
-                    visual.extend(shapes);
+                    visual.extend(shapes.into_iter().map(|(origin, p)| Visual {
+                        origin,
+                        geometry: VisualGeometry::Primitive(p),
+                        color,
+                    }));
                 }
             }
             links.push(Link {
@@ -463,6 +482,36 @@ impl Robot {
 /// A shape in its link's frame.
 type Shape = (Pose, Primitive);
 
+/// An element's `<origin>`: finite, and within the scene's bounds (parry's GJK/EPA fail
+/// far beyond them).
+fn check_origin(path: &Path, link: &str, what: &str, origin: &urdf_rs::Pose) -> Result<()> {
+    let all = || origin.xyz.0.iter().chain(origin.rpy.0.iter());
+    let bad = |m: &str| Err(Error::urdf(path, format!("link {link:?} {what}: {m}")));
+    if all().any(|v| !v.is_finite()) {
+        return bad("origin has a non-finite number");
+    }
+    if all().any(|v| v.abs() > 1e4) {
+        return bad("origin has a number beyond 1e4");
+    }
+    Ok(())
+}
+
+/// A mesh's `scale` (default 1): finite, non-zero and within 1e4.
+fn check_scale(path: &Path, link: &str, what: &str, scale: Option<[f64; 3]>) -> Result<[f64; 3]> {
+    let s = scale.unwrap_or([1.0; 3]);
+    if s.iter()
+        .any(|v| !v.is_finite() || *v == 0.0 || v.abs() > 1e4)
+    {
+        return Err(Error::urdf(
+            path,
+            format!(
+                "link {link:?} {what}: mesh scale {s:?} must be finite, non-zero and within 1e4"
+            ),
+        ));
+    }
+    Ok(s)
+}
+
 /// One `<collision>` or `<visual>` element: its shapes (one per mesh piece), and for a mesh
 /// what its file became.
 fn geometry(
@@ -485,24 +534,7 @@ fn geometry(
             )))
         }
     };
-    if origin
-        .xyz
-        .0
-        .iter()
-        .chain(origin.rpy.0.iter())
-        .any(|v| !v.is_finite())
-    {
-        return Err(bad("origin has a non-finite number".into()));
-    }
-    if origin
-        .xyz
-        .0
-        .iter()
-        .chain(origin.rpy.0.iter())
-        .any(|v| v.abs() > 1e4)
-    {
-        return Err(bad("origin has a number beyond 1e4".into()));
-    }
+    check_origin(path, link, what, origin)?;
     let at = pose(origin.xyz.0, origin.rpy.0);
     let prim = match g {
         urdf_rs::Geometry::Box { size } => {
@@ -529,14 +561,7 @@ fn geometry(
         },
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let file = resolve_resource(base_dir, filename).ok_or_else(|| bad(format!("mesh {filename:?} not found (looked next to the URDF, its parent folders and ROS_PACKAGE_PATH)")))?;
-            let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-            if s.iter()
-                .any(|v| !v.is_finite() || *v == 0.0 || v.abs() > 1e4)
-            {
-                return Err(bad(format!(
-                    "mesh scale {s:?} must be finite, non-zero and within 1e4"
-                )));
-            }
+            let s = check_scale(path, link, what, scale.map(|s| s.0))?;
             let read = crate::mesh::load_piece_meshes(&file)
                 .map_err(|e| bad(format!("mesh {}: {e}", file.display())))?;
             let scaled = |pts: &[[f64; 3]]| -> Vec<[f64; 3]> {

@@ -11,7 +11,7 @@ pub mod gizmo;
 pub mod render;
 pub mod window;
 
-use crate::draw::{Camera, DrawList, Highlight, Layers, MeshCache, View, ROBOT_COLOR};
+use crate::draw::{Camera, DrawList, Highlight, Layers, MeshCache, Paint, View, ROBOT_COLOR};
 use crate::planning::{PlanOptions, PlannerKind};
 use crate::trace::Trace;
 use crate::Scene;
@@ -84,7 +84,7 @@ pub fn scene_draw_list(
             highlight: &Highlight::default(),
             trajectory: trajectory.as_ref().map(|p| (p.as_slice(), at(p))),
             pose: &scene.start,
-            pose_color: ROBOT_COLOR,
+            pose_paint: Paint::Look { base: ROBOT_COLOR },
             proposals: &[],
         },
         cache,
@@ -98,7 +98,10 @@ pub fn render_scene(
     spec: &RenderSpec,
 ) -> Result<(image::RgbaImage, Option<String>), String> {
     let mut cache = MeshCache::default();
-    let (list, note) = scene_draw_list(scene, spec, &mut cache);
+    let (list, mut note) = scene_draw_list(scene, spec, &mut cache);
+    // what could not be drawn as asked (a visual mesh missing) goes with the note
+    let lines: Vec<String> = note.into_iter().chain(cache.warnings.drain(..)).collect();
+    note = (!lines.is_empty()).then(|| lines.join("\n"));
     let camera = spec.camera.unwrap_or_else(|| app::framing(scene));
     let (device, queue, _) = render::offscreen_device()?;
     let mut r = render::Renderer::new(device, queue);

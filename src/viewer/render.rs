@@ -210,6 +210,21 @@ fn sphere(rings: u32, segments: u32) -> (Vec<MeshVertex>, Vec<u32>) {
     (v, i)
 }
 
+/// An indexed mesh with its own normals (robot visual meshes: `MeshData::smoothed`).
+fn smooth(m: &crate::draw::MeshData) -> (Vec<MeshVertex>, Vec<u32>) {
+    let v = m
+        .positions
+        .iter()
+        .zip(&m.normals)
+        .map(|(p, n)| MeshVertex {
+            position: *p,
+            normal: *n,
+        })
+        .collect();
+    let n = m.positions.len() as u32;
+    (v, m.indices.iter().copied().filter(|&i| i < n).collect())
+}
+
 /// Flat-shaded triangles of an indexed mesh (every face gets its own normal).
 fn faceted(positions: &[[f32; 3]], indices: &[u32]) -> (Vec<MeshVertex>, Vec<u32>) {
     let mut v = Vec::new();
@@ -443,7 +458,11 @@ impl Renderer {
         self.ensure_target(size);
         while self.meshes.len() < cache.meshes.len() {
             let m = &cache.meshes[self.meshes.len()];
-            let (v, i) = faceted(&m.positions, &m.indices);
+            let (v, i) = if m.normals.len() == m.positions.len() && !m.normals.is_empty() {
+                smooth(m)
+            } else {
+                faceted(&m.positions, &m.indices)
+            };
             self.meshes.push(upload(&self.device, &v, &i));
         }
         let aspect = size.0 as f32 / size.1 as f32;

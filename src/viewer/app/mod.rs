@@ -110,10 +110,13 @@ impl App {
 
     /// The scene as the 3-D view shows it now.
     pub fn draw_list(&mut self) -> DrawList {
-        let pose_color = if self.ctl.pose_status().is_valid() {
-            crate::draw::ROBOT_COLOR
+        let pose_paint = if self.ctl.pose_status().is_valid() {
+            crate::draw::Paint::Look {
+                base: crate::draw::ROBOT_COLOR,
+            }
         } else {
-            [0.95, 0.35, 0.35, 1.0]
+            // a pose in collision is all red, whatever the robot's colours
+            crate::draw::Paint::Tint([0.95, 0.35, 0.35, 1.0])
         };
         let highlight = Highlight {
             parts: self.ctl.selection.clone(),
@@ -140,10 +143,14 @@ impl App {
                 .and_then(|p| p.trajectory.as_deref())
                 .map(|t| (t, self.ctl.scrub)),
             pose: &self.ctl.pose,
-            pose_color,
+            pose_paint,
             proposals: self.ctl.doc.proposals(),
         };
-        DrawList::compose(&view, &mut self.mesh_cache)
+        let list = DrawList::compose(&view, &mut self.mesh_cache);
+        for w in std::mem::take(&mut self.mesh_cache.warnings) {
+            self.ctl.notice(w);
+        }
+        list
     }
 
     /// One frame of UI, drawn into the root `ui` of the window (or of a test harness).
