@@ -1033,6 +1033,25 @@ impl DrawList {
     }
 }
 
+/// Samples per second of a timed motion as the viewer plays it back and draws it.
+pub const PLAYBACK_RATE: f64 = 30.0;
+
+/// What the trajectory layer draws for a planner's result: the timed motion sampled at
+/// [`PLAYBACK_RATE`] when there is one (the spline the arm runs, which bends between the
+/// waypoints, and one sample per 1/30 s so playback is in real time), with that rate;
+/// otherwise the waypoints, and `None`.
+pub fn drawn_trajectory(
+    report: &crate::planning::PlanReport,
+) -> Option<(Vec<Vec<f64>>, Option<f64>)> {
+    if let Some(m) = &report.motion {
+        let samples: Vec<Vec<f64>> = m.sample(PLAYBACK_RATE).into_iter().map(|s| s.q).collect();
+        if samples.len() >= 2 {
+            return Some((samples, Some(PLAYBACK_RATE)));
+        }
+    }
+    report.trajectory.as_ref().map(|t| (t.points.clone(), None))
+}
+
 /// The configuration at fractional waypoint index `at` (clamped).
 pub fn interpolate(points: &[Vec<f64>], at: f64) -> Vec<f64> {
     let n = points.len();
@@ -1233,6 +1252,54 @@ mod tests {
         assert_eq!(Layers::default().robot_geometry(), RobotGeometry::Visual);
         assert!(!Layers::default().collision);
         assert!(Layers::parse("all").unwrap().collision);
+    }
+
+    #[test]
+    fn the_drawn_trajectory_is_the_timed_motion_at_the_playback_rate() {
+        use crate::planning::{self, PlanOptions, PlannerKind};
+        let scene = window();
+        let checker = scene.checker();
+        let opts = PlanOptions {
+            planner: PlannerKind::RrtConnect,
+            seed: 3,
+            motion: crate::collision::MotionCheck::CERTIFIED,
+            smooth: true,
+            recheck_resolution: 1e-4,
+            cancel: None,
+        };
+        let params = scene.params.clone();
+        let r = planning::plan(
+            &scene,
+            &checker,
+            &params,
+            &opts,
+            &mut crate::events::NullObserver,
+        );
+        assert!(r.success);
+        let duration = r.duration_s.unwrap();
+        let (samples, rate) = drawn_trajectory(&r).unwrap();
+        assert_eq!(rate, Some(PLAYBACK_RATE));
+        // one sample per 1/30 s from 0, and the end
+        let n = (duration * PLAYBACK_RATE).floor() as usize + 2;
+        assert!(
+            samples.len() == n || samples.len() == n - 1,
+            "{} vs {n}",
+            samples.len()
+        );
+        assert_eq!(samples.first(), Some(&scene.start));
+        let last = samples.last().unwrap();
+        assert!(last
+            .iter()
+            .zip(&scene.goal)
+            .all(|(a, b)| (a - b).abs() < 1e-9));
+        // the motion is what was checked: every sample is valid
+        assert!(samples.iter().all(|q| checker.is_valid(q)));
+        // without a timed motion, the waypoints
+        let mut untimed = r.clone();
+        untimed.motion = None;
+        let (points, rate) = drawn_trajectory(&untimed).unwrap();
+        assert_eq!(rate, None);
+        assert_eq!(points, r.trajectory.as_ref().unwrap().points);
     }
 
     #[test]

@@ -68,7 +68,7 @@ pub fn scene_draw_list(
                         report.stage.as_deref().unwrap_or("?")
                     ));
                 }
-                trajectory = report.trajectory.map(|t| t.points);
+                trajectory = crate::draw::drawn_trajectory(&report).map(|d| d.0);
             }
             Err(e) => note = Some(format!("not planning: {e}")),
         }

@@ -316,6 +316,14 @@ pub fn targets() -> Vec<Target> {
             run: run_obj,
         },
         Target {
+            name: "dae",
+            file: "mesh.dae",
+            seeds: vec![
+                std::fs::read(root().join("tests/fixtures/look/meshes/hand.dae")).expect("dae"),
+            ],
+            run: run_mesh,
+        },
+        Target {
             name: "trajectory",
             file: "path.json",
             seeds: trajectory_seeds(),
@@ -388,12 +396,19 @@ fn run_srdf(p: &Path, ctx: &Ctx) -> Result<(), String> {
     Scene::load(scene).map(|_| ()).map_err(err)
 }
 
+/// A mesh as a link's collision geometry (through a URDF), then as its visual mesh (read,
+/// scaled and smoothed, as the viewer draws it; an unreadable one is a warning naming it).
 fn run_mesh(p: &Path, ctx: &Ctx) -> Result<(), String> {
     let urdf = ctx.write(
         "mesh_robot.urdf",
         &mesh_urdf(&p.file_name().unwrap_or_default().to_string_lossy()),
     );
-    robot_from(&urdf)
+    let collision = robot_from(&urdf);
+    let mut cache = tapom::draw::MeshCache::default();
+    if cache.visual("link", p, [1.0, 2.0, 1.0]).is_none() {
+        return Err(cache.warnings.join("; "));
+    }
+    collision
 }
 
 fn run_stl(p: &Path, ctx: &Ctx) -> Result<(), String> {

@@ -32,7 +32,11 @@ pub(super) struct PlanRun {
     /// Events per second while running (the speed slider); at the maximum the gate is open.
     pub(super) running: bool,
     permits: f64,
+    /// What the trajectory layer shows and plays: the timed motion's samples, or the
+    /// waypoints when the path has no timing (`draw::drawn_trajectory`).
     pub(super) trajectory: Option<Vec<Vec<f64>>>,
+    /// Samples per second of `trajectory` when it is timed: playback is then real time.
+    pub(super) rate: Option<f64>,
     pub(super) summary: Option<String>,
 }
 
@@ -421,6 +425,7 @@ impl Controller {
                     running: false,
                     permits: 0.0,
                     trajectory: None,
+                    rate: None,
                     summary: None,
                 });
                 self.notice(format!(
@@ -497,7 +502,9 @@ impl Controller {
                         r.stage.as_deref().unwrap_or("?")
                     )
                 });
-                p.trajectory = r.trajectory.as_ref().map(|t| t.points.clone());
+                let drawn = crate::draw::drawn_trajectory(r);
+                p.rate = drawn.as_ref().and_then(|d| d.1);
+                p.trajectory = drawn.map(|d| d.0);
                 p.running = false;
                 if p.trajectory.is_some() {
                     self.scrub = 0.0;
@@ -506,11 +513,13 @@ impl Controller {
         }
     }
 
-    /// Moves the trajectory's playback on by `dt` seconds (ten waypoints a second).
+    /// Moves the trajectory's playback on by `dt` seconds: in real time along a timed
+    /// motion, ten waypoints a second along untimed waypoints.
     pub fn advance_playback(&mut self, dt: f64) {
         if self.playing {
+            let rate = self.plan.as_ref().and_then(|p| p.rate).unwrap_or(10.0);
             if let Some(n) = self.trajectory().map(|t| t.len()) {
-                self.scrub += dt * 10.0;
+                self.scrub += dt * rate;
                 if self.scrub >= (n - 1) as f64 {
                     self.scrub = (n - 1) as f64;
                     self.playing = false;

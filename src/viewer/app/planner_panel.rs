@@ -90,6 +90,7 @@ impl App {
                             });
                     });
                 let n = p.trajectory.as_ref().map(|t| t.len());
+                let rate = p.rate;
                 if let Some(n) = n {
                     ui.horizontal(|ui| {
                         let label = if self.ctl.playing { "Stop" } else { "Play" };
@@ -99,10 +100,18 @@ impl App {
                                 self.ctl.scrub = 0.0;
                             }
                         }
-                        ui.add(
-                            egui::Slider::new(&mut self.ctl.scrub, 0.0..=(n.max(2) - 1) as f64)
-                                .text("waypoint"),
-                        );
+                        let top = (n.max(2) - 1) as f64;
+                        let slider = egui::Slider::new(&mut self.ctl.scrub, 0.0..=top);
+                        ui.add(match rate {
+                            // a timed motion: the slider reads in seconds
+                            Some(hz) => slider
+                                .custom_formatter(move |v, _| format!("{:.2}", v / hz))
+                                .custom_parser(move |s| {
+                                    s.trim().parse::<f64>().ok().map(|t| t * hz)
+                                })
+                                .text("s"),
+                            None => slider.text("waypoint"),
+                        });
                     });
                 }
             });
