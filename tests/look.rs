@@ -294,3 +294,25 @@ fn bad_visual_input_is_refused_or_reported_with_the_file() {
         cache.warnings
     );
 }
+
+#[test]
+fn info_and_robot_say_which_visual_meshes_are_missing() {
+    let expected = "4 links with visual geometry: 4 meshes, 0 primitives; not found, drawn as \
+                    collision geometry: tip (meshes/gone.stl)";
+    let fixture = root().join("tests/fixtures/look");
+    let info = common::tapom()
+        .args(["info", &common::path_str(&fixture.join("look.toml"))])
+        .output()
+        .unwrap();
+    assert!(info.status.success());
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(text.contains(&format!("look: {expected}")), "{text}");
+    let robot = common::tapom()
+        .args(["robot", &common::path_str(&fixture.join("look.urdf"))])
+        .args(["--tip", "tip", "--dry-run", "--samples", "200"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&robot.stdout);
+    assert!(robot.status.success(), "{}", String::from_utf8_lossy(&robot.stderr));
+    assert!(text.contains(&format!("look (drawn only): {expected}")), "{text}");
+}

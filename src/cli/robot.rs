@@ -183,6 +183,7 @@ pub fn run(args: &RobotArgs) -> Result<i32, Error> {
             "links_with_geometry": links,
             "links_without_geometry": robot.links.iter().filter(|l| l.collision.is_empty()).map(|l| &l.name).collect::<Vec<_>>(),
             "self_collision": m,
+            "visual": tapom::robot::visual::VisualSummary::of(&robot.links),
             "ignore_file": written, "srdf": args.srdf.as_ref().filter(|_| !args.dry_run),
         });
         println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
@@ -255,6 +256,10 @@ pub fn run(args: &RobotArgs) -> Result<i32, Error> {
     if !bare.is_empty() {
         println!("  no geometry: {}", bare.join(", "));
     }
+    println!(
+        "look (drawn only): {}",
+        tapom::robot::visual::VisualSummary::of(&robot.links).line()
+    );
     let proven = m
         .pairs
         .iter()
