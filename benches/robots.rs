@@ -8,7 +8,10 @@
 //!   it) and the whole `plan()` (search, shortcutting, dense re-check), median and p90 in ms;
 //! - numeric IK for the 7-DOF arms: queries per second and the round-trip rate.
 //!
-//! A scene that does not load (package missing) is listed as skipped. A plain `main`, not
+//! A scene that does not load (package missing) is listed as skipped. With
+//! `TAPOM_BENCH_STATES_ONLY` set, only the state check rates run; with
+//! `TAPOM_BENCH_NO_REFERENCE`, only the fast checker's, repeated (for a profile); with
+//! `TAPOM_BENCH_SCENE=name`, only the scenes whose name holds it. A plain `main`, not
 //! criterion: the inputs are fixed per scene and timed whole.
 
 use rand::{Rng, SeedableRng};
@@ -67,18 +70,40 @@ fn main() {
         "{:<14} {:>6} {:>7} | {:>24} | {:>24}",
         "states/s", "bodies", "hull v", "random: fast / parry", "near: fast / parry"
     );
+    // TAPOM_BENCH_SCENE: only the scenes whose name holds it
+    if let Some(only) = std::env::var_os("TAPOM_BENCH_SCENE") {
+        let only = only.to_string_lossy().into_owned();
+        scenes.retain(|s| s.name.contains(&only));
+    }
     for scene in &scenes {
         let c = scene.checker();
         let r = c.reference();
         let random = random_states(&c, 20_000, 1);
         let near = near_contact_states(&c, 20_000, 2);
+        // TAPOM_BENCH_NO_REFERENCE: the fast checker alone (for a profile)
+        let reference = std::env::var_os("TAPOM_BENCH_NO_REFERENCE").is_none();
+        if !reference {
+            // long enough to dominate a profile
+            for _ in 0..20 {
+                rate(&random, |q| c.is_valid(q));
+                rate(&near, |q| c.is_valid(q));
+            }
+        }
         let (fr, rr) = (
             rate(&random, |q| c.is_valid(q)),
-            rate(&random[..4000], |q| r.is_valid(q)),
+            if reference {
+                rate(&random[..4000], |q| r.is_valid(q))
+            } else {
+                f64::NAN
+            },
         );
         let (fne, rne) = (
             rate(&near, |q| c.is_valid(q)),
-            rate(&near[..4000.min(near.len())], |q| r.is_valid(q)),
+            if reference {
+                rate(&near[..4000.min(near.len())], |q| r.is_valid(q))
+            } else {
+                f64::NAN
+            },
         );
         let hull_vertices: usize = scene
             .robot
@@ -105,6 +130,10 @@ fn main() {
             m(rne),
             fne / rne
         );
+    }
+    // TAPOM_BENCH_STATES_ONLY: the state check rates alone (a quick run)
+    if std::env::var_os("TAPOM_BENCH_STATES_ONLY").is_some() {
+        return;
     }
     println!();
     println!(

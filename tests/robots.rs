@@ -17,7 +17,7 @@ mod common;
 
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
-use tapom::collision::{Checker, MotionCheck};
+use tapom::collision::{Checker, MotionCheck, StateStatus};
 use tapom::events::NullObserver;
 use tapom::math::pose_error;
 use tapom::planning::{self, PlanOptions, PlannerKind};
@@ -362,4 +362,136 @@ fn locked_joints_become_fixed_and_bad_ones_name_the_field() {
         .unwrap_err()
         .to_string()
         .contains("outside its limits"));
+}
+
+/// The best separation of two posed convex shapes found along many directions (each a
+/// proof: min over A of a.n - max over B of b.n), in f64 from parry's support points.
+fn separation(
+    pa: &parry3d::math::Pose,
+    a: &parry3d::shape::SharedShape,
+    pb: &parry3d::math::Pose,
+    b: &parry3d::shape::SharedShape,
+) -> f64 {
+    let (Some(ma), Some(mb)) = (a.as_support_map(), b.as_support_map()) else {
+        return f64::NEG_INFINITY;
+    };
+    let gap = |n: glam::DVec3| {
+        let nf = n.as_vec3();
+        let x = ma.support_point(pa, -nf).as_dvec3();
+        let y = mb.support_point(pb, nf).as_dvec3();
+        x.dot(n) - y.dot(n)
+    };
+    let k = 4000;
+    let mut best = (f64::NEG_INFINITY, glam::DVec3::X);
+    for i in 0..k {
+        let z = 1.0 - 2.0 * (i as f64 + 0.5) / k as f64;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let phi = i as f64 * 2.399_963_229_728_653;
+        let n = glam::DVec3::new(r * phi.cos(), r * phi.sin(), z);
+        let g = gap(n);
+        if g > best.0 {
+            best = (g, n);
+        }
+    }
+    // refine around the best direction
+    let mut step = 0.05;
+    while step > 1e-6 {
+        let mut moved = false;
+        for d in [
+            glam::DVec3::X,
+            -glam::DVec3::X,
+            glam::DVec3::Y,
+            -glam::DVec3::Y,
+            glam::DVec3::Z,
+            -glam::DVec3::Z,
+        ] {
+            let n = (best.1 + d * step).normalize();
+            let g = gap(n);
+            if g > best.0 {
+                best = (g, n);
+                moved = true;
+            }
+        }
+        if !moved {
+            step *= 0.5;
+        }
+    }
+    best.0
+}
+
+/// The hull kernel (`collision/hull.rs`: hill-climbing support points, f32 GJK) against the
+/// parry reference on every public mesh robot: the same valid / invalid answer on uniform
+/// states and on states near contact. Where they differ, the fast checker's "free" is proven
+/// by an independent separating direction or confirmed by parry's distance query (parry's
+/// intersection test and distance query disagree there), or parry's distance puts the pair
+/// within 0.1 mm of contact (a tie); and a tie is rare. (On the Jaco the answers differ on
+/// several percent of near-contact states, all of them states parry's distance calls free.)
+#[test]
+fn the_hull_kernel_agrees_with_parry_on_mesh_robots() {
+    use tapom::collision::samples::{near_contact_states, random_states};
+    if example_robot_data("the_hull_kernel_agrees_with_parry_on_mesh_robots").is_none() {
+        return;
+    }
+    let mut robots = 0;
+    for path in robot_scenes() {
+        let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let c = scene.checker();
+        let hulls = c.compiled.hulls.iter().filter(|h| h.is_some()).count();
+        assert!(hulls > 0, "{}: no hull shapes", scene.name);
+        robots += 1;
+        let reference = c.reference();
+        let mut states = random_states(&c, 2000, 11);
+        let near = near_contact_states(&c, 2000, 12);
+        assert!(near.len() > 1000, "{}: {} near", scene.name, near.len());
+        states.extend(near);
+        let (mut invalid, mut differ, mut worst, mut proven_free, mut ties) = (0, 0, 0.0f64, 0, 0);
+        for q in &states {
+            let (fast, slow) = (c.check_state(q), reference.check_state(q));
+            invalid += !slow.is_valid() as usize;
+            if fast.is_valid() == slow.is_valid() {
+                continue;
+            }
+            differ += 1;
+            let StateStatus::Collision { a, b } = (if fast.is_valid() { &slow } else { &fast })
+            else {
+                panic!("{}: q = {q:?}: fast {fast}, reference {slow}", scene.name)
+            };
+            let d = reference.distance_between(q, a, b).unwrap();
+            // fast free: proven by an independent separating direction (parry's own support
+            // points, a linear scan, in f64) for every shape pair
+            let proven = fast.is_valid() && {
+                let (sa, sb) = (reference.posed_shapes(q, a), reference.posed_shapes(q, b));
+                sa.iter()
+                    .all(|(pa, x)| sb.iter().all(|(pb, y)| separation(pa, x, pb, y) > 1e-6))
+            };
+            proven_free += proven as usize;
+            // or parry's distance query sides with the fast checker against parry's own
+            // intersection test (which reports contact at up to millimetres on some hulls)
+            let distance_sides = fast.is_valid() && d > 0.0;
+            // else a tie: parry's distance within 0.1 mm of contact (where it can be off by
+            // more than that: tests in collision/hull.rs)
+            ties += !(proven || distance_sides) as usize;
+            assert!(
+                proven || distance_sides || d.abs() < 1e-4,
+                "{}: q = {q:?}: fast {fast}, reference {slow}, parry's distance {d}",
+                scene.name
+            );
+            worst = worst.max(d);
+        }
+        println!(
+            "{}: {} hull shapes, {} states, {invalid} invalid, {differ} where the answers \
+             differ (parry's distance there up to {worst:.2e} m; {proven_free} proven free \
+             by an independent separating direction, {ties} ties)",
+            scene.name,
+            hulls,
+            states.len()
+        );
+        assert!(
+            invalid > 100 && invalid < states.len() - 100,
+            "{}",
+            scene.name
+        );
+        assert!(ties * 200 <= states.len(), "{}: {ties} ties", scene.name);
+    }
+    assert!(robots >= 4, "{robots} robot scenes");
 }

@@ -12,6 +12,8 @@
 //! a distance certificate) wherever the kernels are not sure by a margin (`narrow::BAND`).
 //! It differs from the reference checker only near contact, where parry's GJK is off.
 
+use super::hull::{self, Hull, Side};
+use super::kernels::Core;
 use super::kinematics::{Chain, Frame};
 use super::model::CollisionModel;
 use super::motion_bounds;
@@ -77,6 +79,15 @@ pub struct Compiled {
     /// Body pairs dropped from the self-collision checks: proven never to collide within
     /// the joint limits.
     pub pruned: Vec<(usize, usize)>,
+    /// Per shape: its hull, for the hull kernel (`hull.rs`), when it is a convex polyhedron.
+    pub hulls: Vec<Option<Hull>>,
+}
+
+/// The other shape of a hull kernel query.
+#[derive(Clone, Copy)]
+enum Other {
+    Shape(usize),
+    Obstacle(usize),
 }
 
 /// Scratch memory of one thread: link frames, shape poses, placed shapes and world sphere
@@ -93,6 +104,9 @@ pub struct Workspace {
     placed: Vec<Option<Placed>>,
     sphere_c: Vec<Vec3A>,
     sphere_ready: Vec<bool>,
+    /// Per shape: the hull vertex its last support point was found at (kept across states:
+    /// the hill climb starts there).
+    hint: Vec<u32>,
     q: Vec<f64>,
     delta: Vec<f64>,
     sphere_travel: Vec<f32>,
@@ -226,7 +240,9 @@ impl Compiled {
             .enumerate()
             .flat_map(|(i, s)| s.spheres.clone().map(move |_| i as u32))
             .collect();
+        let hulls = shapes.iter().map(|s| Hull::of(&s.shape)).collect();
         let mut c = Compiled {
+            hulls,
             shapes,
             spheres,
             sphere_shape,
@@ -269,6 +285,99 @@ impl Compiled {
         ws.sphere_ready.clear();
         ws.sphere_ready.resize(n, false);
         ws.sphere_c.resize(self.spheres.len(), Vec3A::ZERO);
+        ws.hint.resize(n, 0);
+    }
+
+    /// Runs `f` on the hull kernel's sides for shape `s` and `other` (placed at the posed
+    /// state), the direction from one to the other and the sum of their radii: `None` unless
+    /// one of them is a hull and the other a hull or a shape the kernels hold exactly (a
+    /// ball, capsule or box).
+    #[inline]
+    fn with_sides<R>(
+        &self,
+        ws: &mut Workspace,
+        s: usize,
+        other: Other,
+        f: impl FnOnce(&mut Side, &mut Side, Vec3A, f32) -> R,
+    ) -> Option<R> {
+        let o_hull = match other {
+            Other::Shape(b) => self.hulls[b].as_ref(),
+            Other::Obstacle(_) => None,
+        };
+        let s_hull = self.hulls[s].as_ref();
+        if s_hull.is_none() && o_hull.is_none() {
+            return None;
+        }
+        // the non-hull sides: exact kernel shapes only
+        let core = |p: Placed| (p.exact && !p.opaque).then_some((p.outer, p.radius));
+        let centre = |c: &Core| match *c {
+            Core::Point(p) => p,
+            Core::Segment(a, b) => 0.5 * (a + b),
+            Core::Box(o) => o.c,
+        };
+        self.frame(ws, s);
+        let (mut ha, mut hb) = (ws.hint[s], 0u32);
+        let mut radius = 0.0;
+        let mut a = match s_hull {
+            Some(h) => Side::Hull {
+                hull: h,
+                m: ws.rot[s],
+                t: ws.pos[s],
+                hint: &mut ha,
+            },
+            None => {
+                let (c, r) = core(self.placed(ws, s))?;
+                radius += r;
+                Side::Core(c)
+            }
+        };
+        let (b_centre, b_side) = match other {
+            Other::Shape(b) => {
+                self.frame(ws, b);
+                hb = ws.hint[b];
+                match o_hull {
+                    Some(h) => (
+                        ws.bound_c[b],
+                        Side::Hull {
+                            hull: h,
+                            m: ws.rot[b],
+                            t: ws.pos[b],
+                            hint: &mut hb,
+                        },
+                    ),
+                    None => {
+                        let (c, r) = core(self.placed(ws, b))?;
+                        radius += r;
+                        (centre(&c), Side::Core(c))
+                    }
+                }
+            }
+            Other::Obstacle(o) => {
+                let (c, r) = core(self.obstacles.parts[o].placed)?;
+                radius += r;
+                (centre(&c), Side::Core(c))
+            }
+        };
+        let mut b = b_side;
+        let out = f(&mut a, &mut b, b_centre - ws.bound_c[s], radius);
+        drop((a, b));
+        ws.hint[s] = ha;
+        if let Other::Shape(b) = other {
+            if o_hull.is_some() {
+                ws.hint[b] = hb;
+            }
+        }
+        Some(out)
+    }
+
+    /// Rounding scale of a hull kernel query: how far its shapes are from the origin.
+    #[inline]
+    fn scale(&self, ws: &Workspace, s: usize, other: Other) -> f32 {
+        ws.pos[s].length()
+            + match other {
+                Other::Shape(b) => ws.pos[b].length(),
+                Other::Obstacle(o) => self.obstacles.parts[o].pose.translation.length(),
+            }
     }
 
     /// Poses shape `s` at the current state, once.
@@ -341,6 +450,9 @@ impl Compiled {
                 return false;
             }
         }
+        if let Some(Some(hit)) = self.with_sides(ws, s, Other::Obstacle(o), hull::decide) {
+            return hit;
+        }
         let p = self.parry_pose(ws, s);
         fallback_intersects(&p, &sh.shape, &ob.pose, &ob.shape)
     }
@@ -374,6 +486,9 @@ impl Compiled {
                 return false;
             }
         }
+        if let Some(Some(hit)) = self.with_sides(ws, a, Other::Shape(b), hull::decide) {
+            return hit;
+        }
         let (qa, qb) = (self.parry_pose(ws, a), self.parry_pose(ws, b));
         fallback_intersects(&qa, &sa.shape, &qb, &sb.shape)
     }
@@ -386,6 +501,11 @@ impl Compiled {
         let pl = self.placed(ws, s);
         let lb = lower_bound(&pl, &ob.placed).unwrap_or(f32::NEG_INFINITY);
         if lb < horizon && lb < slack(&pl, &ob.placed) {
+            let scale = self.scale(ws, s, Other::Obstacle(o));
+            let gjk = |a: &mut Side, b: &mut Side, d, r| hull::lower_bound(a, b, d, r, scale);
+            if let Some(h) = self.with_sides(ws, s, Other::Obstacle(o), gjk) {
+                return lb.max(h);
+            }
             let p = self.parry_pose(ws, s);
             lb.max(parry_lower_bound(
                 &p,
@@ -412,6 +532,11 @@ impl Compiled {
         let (pa, pb) = (self.placed(ws, a), self.placed(ws, b));
         let lb = floor.max(lower_bound(&pa, &pb).unwrap_or(f32::NEG_INFINITY));
         if lb < horizon && lb < slack(&pa, &pb) {
+            let scale = self.scale(ws, a, Other::Shape(b));
+            let gjk = |x: &mut Side, y: &mut Side, d, r| hull::lower_bound(x, y, d, r, scale);
+            if let Some(h) = self.with_sides(ws, a, Other::Shape(b), gjk) {
+                return lb.max(h);
+            }
             let (qa, qb) = (self.parry_pose(ws, a), self.parry_pose(ws, b));
             let (sa, sb) = (&self.shapes[a].shape, &self.shapes[b].shape);
             lb.max(parry_lower_bound(&qa, sa, &qb, sb))

@@ -2,6 +2,7 @@
 
 pub mod checker;
 pub mod compiled;
+pub mod hull;
 pub mod kernels;
 pub mod kinematics;
 pub mod matrix;

@@ -1,0 +1,647 @@
+//! The hull kernel of the fast checker: support points of a convex hull by hill climbing
+//! over its vertex graph, and a GJK (Gilbert, Johnson and Keerthi) run in f32 between a hull
+//! and another hull, a box, or a point or segment swept by a radius (ball, capsule).
+//!
+//! parry's GJK scans every vertex of a `ConvexPolyhedron` for each support point. Here a
+//! support point starts from the vertex found last for that shape and climbs to a neighbour
+//! while one is higher along the direction: on a convex polytope whose vertex graph is the
+//! edge graph of a triangulation of its surface, a vertex with no higher neighbour is the
+//! highest of all (the cone of its edges contains the polytope). Each hull's graph is
+//! checked against a full scan at load, over many directions; a hull that fails (or that
+//! has a vertex on no edge) is scanned linearly.
+//!
+//! The GJK only decides where it is sure by more than `narrow::BAND`: apart when a support
+//! certificate (the support point y of the difference set K towards the origin along n
+//! gives min over K of k.n = y.n, a lower bound on the distance) exceeds the radii by the
+//! band; in contact when a point of K (the closest point of the current simplex) is within
+//! the radii minus the band, or when a tetrahedron of points of K holds the origin with
+//! every face more than the band away. Everything else goes on to parry, as before.
+
+use super::kernels::Core;
+use super::narrow::BAND;
+use glam::{Mat3A, Vec3A};
+use parry3d::shape::SharedShape;
+
+/// A convex hull's vertices (in the shape's frame) and vertex graph (compressed rows).
+#[derive(Clone, Debug)]
+pub struct Hull {
+    pub pts: Vec<Vec3A>,
+    adj_start: Vec<u32>,
+    adj: Vec<u32>,
+    /// Hill climbing on the graph is proven (at load) to give the scan's maximum.
+    climb: bool,
+}
+
+impl Hull {
+    /// The hull of a parry shape, when it is a convex polyhedron.
+    pub fn of(shape: &SharedShape) -> Option<Hull> {
+        let poly = shape.as_convex_polyhedron()?;
+        let pts: Vec<Vec3A> = poly.points().iter().map(|&p| p.into()).collect();
+        if pts.is_empty() {
+            return None;
+        }
+        // every edge of the triangulated surface (parry keeps the edges it merges between
+        // coplanar triangles in `edges()`, flagged, so this is the triangulation's graph)
+        let mut nb: Vec<Vec<u32>> = vec![Vec::new(); pts.len()];
+        for e in poly.edges() {
+            let [a, b] = e.vertices;
+            if a == b || a as usize >= pts.len() || b as usize >= pts.len() {
+                continue;
+            }
+            if !nb[a as usize].contains(&b) {
+                nb[a as usize].push(b);
+            }
+            if !nb[b as usize].contains(&a) {
+                nb[b as usize].push(a);
+            }
+        }
+        let mut adj_start = Vec::with_capacity(pts.len() + 1);
+        let mut adj = Vec::new();
+        for n in &nb {
+            adj_start.push(adj.len() as u32);
+            adj.extend_from_slice(n);
+        }
+        adj_start.push(adj.len() as u32);
+        let mut hull = Hull {
+            pts,
+            adj_start,
+            adj,
+            climb: nb.iter().all(|n| !n.is_empty()),
+        };
+        hull.climb = hull.climb && hull.climbing_matches_scan();
+        Some(hull)
+    }
+
+    /// Hill climbing from every few vertices, along many directions, reaches a vertex as high
+    /// as the scan's (to rounding).
+    fn climbing_matches_scan(&self) -> bool {
+        let n = self.pts.len();
+        let mut dirs = Vec::new();
+        // a spiral over the sphere, and the axes
+        let k = 400;
+        for i in 0..k {
+            let z = 1.0 - 2.0 * (i as f32 + 0.5) / k as f32;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let phi = i as f32 * 2.399_963;
+            dirs.push(Vec3A::new(r * phi.cos(), r * phi.sin(), z));
+        }
+        for a in [Vec3A::X, Vec3A::Y, Vec3A::Z] {
+            dirs.push(a);
+            dirs.push(-a);
+        }
+        let scale = self.pts.iter().map(|p| p.length()).fold(0.0, f32::max);
+        for (i, d) in dirs.iter().enumerate() {
+            let best = self.pts.iter().map(|p| p.dot(*d)).fold(f32::MIN, f32::max);
+            let start = (i * 7919) % n;
+            let got = self.pts[self.climb_from(*d, start as u32) as usize].dot(*d);
+            if got < best - 1e-6 * (1.0 + scale) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The vertex highest along `d` (local frame), climbing from `start`.
+    #[inline]
+    fn climb_from(&self, d: Vec3A, start: u32) -> u32 {
+        let mut v = start;
+        let mut best = self.pts[v as usize].dot(d);
+        // a bound on steps: a climb never revisits a vertex (each step strictly rises)
+        for _ in 0..self.pts.len() {
+            let (s, e) = (
+                self.adj_start[v as usize] as usize,
+                self.adj_start[v as usize + 1] as usize,
+            );
+            let mut next = v;
+            for &u in &self.adj[s..e] {
+                let x = self.pts[u as usize].dot(d);
+                if x > best {
+                    best = x;
+                    next = u;
+                }
+            }
+            if next == v {
+                break;
+            }
+            v = next;
+        }
+        v
+    }
+
+    /// The vertex highest along `d` (local frame); `hint` is where to start and is left at
+    /// the answer.
+    #[inline]
+    pub fn support_index(&self, d: Vec3A, hint: &mut u32) -> u32 {
+        let v = if self.climb {
+            let start = if (*hint as usize) < self.pts.len() {
+                *hint
+            } else {
+                0
+            };
+            self.climb_from(d, start)
+        } else {
+            let mut best = (f32::MIN, 0u32);
+            for (i, p) in self.pts.iter().enumerate() {
+                let x = p.dot(d);
+                if x > best.0 {
+                    best = (x, i as u32);
+                }
+            }
+            best.1
+        };
+        *hint = v;
+        v
+    }
+}
+
+/// One side of a GJK query, placed in the world.
+pub enum Side<'a> {
+    /// A hull at rotation `m` and position `t`, with its climbing hint.
+    Hull {
+        hull: &'a Hull,
+        m: Mat3A,
+        t: Vec3A,
+        hint: &'a mut u32,
+    },
+    /// A kernel core (the shape is the core swept by a radius, given apart).
+    Core(Core),
+}
+
+impl Side<'_> {
+    /// The point of the side highest along world direction `d`.
+    #[inline]
+    fn support(&mut self, d: Vec3A) -> Vec3A {
+        match self {
+            Side::Hull { hull, m, t, hint } => {
+                let local = m.transpose() * d;
+                let i = hull.support_index(local, hint);
+                *t + *m * hull.pts[i as usize]
+            }
+            Side::Core(c) => match c {
+                Core::Point(p) => *p,
+                Core::Segment(a, b) => {
+                    if a.dot(d) >= b.dot(d) {
+                        *a
+                    } else {
+                        *b
+                    }
+                }
+                Core::Box(o) => {
+                    let l = o.axes.transpose() * d;
+                    let s = Vec3A::new(
+                        if l.x >= 0.0 { o.half.x } else { -o.half.x },
+                        if l.y >= 0.0 { o.half.y } else { -o.half.y },
+                        if l.z >= 0.0 { o.half.z } else { -o.half.z },
+                    );
+                    o.c + o.axes * s
+                }
+            },
+        }
+    }
+}
+
+/// What a GJK run established about the cores' distance.
+#[derive(Clone, Copy, Debug)]
+pub struct Gjk {
+    /// A proven lower bound on the distance between the cores (up to rounding; -inf when
+    /// none was found).
+    pub lower: f32,
+    /// The distance between two points of the cores (an upper bound; 0 when they overlap).
+    pub upper: f32,
+    /// The origin lies in a tetrahedron of points of the difference set, at least this far
+    /// from each of its faces (the cores overlap).
+    pub inside: Option<f32>,
+}
+
+/// GJK between `a` and `b`, starting along `dir` (roughly from `a` towards `b`). Stops as
+/// soon as the lower bound exceeds `stop_above` or the upper bound falls below
+/// `stop_below` (the caller's decision is made), when the bounds meet within `tol`, or after
+/// a bounded number of iterations.
+pub fn gjk(
+    a: &mut Side,
+    b: &mut Side,
+    dir: Vec3A,
+    stop_above: f32,
+    stop_below: f32,
+    tol: f32,
+) -> Gjk {
+    let dir = if dir.length_squared() > 1e-24 {
+        dir
+    } else {
+        Vec3A::X
+    };
+    let mut simplex = [Vec3A::ZERO; 4];
+    simplex[0] = a.support(dir) - b.support(-dir);
+    let mut n = 1;
+    let mut x = simplex[0];
+    let mut lower = f32::NEG_INFINITY;
+    for _ in 0..64 {
+        let len = x.length();
+        if len < stop_below {
+            return Gjk {
+                lower,
+                upper: len,
+                inside: None,
+            };
+        }
+        if len <= 1e-12 {
+            // the origin on the simplex: contact, but with no margin to prove it
+            return Gjk {
+                lower: lower.max(0.0),
+                upper: 0.0,
+                inside: Some(0.0),
+            };
+        }
+        let nrm = x / len;
+        // support of K = A - B towards the origin
+        let y = a.support(-nrm) - b.support(nrm);
+        let cert = y.dot(nrm);
+        lower = lower.max(cert);
+        if lower > stop_above || len - lower <= tol {
+            return Gjk {
+                lower,
+                upper: len,
+                inside: None,
+            };
+        }
+        simplex[n] = y;
+        n += 1;
+        match closest(&mut simplex, &mut n) {
+            // no progress (rounding near a face of the simplex): as close as it gets
+            Some(p) if p.length_squared() >= len * len => {
+                // one more certificate, along the direction it found
+                let pl = p.length();
+                if pl > 1e-12 {
+                    let nrm = p / pl;
+                    lower = lower.max((a.support(-nrm) - b.support(nrm)).dot(nrm));
+                }
+                return Gjk {
+                    lower,
+                    upper: len,
+                    inside: None,
+                };
+            }
+            Some(p) => x = p,
+            None => {
+                let margin = tetra_margin(&simplex);
+                return Gjk {
+                    lower: lower.max(0.0),
+                    upper: 0.0,
+                    inside: Some(margin),
+                };
+            }
+        }
+    }
+    Gjk {
+        lower,
+        upper: x.length(),
+        inside: None,
+    }
+}
+
+/// How far the origin is inside the tetrahedron (the least distance to a face plane; only
+/// called when it is inside).
+fn tetra_margin(s: &[Vec3A; 4]) -> f32 {
+    let mut m = f32::INFINITY;
+    for (i, j, k, l) in [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)] {
+        let nrm = (s[j] - s[i]).cross(s[k] - s[i]);
+        let len = nrm.length();
+        if len <= 1e-20 {
+            return 0.0;
+        }
+        let nrm = nrm / len;
+        // signed distance of the origin on the side of the fourth vertex
+        let side = (s[l] - s[i]).dot(nrm);
+        let o = -s[i].dot(nrm);
+        let d = if side >= 0.0 { o } else { -o };
+        m = m.min(d);
+    }
+    m.max(0.0)
+}
+
+/// The point of the simplex nearest the origin, and the simplex reduced to the smallest
+/// face holding it; `None` when the origin is inside a tetrahedron.
+#[inline]
+fn closest(s: &mut [Vec3A; 4], n: &mut usize) -> Option<Vec3A> {
+    match *n {
+        1 => Some(s[0]),
+        2 => Some(closest_segment(s, n)),
+        3 => Some(closest_triangle(s, n)),
+        _ => closest_tetra(s, n),
+    }
+}
+
+fn closest_segment(s: &mut [Vec3A; 4], n: &mut usize) -> Vec3A {
+    let (a, b) = (s[0], s[1]);
+    let ab = b - a;
+    let t = -a.dot(ab);
+    if t <= 0.0 {
+        *n = 1;
+        return a;
+    }
+    let den = ab.length_squared();
+    if t >= den {
+        s[0] = b;
+        *n = 1;
+        return b;
+    }
+    a + ab * (t / den)
+}
+
+/// Closest point of triangle s[0..3] to the origin (Ericson, Real-Time Collision Detection
+/// 5.1.5), reducing the simplex to the feature holding it.
+fn closest_triangle(s: &mut [Vec3A; 4], n: &mut usize) -> Vec3A {
+    let (a, b, c) = (s[0], s[1], s[2]);
+    let ab = b - a;
+    let ac = c - a;
+    let ap = -a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        *n = 1;
+        return a;
+    }
+    let bp = -b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        s[0] = b;
+        *n = 1;
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        *n = 2;
+        return a + ab * v;
+    }
+    let cp = -c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        s[0] = c;
+        *n = 1;
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        s[1] = c;
+        *n = 2;
+        return a + ac * w;
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        s[0] = b;
+        s[1] = c;
+        *n = 2;
+        return b + (c - b) * w;
+    }
+    let den = 1.0 / (va + vb + vc);
+    if !den.is_finite() {
+        // degenerate (collinear) triangle: the best of its edges
+        let mut best = (f32::INFINITY, [a, b]);
+        for (p, q) in [(a, b), (a, c), (b, c)] {
+            let mut e = [p, q, Vec3A::ZERO, Vec3A::ZERO];
+            let mut m = 2;
+            let x = closest_segment(&mut e, &mut m);
+            if x.length_squared() < best.0 {
+                best = (x.length_squared(), [e[0], e[1]]);
+                *n = m;
+            }
+        }
+        s[0] = best.1[0];
+        s[1] = best.1[1];
+        return closest(s, n).unwrap_or(Vec3A::ZERO);
+    }
+    let v = vb * den;
+    let w = vc * den;
+    a + ab * v + ac * w
+}
+
+/// Closest point of the tetrahedron s[0..4] to the origin: the nearest of the faces whose
+/// plane separates the origin from the fourth vertex; `None` when no face does.
+fn closest_tetra(s: &mut [Vec3A; 4], n: &mut usize) -> Option<Vec3A> {
+    let pts = *s;
+    let mut best: Option<(f32, [Vec3A; 4], usize, Vec3A)> = None;
+    for (i, j, k, l) in [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)] {
+        let (a, b, c, d) = (pts[i], pts[j], pts[k], pts[l]);
+        let nrm = (b - a).cross(c - a);
+        let sp = (-a).dot(nrm);
+        let sd = (d - a).dot(nrm);
+        // the origin outside this face (or the tetrahedron flat: try every face)
+        if sp * sd < 0.0 || sd == 0.0 {
+            let mut f = [a, b, c, Vec3A::ZERO];
+            let mut m = 3;
+            let x = closest_triangle(&mut f, &mut m);
+            let d2 = x.length_squared();
+            if best.as_ref().is_none_or(|bst| d2 < bst.0) {
+                best = Some((d2, f, m, x));
+            }
+        }
+    }
+    let (_, f, m, x) = best?;
+    *s = f;
+    *n = m;
+    Some(x)
+}
+
+/// The decision for a pair of cores swept by `radius` (their two radii together): `Some`
+/// when the GJK is sure by more than the band, `None` when parry must decide.
+#[inline]
+pub fn decide(a: &mut Side, b: &mut Side, dir: Vec3A, radius: f32) -> Option<bool> {
+    let g = gjk(a, b, dir, radius + BAND, radius - BAND, 1e-6);
+    if g.lower > radius + BAND {
+        return Some(false);
+    }
+    if g.upper < radius - BAND {
+        return Some(true);
+    }
+    if let Some(m) = g.inside {
+        if m + radius > BAND {
+            return Some(true);
+        }
+    }
+    None
+}
+
+/// A proven lower bound on the distance between the shapes (cores swept by `radius`),
+/// rounding of the support points at `scale` metres from the origin allowed for; 0 or less
+/// when they may touch.
+#[inline]
+pub fn lower_bound(a: &mut Side, b: &mut Side, dir: Vec3A, radius: f32, scale: f32) -> f32 {
+    let g = gjk(a, b, dir, f32::INFINITY, f32::NEG_INFINITY, 1e-6);
+    if g.inside.is_some() {
+        return 0.0;
+    }
+    g.lower - radius - 1e-6 * (1.0 + scale)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn random_hull(rng: &mut impl Rng, n: usize) -> SharedShape {
+        let s = glam::Vec3::new(
+            rng.random_range(0.02..0.2),
+            rng.random_range(0.02..0.2),
+            rng.random_range(0.02..0.2),
+        );
+        let pts: Vec<glam::Vec3> = (0..n)
+            .map(|_| {
+                glam::Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                ) * s
+            })
+            .collect();
+        SharedShape::convex_hull(&pts).unwrap()
+    }
+
+    fn pose(rng: &mut impl Rng) -> parry3d::math::Pose {
+        let axis = glam::Vec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        )
+        .normalize_or(glam::Vec3::Z);
+        parry3d::math::Pose::from_parts(
+            glam::Vec3::new(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+            ),
+            glam::Quat::from_axis_angle(axis, rng.random_range(-3.0..3.0)),
+        )
+    }
+
+    #[test]
+    fn climbing_finds_the_scans_support() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
+        for _ in 0..50 {
+            let n = rng.random_range(4..200);
+            let h = Hull::of(&random_hull(&mut rng, n)).unwrap();
+            assert!(h.climb, "a random hull's graph climbs");
+            let mut hint = 0;
+            for _ in 0..200 {
+                let d = Vec3A::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                let best = h.pts.iter().map(|p| p.dot(d)).fold(f32::MIN, f32::max);
+                let got = h.pts[h.support_index(d, &mut hint) as usize].dot(d);
+                assert!(got >= best - 1e-6, "{got} < {best}");
+            }
+        }
+    }
+
+    /// Against parry's intersection test and distance: every decision matches, and the
+    /// lower bound never exceeds parry's distance; hull-hull, hull-box, hull-ball and
+    /// hull-capsule.
+    #[test]
+    fn gjk_agrees_with_parry() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
+        let (mut decided, mut total, mut hits, mut far_off) = (0, 0, 0, 0);
+        for _ in 0..6000 {
+            let n = rng.random_range(4..64);
+            let sa = random_hull(&mut rng, n);
+            let ha = Hull::of(&sa).unwrap();
+            let kind = rng.random_range(0..4);
+            let sb = match kind {
+                0 => random_hull(&mut rng, 40),
+                1 => SharedShape::cuboid(
+                    rng.random_range(0.01..0.2),
+                    rng.random_range(0.01..0.2),
+                    rng.random_range(0.01..0.2),
+                ),
+                2 => SharedShape::ball(rng.random_range(0.01..0.1)),
+                _ => SharedShape::capsule(
+                    glam::Vec3::new(0.0, -0.1, 0.0),
+                    glam::Vec3::new(0.0, 0.1, 0.0),
+                    rng.random_range(0.01..0.1),
+                ),
+            };
+            let hb = Hull::of(&sb);
+            let (pa, pb) = (pose(&mut rng), pose(&mut rng));
+            let (ma, ta) = (Mat3A::from_quat(pa.rotation), Vec3A::from(pa.translation));
+            let (mb, tb) = (Mat3A::from_quat(pb.rotation), Vec3A::from(pb.translation));
+            let (mut h1, mut h2) = (0u32, 0u32);
+            let placed = crate::collision::narrow::Placed::at(
+                &crate::collision::narrow::ShapeKind::of(&sb),
+                mb,
+                tb,
+            );
+            let radius = if hb.is_some() { 0.0 } else { placed.radius };
+            let truth = parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref())
+                .unwrap()
+                .intersecting;
+            let dist = parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
+                .unwrap()
+                .distance;
+            let (ans, lb, upper) = {
+                let mut a = Side::Hull {
+                    hull: &ha,
+                    m: ma,
+                    t: ta,
+                    hint: &mut h1,
+                };
+                let mut b = match &hb {
+                    Some(h) => Side::Hull {
+                        hull: h,
+                        m: mb,
+                        t: tb,
+                        hint: &mut h2,
+                    },
+                    None => Side::Core(placed.outer),
+                };
+                let ans = decide(&mut a, &mut b, tb - ta, radius);
+                let lb = lower_bound(&mut a, &mut b, tb - ta, radius, 1.0);
+                // the bounds meet: two points of the shapes that far apart
+                let g = gjk(
+                    &mut a,
+                    &mut b,
+                    tb - ta,
+                    f32::INFINITY,
+                    f32::NEG_INFINITY,
+                    1e-6,
+                );
+                (ans, lb, g.upper - radius)
+            };
+            total += 1;
+            hits += truth as usize;
+            if let Some(ans) = ans {
+                decided += 1;
+                assert_eq!(
+                    ans, truth,
+                    "kind {kind}: gjk {ans}, parry {truth}, distance {dist}"
+                );
+            }
+            assert!(
+                lb <= dist + 1e-5,
+                "kind {kind}: lower bound {lb} > distance {dist}"
+            );
+            // tight: the upper bound is a pair of points (parry's own distance can be a few
+            // millimetres above both, even on hulls: its GJK stops early)
+            if !truth && dist > 1e-3 {
+                assert!(
+                    lb > 0.0 && upper - lb < 1e-5,
+                    "kind {kind}: {lb} to {upper}, parry {dist}"
+                );
+                far_off += (dist - upper > 1e-4) as usize;
+            }
+        }
+        println!("{total} pairs, {hits} touching, {decided} decided; parry's distance 0.1 mm or more above the GJK's pair of points on {far_off}");
+        assert!(
+            hits > total / 10 && hits < total * 9 / 10,
+            "{hits} of {total}"
+        );
+        assert!(
+            decided * 1000 >= total * 995,
+            "decided {decided} of {total}"
+        );
+    }
+}
