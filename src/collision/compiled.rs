@@ -360,7 +360,6 @@ impl Compiled {
         };
         let mut b = b_side;
         let out = f(&mut a, &mut b, b_centre - ws.bound_c[s], radius);
-        drop((a, b));
         ws.hint[s] = ha;
         if let Other::Shape(b) = other {
             if o_hull.is_some() {
