@@ -313,6 +313,13 @@ fn info_and_robot_say_which_visual_meshes_are_missing() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&robot.stdout);
-    assert!(robot.status.success(), "{}", String::from_utf8_lossy(&robot.stderr));
-    assert!(text.contains(&format!("look (drawn only): {expected}")), "{text}");
+    assert!(
+        robot.status.success(),
+        "{}",
+        String::from_utf8_lossy(&robot.stderr)
+    );
+    assert!(
+        text.contains(&format!("look (drawn only): {expected}")),
+        "{text}"
+    );
 }
