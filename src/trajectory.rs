@@ -610,9 +610,37 @@ pub fn dense_check_motion(
         segment_poly(tr, k, &mut polys);
         let bound = polys.iter().map(slope_bound).fold(0.0, f64::max);
         let n = (bound / resolution).ceil().clamp(1.0, 1e9) as usize;
-        for i in 1..=n {
-            let tau = i as f64 / n as f64;
-            if i == n {
+        // A segment whose global slope bound asks for more than ADAPTIVE_ABOVE uniform steps
+        // (a velocity of thousands of rad/s in a mutated or hand-made file) is stepped by
+        // local bounds instead: the same guarantee (no joint moves more than `resolution`
+        // between checked states) in as many states as the motion's own length needs, so
+        // such a file is answered in milliseconds (it leaves its limits within a few rad)
+        // rather than after 10^8 states.
+        let adaptive = n > ADAPTIVE_ABOVE;
+        let (mut tau_prev, mut h) = (0.0, 1.0 / ADAPTIVE_ABOVE as f64);
+        let mut i = 0usize;
+        loop {
+            i += 1;
+            let tau = if adaptive {
+                loop {
+                    let local = polys
+                        .iter()
+                        .map(|c| local_slope_bound(c, tau_prev, h))
+                        .fold(0.0, f64::max);
+                    if local * h <= resolution || h <= 1e-15 {
+                        break;
+                    }
+                    h *= 0.5;
+                }
+                let t = (tau_prev + h).min(1.0);
+                h *= 2.0;
+                t
+            } else {
+                i as f64 / n as f64
+            };
+            tau_prev = tau;
+            let last = if adaptive { tau >= 1.0 } else { i == n };
+            if last {
                 q.copy_from_slice(&tr.points[k + 1]);
             } else {
                 for (qj, c) in q.iter_mut().zip(&polys) {
@@ -633,9 +661,37 @@ pub fn dense_check_motion(
                     OnInvalid::NextSegment => break,
                 }
             }
+            if last {
+                break;
+            }
         }
     }
     Some((report, bad))
+}
+
+/// Uniform steps per segment above which [`dense_check_motion`] steps by local bounds.
+const ADAPTIVE_ABOVE: usize = 100_000;
+
+/// A bound on |dq/dtau| over [t0, t0 + h]: the derivative's Taylor coefficients at t0,
+/// each times h^m (exact for a polynomial, so the bound holds on the whole interval).
+fn local_slope_bound(c: &[f64; 6], t0: f64, h: f64) -> f64 {
+    // p'(t) = sum_{k>=1} k c_k t^(k-1); expanded at t0: e_m = sum_k k c_k C(k-1, m) t0^(k-1-m)
+    let mut total = 0.0;
+    let mut hm = 1.0;
+    for m in 0..5 {
+        let mut e = 0.0;
+        for k in (m + 1)..6 {
+            let choose = choose(k - 1, m);
+            e += k as f64 * c[k] * choose * t0.powi((k - 1 - m) as i32);
+        }
+        total += e.abs() * hm;
+        hm *= h;
+    }
+    total
+}
+
+fn choose(n: usize, k: usize) -> f64 {
+    (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
 }
 
 /// A joint faster or harder-accelerating than its limit allows.
@@ -789,6 +845,55 @@ mod tests {
     /// in 1 s with both ends listed at rest is refused as a mean velocity of 3 over the
     /// segment; 0.5 rad in 1 s from rest to 1 rad/s is a mean acceleration of 1 (fine), and
     /// to 1 rad/s in 0.25 s (0.125 rad) one of 4 (refused). The tolerance admits 1 %.
+    #[test]
+    fn the_local_slope_bound_holds_and_is_the_global_one_on_the_whole_segment() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
+        for _ in 0..2000 {
+            let c: [f64; 6] = std::array::from_fn(|_| rng.random_range(-50.0..50.0));
+            assert!((local_slope_bound(&c, 0.0, 1.0) - slope_bound(&c)).abs() < 1e-9);
+            let t0 = rng.random_range(0.0..1.0);
+            let h = rng.random_range(0.0..(1.0 - t0));
+            let bound = local_slope_bound(&c, t0, h);
+            for i in 0..=50 {
+                let t = t0 + h * i as f64 / 50.0;
+                let d: f64 = (1..6).map(|k| k as f64 * c[k] * t.powi(k as i32 - 1)).sum();
+                assert!(d.abs() <= bound * (1.0 + 1e-12) + 1e-12, "{d} > {bound}");
+            }
+        }
+    }
+
+    /// A file with an absurd end velocity (found by fuzzing: 10 000 rad/s on the elbow) asked
+    /// for 10^8 uniform states and 47 s; stepped by local bounds it is answered at once, with
+    /// its first invalid state.
+    #[test]
+    fn an_absurd_velocity_is_checked_in_few_states() {
+        let scene =
+            crate::Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/window.toml")).unwrap();
+        let a = scene.start.clone();
+        let mut b = a.clone();
+        b[0] += 0.2;
+        let zero = vec![0.0; 6];
+        let mut fast = zero.clone();
+        fast[2] = 1e4;
+        let tr = Trajectory {
+            joint_names: scene.robot.joint_names(),
+            points: vec![a.clone(), b],
+            times: Some(vec![0.0, 1.0]),
+            velocities: Some(vec![zero.clone(), fast]),
+            accelerations: Some(vec![zero.clone(), zero]),
+        };
+        let checker = scene.checker();
+        let (report, bad) = dense_check_motion(&checker, &tr, 1e-4, OnInvalid::Stop, None).unwrap();
+        assert!(!report.valid);
+        assert_eq!(bad, vec![0]);
+        assert!(report.states_checked < 200_000, "{}", report.states_checked);
+        // the first invalid state found is a real one: the checker refuses it
+        let first = report.first_invalid.unwrap();
+        assert!(!checker.check_state(&first.q).is_valid());
+        assert!(first.s > 0.0 && first.s < 1.0);
+    }
+
     #[test]
     fn limits_are_checked_at_points_and_over_segments() {
         let lim = Limits {
