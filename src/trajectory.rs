@@ -680,9 +680,8 @@ fn local_slope_bound(c: &[f64; 6], t0: f64, h: f64) -> f64 {
     let mut hm = 1.0;
     for m in 0..5 {
         let mut e = 0.0;
-        for k in (m + 1)..6 {
-            let choose = choose(k - 1, m);
-            e += k as f64 * c[k] * choose * t0.powi((k - 1 - m) as i32);
+        for (k, ck) in c.iter().enumerate().skip(m + 1) {
+            e += k as f64 * ck * choose(k - 1, m) * t0.powi((k - 1 - m) as i32);
         }
         total += e.abs() * hm;
         hm *= h;
