@@ -144,13 +144,7 @@ pub fn load_visual(path: &Path) -> Result<Vec<ColoredMesh>, String> {
             color: None,
         }]);
     }
-    let opts = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..Default::default()
-    };
-    let (models, materials) =
-        tobj::load_obj(path, &opts).map_err(|e| format!("not a readable OBJ: {e}"))?;
+    let (models, materials) = load_obj(path)?;
     // a missing or broken MTL leaves the parts uncoloured, as other viewers do
     let materials = materials.unwrap_or_default();
     for m in &models {
@@ -200,6 +194,20 @@ pub fn load_visual(path: &Path) -> Result<Vec<ColoredMesh>, String> {
     Ok(out)
 }
 
+/// An OBJ's materials, `Err` when its MTL is missing or broken.
+type ObjMaterials = Result<Vec<tobj::Material>, tobj::LoadError>;
+
+/// An OBJ as tobj reads it, triangulated with one index per vertex: what both the mesh reader
+/// and the visual reader start from.
+fn load_obj(path: &Path) -> Result<(Vec<tobj::Model>, ObjMaterials), String> {
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    tobj::load_obj(path, &opts).map_err(|e| format!("not a readable OBJ: {e}"))
+}
+
 /// The positions the triangles use, renumbered in first-use order.
 fn compact(positions: &[[f32; 3]], indices: impl Iterator<Item = u32>) -> crate::draw::MeshData {
     let mut map = vec![u32::MAX; positions.len()];
@@ -236,13 +244,7 @@ fn read(path: &Path) -> Result<(crate::draw::MeshData, Vec<usize>), String> {
                 .collect();
         }
         "obj" => {
-            let opts = tobj::LoadOptions {
-                triangulate: true,
-                single_index: true,
-                ..Default::default()
-            };
-            let (models, _) =
-                tobj::load_obj(path, &opts).map_err(|e| format!("not a readable OBJ: {e}"))?;
+            let (models, _) = load_obj(path)?;
             starts.clear();
             let mut last_name: Option<&str> = None;
             for m in &models {

@@ -62,27 +62,6 @@ start = [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
 goal = [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
 "#;
 
-fn package_root() -> Option<PathBuf> {
-    let v = std::env::var_os("ROS_PACKAGE_PATH")?;
-    std::env::split_paths(&v).find(|p| p.join("example-robot-data/robots").is_dir())
-}
-
-/// The folder holding `example-robot-data`, or `None` after printing why the caller skips
-/// (a failure under TAPOM_CI).
-fn example_robot_data(test: &str) -> Option<PathBuf> {
-    let found = package_root();
-    if found.is_none() {
-        let why = "example-robot-data not found: no ROS_PACKAGE_PATH entry holds \
-                   example-robot-data/robots (pip install example-robot-data; \
-                   ROS_PACKAGE_PATH=<site-packages>/cmeel.prefix/share)";
-        if std::env::var_os("TAPOM_CI").is_some() {
-            panic!("TAPOM_CI is set but {why}");
-        }
-        eprintln!("skipping {test}: {why}");
-    }
-    found
-}
-
 /// Uniform in the limits until valid.
 fn random_valid(c: &Checker, limits: &[(f64, f64)], rng: &mut impl Rng) -> Vec<f64> {
     loop {
@@ -211,7 +190,7 @@ fn seven_dof_ik_is_deterministic_and_lands_near_the_hint() {
 
 #[test]
 fn panda_round_trip() {
-    if example_robot_data("panda_round_trip").is_none() {
+    if common::example_robot_data("panda_round_trip").is_none() {
         return;
     }
     let scene = Scene::load(common::scene_path("robots/panda_window.toml")).unwrap();
@@ -244,7 +223,7 @@ fn plan_opts(planner: PlannerKind, seed: u64) -> PlanOptions {
 
 #[test]
 fn every_public_robot_scene_plans_through_its_window() {
-    if example_robot_data("every_public_robot_scene_plans_through_its_window").is_none() {
+    if common::example_robot_data("every_public_robot_scene_plans_through_its_window").is_none() {
         return;
     }
     let scenes = robot_scenes();
@@ -371,7 +350,7 @@ fn locked_joints_become_fixed_and_bad_ones_name_the_field() {
 #[test]
 fn every_public_robot_is_drawn_from_its_visual_meshes() {
     use tapom::draw::{DrawList, MeshCache, Paint, RobotGeometry, Shape, ROBOT_COLOR};
-    if example_robot_data("every_public_robot_is_drawn_from_its_visual_meshes").is_none() {
+    if common::example_robot_data("every_public_robot_is_drawn_from_its_visual_meshes").is_none() {
         return;
     }
     for path in robot_scenes() {
@@ -573,7 +552,7 @@ fn sat_gap(a: &[glam::DVec3], b: &[glam::DVec3]) -> f64 {
 #[test]
 fn the_hull_kernel_agrees_with_parry_on_mesh_robots() {
     use tapom::collision::samples::{near_contact_states, random_states};
-    if example_robot_data("the_hull_kernel_agrees_with_parry_on_mesh_robots").is_none() {
+    if common::example_robot_data("the_hull_kernel_agrees_with_parry_on_mesh_robots").is_none() {
         return;
     }
     let mut robots = 0;

@@ -4,6 +4,8 @@
 //! Rendering tests skip with a printed reason when there is no graphics adapter; with
 //! `TAPOM_CI=1` (set by `.ci/run`, which installs mesa-vulkan-drivers) they fail instead.
 
+mod common;
+
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use std::path::{Path, PathBuf};
@@ -1030,7 +1032,7 @@ fn readme_screenshots_match_what_tapom_render_draws() {
     assert!(list.len() >= 3);
     let mut removed = 0;
     for s in list {
-        if s.scene.starts_with("scenes/robots/") && !have_example_robot_data(&s.file) {
+        if s.scene.starts_with("scenes/robots/") && common::example_robot_data(&s.file).is_none() {
             continue;
         }
         let golden = image::open(root().join("screenshots").join(&s.file))
@@ -1109,24 +1111,6 @@ fn readme_screenshots_match_what_tapom_render_draws() {
     assert!(removed >= 6, "{removed} layers left out");
 }
 
-/// Whether the public robot descriptions that `scenes/robots/` names are found (through
-/// ROS_PACKAGE_PATH); when not, says why the caller skips, and fails under TAPOM_CI.
-fn have_example_robot_data(what: &str) -> bool {
-    let found = std::env::var_os("ROS_PACKAGE_PATH").is_some_and(|v| {
-        std::env::split_paths(&v).any(|p| p.join("example-robot-data/robots").is_dir())
-    });
-    if !found {
-        let why = "example-robot-data not found: no ROS_PACKAGE_PATH entry holds \
-                   example-robot-data/robots (pip install example-robot-data; \
-                   ROS_PACKAGE_PATH=<site-packages>/cmeel.prefix/share)";
-        if std::env::var_os("TAPOM_CI").is_some() {
-            panic!("TAPOM_CI is set but {why}");
-        }
-        eprintln!("skipping {what}: {why}");
-    }
-    found
-}
-
 #[test]
 fn render_refuses_bad_arguments() {
     let bin = env!("CARGO_BIN_EXE_tapom");
@@ -1184,7 +1168,7 @@ fn the_window_opens_and_draws_under_xvfb() {
     }
     let mut shots = vec![("app-window.png", "scenes/window.toml")];
     // the app with a mesh robot as it looks
-    if have_example_robot_data("app-panda.png") {
+    if common::example_robot_data("app-panda.png").is_some() {
         shots.push(("app-panda.png", "scenes/robots/panda_window.toml"));
     }
     for (name, scene) in shots {

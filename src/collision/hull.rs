@@ -501,23 +501,6 @@ mod tests {
         SharedShape::convex_hull(&pts).unwrap()
     }
 
-    fn pose(rng: &mut impl Rng) -> parry3d::math::Pose {
-        let axis = glam::Vec3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-        )
-        .normalize_or(glam::Vec3::Z);
-        parry3d::math::Pose::from_parts(
-            glam::Vec3::new(
-                rng.random_range(-0.3..0.3),
-                rng.random_range(-0.3..0.3),
-                rng.random_range(-0.3..0.3),
-            ),
-            glam::Quat::from_axis_angle(axis, rng.random_range(-3.0..3.0)),
-        )
-    }
-
     #[test]
     fn climbing_finds_the_scans_support() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
@@ -566,7 +549,10 @@ mod tests {
                 ),
             };
             let hb = Hull::of(&sb);
-            let (pa, pb) = (pose(&mut rng), pose(&mut rng));
+            let (pa, pb) = (
+                crate::collision::random_pose(&mut rng, 0.3),
+                crate::collision::random_pose(&mut rng, 0.3),
+            );
             let (ma, ta) = (Mat3A::from_quat(pa.rotation), Vec3A::from(pa.translation));
             let (mb, tb) = (Mat3A::from_quat(pb.rotation), Vec3A::from(pb.translation));
             let (mut h1, mut h2) = (0u32, 0u32);

@@ -311,23 +311,10 @@ mod tests {
         for _ in 0..n {
             let i = rng.random_range(0..all.len());
             let j = rng.random_range(0..all.len());
-            let mut pose = || {
-                let axis = glam::Vec3::new(
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                )
-                .normalize_or(glam::Vec3::Z);
-                parry3d::math::Pose::from_parts(
-                    glam::Vec3::new(
-                        rng.random_range(-0.4..0.4),
-                        rng.random_range(-0.4..0.4),
-                        rng.random_range(-0.4..0.4),
-                    ),
-                    glam::Quat::from_axis_angle(axis, rng.random_range(-3.0..3.0)),
-                )
-            };
-            let (pa, pb) = (pose(), pose());
+            let (pa, pb) = (
+                crate::collision::random_pose(&mut rng, 0.4),
+                crate::collision::random_pose(&mut rng, 0.4),
+            );
             let (a, b) = (
                 Placed::new(&ShapeKind::of(&all[i]), &pa),
                 Placed::new(&ShapeKind::of(&all[j]), &pb),

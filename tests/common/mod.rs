@@ -318,3 +318,26 @@ pub fn independent_distance(
     }
     best
 }
+
+/// The ROS_PACKAGE_PATH entry that holds example-robot-data (the public robot descriptions
+/// `scenes/robots/` names), if any.
+pub fn package_root() -> Option<PathBuf> {
+    let v = std::env::var_os("ROS_PACKAGE_PATH")?;
+    std::env::split_paths(&v).find(|p| p.join("example-robot-data/robots").is_dir())
+}
+
+/// The folder holding `example-robot-data`, or `None` after printing why the caller skips
+/// (a failure under TAPOM_CI).
+pub fn example_robot_data(test: &str) -> Option<PathBuf> {
+    let found = package_root();
+    if found.is_none() {
+        let why = "example-robot-data not found: no ROS_PACKAGE_PATH entry holds \
+                   example-robot-data/robots (pip install example-robot-data; \
+                   ROS_PACKAGE_PATH=<site-packages>/cmeel.prefix/share)";
+        if std::env::var_os("TAPOM_CI").is_some() {
+            panic!("TAPOM_CI is set but {why}");
+        }
+        eprintln!("skipping {test}: {why}");
+    }
+    found
+}
