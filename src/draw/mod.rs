@@ -73,37 +73,37 @@ impl MeshData {
             let g = |k: u32| self.positions.get(k as usize).map(|p| Vec3::from(*p));
             Some([g(t[0])?, g(t[1])?, g(t[2])?])
         };
-        let faces: Vec<(Vec3, [u32; 3], [Vec3; 3])> = self
+        // per face: twice its area along its normal, the unit normal, corners, positions
+        let faces: Vec<(Vec3, Vec3, [u32; 3], [Vec3; 3])> = self
             .indices
             .chunks_exact(3)
             .filter_map(|t| {
                 let p = tri(t)?;
-                // twice the area, along the face normal
-                Some(((p[1] - p[0]).cross(p[2] - p[0]), [t[0], t[1], t[2]], p))
+                let n = (p[1] - p[0]).cross(p[2] - p[0]);
+                Some((n, n.normalize_or_zero(), [t[0], t[1], t[2]], p))
             })
             .collect();
         let mut around: Vec<Vec<u32>> = vec![Vec::new(); self.positions.len()];
-        for (f, (_, t, _)) in faces.iter().enumerate() {
+        for (f, (_, _, t, _)) in faces.iter().enumerate() {
             for &k in t {
                 around[k as usize].push(f as u32);
             }
         }
         let cos = crease_deg.to_radians().cos();
         let mut out = MeshData::default();
-        for (n, t, p) in &faces {
-            let own = n.normalize_or_zero();
+        for (_, own, t, p) in &faces {
             for (c, &k) in t.iter().enumerate() {
                 let mut sum = Vec3::ZERO;
                 for &g in &around[k as usize] {
-                    let m = faces[g as usize].0;
-                    if m.normalize_or_zero().dot(own) >= cos {
-                        sum += m;
+                    let (m, unit, _, _) = &faces[g as usize];
+                    if unit.dot(*own) >= cos {
+                        sum += *m;
                     }
                 }
                 let normal = if sum.length_squared() > 0.0 {
                     sum.normalize()
                 } else {
-                    own
+                    *own
                 };
                 out.indices.push(out.positions.len() as u32);
                 out.positions.push(p[c].into());
