@@ -43,7 +43,7 @@ fn main() {
                 seed,
                 motion: MotionCheck::CERTIFIED,
                 smooth: true,
-                recheck_resolution: 1e-4,
+                recheck: tapom::planning::Recheck::Certified,
                 cancel: None,
             };
             let t = Instant::now();

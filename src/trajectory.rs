@@ -11,7 +11,7 @@
 //! quintic when both points have accelerations, cubic with velocities only, straight
 //! otherwise. The dense re-check follows that polynomial.
 
-use crate::collision::{Checker, StateStatus};
+use crate::collision::{Checker, MotionCheck, StateStatus, Sweep};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -666,6 +666,173 @@ pub fn dense_check_motion(
             }
         }
     }
+    Some((report, bad))
+}
+
+/// One segment of a trajectory's motion (the polynomial per joint between two points) as a
+/// sweep the certified check can prove free.
+struct PolySweep<'a> {
+    a: &'a [f64],
+    b: &'a [f64],
+    polys: &'a [[f64; 6]],
+}
+
+impl Sweep for PolySweep<'_> {
+    fn start(&self) -> &[f64] {
+        self.a
+    }
+    fn end(&self) -> &[f64] {
+        self.b
+    }
+    fn at(&self, s: f64, q: &mut Vec<f64>) {
+        q.clear();
+        q.extend(self.polys.iter().map(|c| poly_at(c, s)));
+    }
+    fn speed_bounds(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.polys.iter().map(tight_slope_bound));
+    }
+}
+
+/// Pieces over which [`tight_slope_bound`] takes local bounds.
+const SLOPE_PIECES: usize = 8;
+
+/// A bound on |dq/dtau| over [0, 1], the largest of the local Taylor bounds over
+/// [`SLOPE_PIECES`] equal pieces: within a few percent of the true maximum for the
+/// trajectories TOPP-RA writes, where the global coefficient sum of [`slope_bound`] can be
+/// several times it (and the certified check would bisect that much deeper).
+fn tight_slope_bound(c: &[f64; 6]) -> f64 {
+    let h = 1.0 / SLOPE_PIECES as f64;
+    (0..SLOPE_PIECES)
+        .map(|i| local_slope_bound(c, i as f64 * h, h))
+        .fold(0.0, f64::max)
+        .min(slope_bound(c))
+}
+
+/// Where the polynomial leaves [lo - tol, hi + tol] on [0, 1], if it may: bisection on the
+/// local slope bound, which brackets the polynomial between two sampled values. Gives up
+/// (and answers with the place) once the pieces are shorter than 2^-40, where an excursion
+/// could be at most the bound times that.
+fn leaves_range(c: &[f64; 6], lo: f64, hi: f64, tol: f64) -> Option<f64> {
+    let inside = |v: f64| v >= lo - tol && v <= hi + tol;
+    let (v0, v1) = (poly_at(c, 0.0), poly_at(c, 1.0));
+    if !inside(v0) {
+        return Some(0.0);
+    }
+    if !inside(v1) {
+        return Some(1.0);
+    }
+    let mut stack = vec![(0.0f64, 1.0f64, v0, v1)];
+    let mut pieces = 0u32;
+    while let Some((t0, h, v0, v1)) = stack.pop() {
+        let spread = 0.5 * local_slope_bound(c, t0, h) * h;
+        let mid = 0.5 * (v0 + v1);
+        if mid - spread >= lo - tol && mid + spread <= hi + tol {
+            continue;
+        }
+        pieces += 1;
+        let tm = t0 + 0.5 * h;
+        let vm = poly_at(c, tm);
+        if !inside(vm) || h < f64::powi(2.0, -40) || pieces > 100_000 {
+            return Some(tm);
+        }
+        stack.push((t0, 0.5 * h, v0, vm));
+        stack.push((tm, 0.5 * h, vm, v1));
+    }
+    None
+}
+
+/// The certified counterpart of [`dense_check_motion`]: every segment's polynomial is
+/// proven free by the certified check's clearance bounds (no state of it lies within
+/// `min_clearance` metres of contact) and within the joint limits, rather than sampled.
+/// A few dozen states per segment instead of one per `resolution`, and it holds between the
+/// samples too. Returns what [`dense_check_motion`] returns (`first_invalid.s`: where the
+/// collision was proven or the clearance ran out, as a share of the segment's time, and its
+/// status there, which is `valid` when the state itself is free but too close to prove the
+/// segment); None when `deadline` passed first.
+pub fn certified_check_motion(
+    checker: &Checker,
+    tr: &Trajectory,
+    on_invalid: OnInvalid,
+    deadline: Option<std::time::Instant>,
+) -> Option<(CheckReport, Vec<usize>)> {
+    let (min_clearance, max_steps) = match MotionCheck::CERTIFIED {
+        MotionCheck::Certified {
+            min_clearance,
+            max_steps,
+        } => (min_clearance, max_steps),
+        MotionCheck::Discrete { .. } => unreachable!("CERTIFIED is the certified mode"),
+    };
+    let before = checker.counters().states;
+    let mut report = CheckReport {
+        valid: true,
+        states_checked: 0,
+        resolution: 0.0,
+        first_invalid: None,
+    };
+    let mut bad = Vec::new();
+    let mut note = |report: &mut CheckReport, segment: usize, s: f64, q: &[f64], st| {
+        report.valid = false;
+        if report.first_invalid.is_none() {
+            report.first_invalid = Some(InvalidState {
+                segment,
+                s,
+                q: q.to_vec(),
+                status: st,
+            });
+        }
+        bad.push(segment);
+    };
+    let Some(first) = tr.points.first() else {
+        return Some((report, bad));
+    };
+    let st = checker.check_state(first);
+    if !st.is_valid() {
+        note(&mut report, 0, 0.0, first, st);
+        if on_invalid == OnInvalid::Stop {
+            report.states_checked = checker.counters().states - before;
+            return Some((report, bad));
+        }
+    }
+    let limits: Vec<Option<(f64, f64)>> = checker
+        .robot
+        .active
+        .iter()
+        .map(|&j| {
+            let joint = &checker.robot.joints[j];
+            (joint.kind != crate::robot::JointKind::Continuous).then_some(joint.limits)
+        })
+        .collect();
+    let mut polys = Vec::new();
+    let mut q = Vec::with_capacity(first.len());
+    for k in 0..tr.points.len() - 1 {
+        if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+            return None;
+        }
+        segment_poly(tr, k, &mut polys);
+        let sweep = PolySweep {
+            a: &tr.points[k],
+            b: &tr.points[k + 1],
+            polys: &polys,
+        };
+        // the joint limits along the polynomial first (arithmetic only), then collisions
+        let out = polys
+            .iter()
+            .zip(&limits)
+            .filter_map(|(c, l)| l.and_then(|(lo, hi)| leaves_range(c, lo, hi, 1e-12)))
+            .reduce(f64::min);
+        let found =
+            out.or_else(|| checker.first_invalid_on_sweep(&sweep, min_clearance, max_steps));
+        if let Some(s) = found {
+            sweep.at(s, &mut q);
+            let st = checker.check_state(&q);
+            note(&mut report, k, s, &q, st);
+            if on_invalid == OnInvalid::Stop {
+                break;
+            }
+        }
+    }
+    report.states_checked = checker.counters().states - before;
     Some((report, bad))
 }
 

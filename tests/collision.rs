@@ -232,3 +232,86 @@ fn counters_count() {
     assert_eq!(s.motions, 1);
     assert_eq!(s.states, 20, "10 + 10 states on the edge (end included)");
 }
+
+/// The slider's motion between two points as a timed cubic (positions and velocities, 1 s):
+/// q(tau) = a + v0 tau + (3d - 2 v0 - v1) tau^2 + (v0 + v1 - 2d) tau^3 with d = b - a.
+fn cubic(a: f64, b: f64, v0: f64, v1: f64) -> tapom::trajectory::Trajectory {
+    tapom::trajectory::Trajectory {
+        joint_names: vec!["slide".into()],
+        points: vec![vec![a], vec![b]],
+        times: Some(vec![0.0, 1.0]),
+        velocities: Some(vec![vec![v0], vec![v1]]),
+        accelerations: None,
+    }
+}
+
+/// The certified re-check of a timed motion follows the curve, not the chord between its
+/// points. The block's near face is at 0.75, so the cart touches it at q = 0.5, and the chord
+/// 0 -> 0.3 is free. Arriving at 0.3 at -3 rad/s, the cubic first overshoots to 0.678 (at
+/// tau = 0.722), through the block: both re-checks refuse it, the certified one at a state in
+/// collision. Arriving at -0.5 rad/s, it peaks at 0.336, 16 cm short: both accept it, the
+/// certified one in a small fraction of the dense one's states. Past the joint limit (2 m):
+/// from 1.5 to 1.9 at -3 rad/s the cubic peaks at 2.26 m, out of limits, with no obstacle
+/// anywhere near; both refuse it, and say why.
+#[test]
+fn the_certified_motion_check_follows_the_curve_between_samples() {
+    use tapom::trajectory::{certified_check_motion, dense_check_motion, OnInvalid};
+    let (_d, scene) = slider(1.0);
+    let c = scene.checker();
+    assert!(c.motion_valid(&[0.0], &[0.3], MotionCheck::CERTIFIED));
+    let certified = |tr| {
+        certified_check_motion(&c, tr, OnInvalid::Stop, None)
+            .unwrap()
+            .0
+    };
+    let dense = |tr| {
+        dense_check_motion(&c, tr, 1e-4, OnInvalid::Stop, None)
+            .unwrap()
+            .0
+    };
+
+    let through = cubic(0.0, 0.3, 0.0, -3.0);
+    let (cr, dr) = (certified(&through), dense(&through));
+    assert!(!cr.valid && !dr.valid);
+    let bad = cr.first_invalid.unwrap();
+    assert_eq!(bad.segment, 0);
+    assert!(
+        matches!(bad.status, StateStatus::Collision { .. }),
+        "{:?}",
+        bad.status
+    );
+    // where the cubic is inside the block: q > 0.5, which the cubic passes for tau in
+    // (0.43, 0.96) (roots of 3.9 t^2 - 3.6 t^3 = 0.5)
+    assert!(bad.q[0] > 0.5 && bad.s > 0.4 && bad.s < 0.97, "{bad:?}");
+
+    let short = cubic(0.0, 0.3, 0.0, -0.5);
+    let (cr, dr) = (certified(&short), dense(&short));
+    assert!(cr.valid, "{:?}", cr.first_invalid);
+    assert!(dr.valid, "{:?}", dr.first_invalid);
+    assert!(
+        cr.states_checked * 20 < dr.states_checked,
+        "certified {} states, dense {}",
+        cr.states_checked,
+        dr.states_checked
+    );
+
+    let (_d2, far) = slider(-3.0);
+    let c = far.checker();
+    let over = cubic(1.5, 1.9, 0.0, -3.0);
+    let cr = certified_check_motion(&c, &over, OnInvalid::Stop, None)
+        .unwrap()
+        .0;
+    let dr = dense_check_motion(&c, &over, 1e-4, OnInvalid::Stop, None)
+        .unwrap()
+        .0;
+    assert!(!dr.valid);
+    let bad = cr.first_invalid.expect("the certified check refuses it");
+    assert!(
+        matches!(bad.status, StateStatus::OutOfLimits { .. }),
+        "{:?}",
+        bad.status
+    );
+    assert!(bad.q[0] > 2.0, "{bad:?}");
+    // a straight edge between the same points stays within limits
+    assert!(c.motion_valid(&[1.5], &[1.9], MotionCheck::CERTIFIED));
+}

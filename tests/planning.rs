@@ -18,7 +18,7 @@ fn opts(planner: PlannerKind, seed: u64) -> PlanOptions {
         seed,
         motion: MotionCheck::CERTIFIED,
         smooth: true,
-        recheck_resolution: 1e-4,
+        recheck: tapom::planning::Recheck::Certified,
         cancel: None,
     }
 }
@@ -657,9 +657,10 @@ fn ik_in_the_high_level_counts_against_the_time_limit() {
 }
 
 /// Smoothing and the re-check count as well. Smoothing with a billion shortcut attempts
-/// stops at its share of the limit and the run still returns a checked path within 5 %; a
-/// dense re-check at 1e-9 rad (billions of states) is replaced by the certified per-edge
-/// check at once, and the run says so.
+/// ends as soon as no edge is left to try, and the run returns a checked path within 5 %
+/// (smoothing stops at its share of the limit otherwise: `smooth::shortcut` checks the
+/// budget before every draw); a dense re-check at 1e-9 rad (billions of states) is replaced
+/// by the certified per-edge check at once, and the run says so.
 #[test]
 fn smoothing_and_the_recheck_count_against_the_time_limit() {
     let dir = common::temp_files(&[
@@ -679,19 +680,21 @@ fn smoothing_and_the_recheck_count_against_the_time_limit() {
         &mut NullObserver,
     );
     assert_solved(&scene, &r);
-    assert_within_limit(&r, p.time_limit, planning::SMOOTH_SHARE);
+    assert!(r.time_s <= 1.05 * p.time_limit, "{} s", r.time_s);
+    // a billion draws end once every edge the path could still take has failed (each edge
+    // is checked once): smoothing costs the path's distinct edges, not the draws
     let smoothing: f64 = r
         .stage_times
         .iter()
         .filter(|s| s.0 == "smoothing")
         .map(|s| s.1)
         .sum();
-    assert!(smoothing > 0.5 * p.time_limit, "{:?}", r.stage_times);
+    assert!(smoothing < 0.25 * p.time_limit, "{:?}", r.stage_times);
 
     let mut p = params(&scene);
     p.time_limit = 2.0;
     let mut o = opts(PlannerKind::RrtConnect, 0);
-    o.recheck_resolution = 1e-9;
+    o.recheck = planning::Recheck::Dense { resolution: 1e-9 };
     let r = planning::plan(&scene, &checker, &p, &o, &mut NullObserver);
     assert!(r.success, "{:?}", r.info);
     assert!(
@@ -1094,4 +1097,49 @@ fn the_timed_path_of_a_bundled_scene_does_not_stop_at_its_waypoints() {
         m.duration()
     );
     assert_eq!(r.duration_s, Some(m.duration()));
+}
+
+/// The certified re-check (the default) holds where it matters: the timed motion it accepted
+/// on RRT-Connect's smoothed paths (a spline through the waypoints, not their straight
+/// edges) passes the dense re-check at 1e-4 rad of the polynomial between its samples, on
+/// scenes with rods through slots, windows and shelves, at three seeds each. The same runs
+/// with `Recheck::DENSE` return the same waypoints (the re-check only accepts or refuses).
+#[test]
+fn what_the_certified_recheck_accepts_passes_the_dense_recheck() {
+    use tapom::trajectory::{dense_check_motion, OnInvalid};
+    for name in [
+        "window.toml",
+        "slot_h30.toml",
+        "real_shelf.toml",
+        "rescue.toml",
+    ] {
+        let scene = Scene::load(common::scene_path(name)).unwrap();
+        let checker = scene.checker();
+        let p = params(&scene);
+        for seed in 0..3 {
+            let r = planning::plan(
+                &scene,
+                &checker,
+                &p,
+                &opts(PlannerKind::RrtConnect, seed),
+                &mut NullObserver,
+            );
+            assert_solved(&scene, &r);
+            assert_eq!(r.info["recheck_mode"], "certified");
+            let m = r.motion.as_ref().expect("a timed motion");
+            let samples = m.grid_trajectory(&scene.robot.joint_names());
+            let (rep, _) =
+                dense_check_motion(&checker, &samples, 1e-4, OnInvalid::Stop, None).unwrap();
+            assert!(rep.valid, "{name} seed {seed}: {:?}", rep.first_invalid);
+            let mut o = opts(PlannerKind::RrtConnect, seed);
+            o.recheck = planning::Recheck::DENSE;
+            let d = planning::plan(&scene, &checker, &p, &o, &mut NullObserver);
+            assert_solved(&scene, &d);
+            assert_eq!(
+                d.trajectory.as_ref().unwrap().points,
+                r.trajectory.as_ref().unwrap().points,
+                "{name} seed {seed}"
+            );
+        }
+    }
 }

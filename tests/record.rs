@@ -26,7 +26,7 @@ fn a_planning_run_is_recorded_under_stable_paths() {
         seed: 2,
         motion: MotionCheck::CERTIFIED,
         smooth: true,
-        recheck_resolution: 1e-4,
+        recheck: tapom::planning::Recheck::Certified,
         cancel: None,
     };
     let report = planning::plan(&scene, &checker, &params, &opts, &mut rec);

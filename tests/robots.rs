@@ -216,7 +216,7 @@ fn plan_opts(planner: PlannerKind, seed: u64) -> PlanOptions {
         seed,
         motion: MotionCheck::CERTIFIED,
         smooth: true,
-        recheck_resolution: 1e-4,
+        recheck: tapom::planning::Recheck::Certified,
         cancel: None,
     }
 }

@@ -256,7 +256,7 @@ pub fn run_one(
             certified => certified,
         },
         smooth: settings.smooth,
-        recheck_resolution: 1e-4,
+        recheck: crate::planning::Recheck::Certified,
         cancel: None,
     };
     let cpu0 = thread_cpu_seconds();

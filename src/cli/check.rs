@@ -4,11 +4,15 @@
 
 use std::path::Path;
 use tapom::planning::timing::Limits;
-use tapom::trajectory::{check_limits, dense_check, dense_check_motion, OnInvalid, Trajectory};
+use tapom::trajectory::{
+    certified_check_motion, check_limits, dense_check, dense_check_motion, OnInvalid, Trajectory,
+};
 use tapom::{Error, Scene};
 
 pub struct Args {
     pub resolution: f64,
+    /// Prove the motion free with the certified check instead of sampling it.
+    pub certified: bool,
     pub any_endpoints: bool,
     pub limit_tolerance: f64,
     pub json: bool,
@@ -38,7 +42,11 @@ pub fn run(scene_path: &Path, traj_path: &Path, a: &Args) -> Result<i32, Error> 
     let checker = scene.checker();
     // a path without velocities runs straight between its points: the original re-check;
     // with them, the polynomial a joint trajectory controller runs between samples
-    let report = if traj.velocities.is_some() {
+    let report = if a.certified {
+        certified_check_motion(&checker, &traj, OnInvalid::Stop, None)
+            .map(|(r, _)| r)
+            .unwrap_or_else(|| unreachable!("no deadline"))
+    } else if traj.velocities.is_some() {
         dense_check_motion(&checker, &traj, a.resolution, OnInvalid::Stop, None)
             .map(|(r, _)| r)
             .unwrap_or_else(|| unreachable!("no deadline"))
@@ -73,7 +81,9 @@ pub fn run(scene_path: &Path, traj_path: &Path, a: &Args) -> Result<i32, Error> 
             "interpolation": interpolation,
             "points": traj.points.len(), "joint_path_length": traj.joint_path_length(),
             "duration_s": duration,
-            "states_checked": report.states_checked, "resolution": a.resolution,
+            "states_checked": report.states_checked,
+            "mode": if a.certified { "certified" } else { "dense" },
+            "resolution": (!a.certified).then_some(a.resolution),
             "first_invalid": report.first_invalid,
             "limits_checked": traj.times.is_some(), "within_limits": limits_ok,
             "limit_tolerance": a.limit_tolerance, "limit_violation": violation,
@@ -81,18 +91,28 @@ pub fn run(scene_path: &Path, traj_path: &Path, a: &Args) -> Result<i32, Error> 
         });
         println!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
     } else {
+        let how = if a.certified {
+            "certified".to_string()
+        } else {
+            format!("at {} rad", a.resolution)
+        };
         println!(
-            "{}{} points, joint path length {:.4} rad, {} states checked at {} rad ({interpolation} between points)",
+            "{}{} points, joint path length {:.4} rad, {} states checked {how} ({interpolation} between points)",
             if ros { "JointTrajectory: " } else { "" },
             traj.points.len(),
             traj.joint_path_length(),
             report.states_checked,
-            a.resolution
         );
         if let Some(bad) = &report.first_invalid {
+            let why = if bad.status.is_valid() {
+                "not proven free: the motion comes within 10 um of contact or of a joint limit here"
+                    .to_string()
+            } else {
+                bad.status.to_string()
+            };
             println!(
-                "INVALID at segment {} (s = {:.6}): {}",
-                bad.segment, bad.s, bad.status
+                "INVALID at segment {} (s = {:.6}): {why}",
+                bad.segment, bad.s
             );
             println!("  q = {:?}", bad.q);
         } else {

@@ -43,6 +43,10 @@ enum Command {
         /// Largest joint step (rad) between checked states.
         #[arg(long, default_value_t = 1e-4)]
         resolution: f64,
+        /// Prove every segment free with the certified check (clearance bounds that hold
+        /// between states) instead of sampling it at --resolution.
+        #[arg(long)]
+        certified: bool,
         /// Do not require the trajectory to start at query.start and end at query.goal.
         #[arg(long)]
         any_endpoints: bool,
@@ -111,6 +115,14 @@ enum Command {
         /// Edge check: "certified" (default) or "discrete" (at planner.motion_resolution).
         #[arg(long, default_value = "certified")]
         motion: String,
+        /// Re-check of the returned path and of its timed motion: "certified" (default;
+        /// every edge and spline segment proven free by clearance bounds) or "dense" (every
+        /// state at most --recheck-resolution apart, as `tapom check` runs it).
+        #[arg(long, default_value = "certified")]
+        recheck: String,
+        /// Joint step (rad) of `--recheck dense`.
+        #[arg(long, value_name = "RAD", default_value_t = 1e-4)]
+        recheck_resolution: f64,
         /// Write every stage and the trajectory to this rerun recording (.rrd; feature `rerun`).
         #[arg(long, conflicts_with = "connect")]
         rrd: Option<PathBuf>,
@@ -259,6 +271,7 @@ pub fn run() -> i32 {
             scene,
             trajectory,
             resolution,
+            certified,
             any_endpoints,
             limit_tolerance,
             json,
@@ -267,6 +280,7 @@ pub fn run() -> i32 {
             &trajectory,
             &check::Args {
                 resolution,
+                certified,
                 any_endpoints,
                 limit_tolerance,
                 json,
@@ -297,6 +311,8 @@ pub fn run() -> i32 {
             json,
             no_smooth,
             motion,
+            recheck,
+            recheck_resolution,
             rrd,
             connect,
             params,
@@ -312,6 +328,8 @@ pub fn run() -> i32 {
                 json,
                 no_smooth,
                 motion: &motion,
+                recheck: &recheck,
+                recheck_resolution,
                 sink: Sink::new(rrd.as_deref(), connect.as_deref()),
                 overrides: &params,
             },
@@ -428,6 +446,32 @@ pub fn parse_motion(
             "--motion",
             other,
             "use \"certified\" or \"discrete\"",
+        )),
+    }
+}
+
+/// `--recheck NAME` with `--recheck-resolution`.
+pub fn parse_recheck(
+    name: &str,
+    resolution: f64,
+) -> Result<tapom::planning::Recheck, tapom::Error> {
+    let cl = std::path::Path::new("<command line>");
+    match name {
+        "certified" => Ok(tapom::planning::Recheck::Certified),
+        "dense" if resolution.is_finite() && resolution > 0.0 && resolution <= 0.1 => {
+            Ok(tapom::planning::Recheck::Dense { resolution })
+        }
+        "dense" => Err(tapom::Error::field(
+            cl,
+            "--recheck-resolution",
+            resolution,
+            "must be a joint step in (0, 0.1] rad",
+        )),
+        other => Err(tapom::Error::field(
+            cl,
+            "--recheck",
+            other,
+            "use \"certified\" or \"dense\"",
         )),
     }
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 use tapom::events::{Event, Observer};
 use tapom::planning::timing::{GeometricPath, Limits};
 use tapom::planning::{self, PlanOptions, PlannerKind, LIMIT_TOLERANCE};
-use tapom::trajectory::{check_limits, dense_check_motion, JointTrajectory, OnInvalid};
+use tapom::trajectory::{check_limits, JointTrajectory, OnInvalid};
 use tapom::{Error, Scene};
 
 /// Shows the current stage on a terminal.
@@ -51,6 +51,8 @@ pub struct Args<'a> {
     pub json: bool,
     pub no_smooth: bool,
     pub motion: &'a str,
+    pub recheck: &'a str,
+    pub recheck_resolution: f64,
     pub sink: super::Sink<'a>,
     pub overrides: &'a ParamOverrides,
 }
@@ -81,6 +83,7 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
         .validate()
         .map_err(|(k, v, r)| Error::field(cl, format!("--{}", k.replace('_', "-")), v, r))?;
     let motion = super::parse_motion(a.motion, params.motion_resolution)?;
+    let recheck = super::parse_recheck(a.recheck, a.recheck_resolution)?;
     let checker = scene.checker();
     scene.validate_query(&checker)?;
     let opts = PlanOptions {
@@ -88,7 +91,7 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
         seed: a.seed,
         motion,
         smooth: !a.no_smooth,
-        recheck_resolution: 1e-4,
+        recheck,
         cancel: None,
     };
     let bar = (!a.json && std::io::stderr().is_terminal()).then(|| {
@@ -145,14 +148,10 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
         // nanoseconds, the polynomial between samples)
         let tr = jt.clone().into_trajectory(file)?;
         let limits = Limits::of(&scene.robot, params.joint_acceleration);
-        let (rep, _) = dense_check_motion(
-            &checker,
-            &tr,
-            opts.recheck_resolution,
-            OnInvalid::Stop,
-            None,
-        )
-        .unwrap_or_else(|| unreachable!("no deadline"));
+        let (rep, _) = opts
+            .recheck
+            .motion(&checker, &tr, OnInvalid::Stop, None)
+            .unwrap_or_else(|| unreachable!("no deadline"));
         let lim = check_limits(&tr, &limits, LIMIT_TOLERANCE);
         if rep.valid && lim.is_none() {
             jt.save(file)?;

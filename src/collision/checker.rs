@@ -3,7 +3,7 @@
 //! edges run on the compiled fast path (`compiled.rs`); `reference()` gives the plain parry
 //! path on the same model, which tests and benches hold the fast one to.
 
-use super::compiled::{with_workspace, Compiled, Hit};
+use super::compiled::{with_workspace, Compiled, Hit, Sweep};
 use super::model::CollisionModel;
 use super::reference::Reference;
 use crate::math::{to_parry, Pose};
@@ -327,6 +327,30 @@ impl Checker {
                 res
             }
         }
+    }
+
+    /// The certified check on any sweep (a curve through joint space with bounded joint
+    /// speeds, see [`Sweep`]): the parameter of an invalid state or of the place where
+    /// clearance ran out, as [`Checker::first_invalid_on_edge`]. Joint limits are checked at
+    /// the two ends only: between them a curve may leave a box that holds its ends, so the
+    /// caller bounds its range (`trajectory::certified_check_motion` does).
+    pub fn first_invalid_on_sweep<S: Sweep + ?Sized>(
+        &self,
+        sweep: &S,
+        min_clearance: f64,
+        max_steps: usize,
+    ) -> Option<f64> {
+        self.counters.motions.fetch_add(1, Ordering::Relaxed);
+        self.counters.states.fetch_add(1, Ordering::Relaxed);
+        if !self.within_limits(sweep.end()) || !self.within_limits(sweep.start()) {
+            return Some(1.0);
+        }
+        let (res, steps) = with_workspace(|ws| {
+            self.compiled
+                .certified_sweep(ws, sweep, min_clearance, max_steps)
+        });
+        self.counters.states.fetch_add(steps - 1, Ordering::Relaxed);
+        res
     }
 
     /// Smallest distance between the robot (with object) and obstacles or between checked

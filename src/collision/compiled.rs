@@ -136,6 +136,42 @@ pub fn with_workspace<T>(f: impl FnOnce(&mut Workspace) -> T) -> T {
     })
 }
 
+/// A motion through joint space, parameterised by s in [0, 1], that the certified check can
+/// prove free: its end points, its state at any s, and a bound on each joint's speed
+/// |dq_j/ds| over the whole of it. A straight edge is one; a timed trajectory's polynomial
+/// segment (`trajectory.rs`) is another.
+pub trait Sweep {
+    fn start(&self) -> &[f64];
+    fn end(&self) -> &[f64];
+    /// The state at `s`, written into `q` (cleared first).
+    fn at(&self, s: f64, q: &mut Vec<f64>);
+    /// Per joint, a bound on |dq_j/ds| over s in [0, 1], written into `out` (cleared first).
+    fn speed_bounds(&self, out: &mut Vec<f64>);
+}
+
+/// The straight joint-space edge a -> b.
+pub struct Straight<'a> {
+    pub a: &'a [f64],
+    pub b: &'a [f64],
+}
+
+impl Sweep for Straight<'_> {
+    fn start(&self) -> &[f64] {
+        self.a
+    }
+    fn end(&self) -> &[f64] {
+        self.b
+    }
+    fn at(&self, s: f64, q: &mut Vec<f64>) {
+        q.clear();
+        q.extend(self.a.iter().zip(self.b).map(|(x, y)| x + (y - x) * s));
+    }
+    fn speed_bounds(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.a.iter().zip(self.b).map(|(x, y)| (y - x).abs()));
+    }
+}
+
 impl Compiled {
     pub fn new(model: &CollisionModel, robot: &Robot) -> Compiled {
         let dof = robot.dof();
@@ -580,14 +616,7 @@ impl Compiled {
     /// Is the straight edge a -> b free? `a` is assumed valid; `b` is checked first. Returns
     /// the parameter of a proven collision, or of the place where the clearance ran out
     /// (within `min_clearance` of contact, or after `max_steps` evaluated states), and the
-    /// number of states evaluated.
-    ///
-    /// Bisection on clearances at the ends of each interval: a point of sphere i moves at
-    /// most `T_i * len` over an interval of length `len` (its per-joint rates times the
-    /// joint motion), so if its clearances at the two ends add up to more than that (plus
-    /// twice `min_clearance`), it stays clear throughout. Each evaluated state serves both
-    /// intervals it bounds, so an edge costs one state per split, and a state near contact
-    /// uses the exact kernels' distance of its shape where the sphere is too fat.
+    /// number of states evaluated. [`Compiled::certified_sweep`] on the straight edge.
     pub fn certified(
         &self,
         ws: &mut Workspace,
@@ -596,13 +625,37 @@ impl Compiled {
         min_clearance: f64,
         max_steps: usize,
     ) -> (Option<f64>, u64) {
+        self.certified_sweep(ws, &Straight { a, b }, min_clearance, max_steps)
+    }
+
+    /// Is every state of the sweep free? Its start is assumed valid; its end is checked
+    /// first. Returns as [`Compiled::certified`] does (the parameter is the sweep's `s`).
+    ///
+    /// Bisection on clearances at the ends of each interval: a point of sphere i moves at
+    /// most `T_i * len` over an interval of length `len` (its per-joint rates times the
+    /// sweep's per-joint speed bounds; for a straight edge, the joint motion), so if its
+    /// clearances at the two ends add up to more than that (plus twice `min_clearance`), it
+    /// stays clear throughout. The rates hold in every configuration, so the bound holds on
+    /// any curve whose joint speeds the sweep bounds, not only on straight edges. Each
+    /// evaluated state serves both intervals it bounds, so an edge costs one state per split,
+    /// and a state near contact uses the exact kernels' distance of its shape where the
+    /// sphere is too fat.
+    pub fn certified_sweep<S: Sweep + ?Sized>(
+        &self,
+        ws: &mut Workspace,
+        sweep: &S,
+        min_clearance: f64,
+        max_steps: usize,
+    ) -> (Option<f64>, u64) {
+        let (a, b) = (sweep.start(), sweep.end());
         self.pose(ws, b);
         if self.first_hit(ws).is_some() {
             return (Some(1.0), 1);
         }
         let dof = self.dof;
-        ws.delta.clear();
-        ws.delta.extend(a.iter().zip(b).map(|(x, y)| y - x));
+        let mut delta = std::mem::take(&mut ws.delta);
+        sweep.speed_bounds(&mut delta);
+        ws.delta = delta;
         let travel = |rates: &[f32], delta: &[f64]| -> f32 {
             rates
                 .iter()
@@ -682,9 +735,8 @@ impl Compiled {
                 break;
             }
             steps += 1;
-            ws.q.clear();
-            ws.q.extend(a.iter().zip(&ws.delta).map(|(x, d)| x + d * sm));
-            let q = std::mem::take(&mut ws.q);
+            let mut q = std::mem::take(&mut ws.q);
+            sweep.at(sm, &mut q);
             self.pose(ws, &q);
             ws.q = q;
             // this state bounds intervals half as long as this one: that is all it needs

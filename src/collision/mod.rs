@@ -16,6 +16,7 @@ pub mod samples;
 pub mod spheres;
 
 pub use checker::{Checker, CounterSnapshot, MotionCheck, StateStatus, Who};
+pub use compiled::{Straight, Sweep};
 pub use model::{Body, CollisionModel, ModelSpec, ObstacleShape};
 
 /// A random pose for the kernels' unit tests (`narrow`, `hull`): a uniform axis, an angle in

@@ -1264,7 +1264,7 @@ mod tests {
             seed: 3,
             motion: crate::collision::MotionCheck::CERTIFIED,
             smooth: true,
-            recheck_resolution: 1e-4,
+            recheck: crate::planning::Recheck::Certified,
             cancel: None,
         };
         let params = scene.params.clone();

@@ -27,7 +27,7 @@ use crate::events::{Event, Observer};
 use crate::params::PlannerParams;
 use crate::scene::Scene;
 use crate::topology::{self, Topology};
-use crate::trajectory::{certified_check, dense_check_until, Trajectory};
+use crate::trajectory::{certified_check, dense_check_until, CheckReport, Trajectory};
 use rand::SeedableRng;
 use serde::Serialize;
 use space::Config;
@@ -100,10 +100,84 @@ pub struct PlanOptions {
     pub motion: MotionCheck,
     /// Shortcut and keep the result (the raw path is reported either way).
     pub smooth: bool,
-    /// Joint step of the final dense re-check (rad).
-    pub recheck_resolution: f64,
+    /// How the returned path and its timed motion are re-checked.
+    pub recheck: Recheck,
     /// Stops the search early (the viewer's Reset); `None` runs to the budget.
     pub cancel: Option<budget::CancelToken>,
+}
+
+/// How a run re-checks what it returns (the path edge by edge, then the timed motion the arm
+/// runs, segment by segment) before it reports success. Never skipped: the search's own
+/// edge checks may be discrete, and the timed motion is a spline, not the planner's edges.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Recheck {
+    /// Every edge and every segment of the timed motion proven free by the certified check
+    /// (clearance bounds that hold between its states, no state within 10 um of contact):
+    /// a few dozen states per edge, so it costs milliseconds where the dense re-check costs
+    /// tens of thousands of states.
+    Certified,
+    /// Every state at most `resolution` rad apart on any joint (what `tapom check` runs):
+    /// independent of the certified check's bounds, blind between its samples.
+    Dense { resolution: f64 },
+}
+
+impl Recheck {
+    /// The dense re-check at 1e-4 rad, `tapom check`'s default.
+    pub const DENSE: Recheck = Recheck::Dense { resolution: 1e-4 };
+
+    pub fn name(&self) -> String {
+        match self {
+            Recheck::Certified => "certified".into(),
+            Recheck::Dense { resolution } => format!("dense at {resolution} rad"),
+        }
+    }
+
+    /// Re-checks the states along the path's straight edges: dense until `end` (certified
+    /// per edge when the dense check would not finish by then), or certified.
+    pub fn path(&self, checker: &Checker, points: &[Config], end: Instant) -> (CheckReport, bool) {
+        match *self {
+            Recheck::Certified => (certified_check(checker, points), false),
+            Recheck::Dense { resolution } => {
+                match dense_check_until(checker, points, resolution, Some(end)) {
+                    Some(r) => (r, false),
+                    None => (certified_check(checker, points), true),
+                }
+            }
+        }
+    }
+
+    /// Re-checks the timed motion segment by segment; the failing segments, or `Err` when
+    /// `end` passed first.
+    pub fn motion(
+        &self,
+        checker: &Checker,
+        tr: &Trajectory,
+        on_invalid: crate::trajectory::OnInvalid,
+        end: Option<Instant>,
+    ) -> Option<(CheckReport, Vec<usize>)> {
+        match *self {
+            Recheck::Certified => {
+                crate::trajectory::certified_check_motion(checker, tr, on_invalid, end)
+            }
+            Recheck::Dense { resolution } => {
+                // A candidate that fails usually fails over far more than 10 re-check
+                // steps, so a pass at 10 times the step finds where it fails at a tenth of
+                // the cost; only a candidate that passes it gets the full resolution, which
+                // alone accepts it.
+                let coarse = crate::trajectory::dense_check_motion(
+                    checker,
+                    tr,
+                    10.0 * resolution,
+                    on_invalid,
+                    end,
+                )?;
+                if !coarse.0.valid {
+                    return Some(coarse);
+                }
+                crate::trajectory::dense_check_motion(checker, tr, resolution, on_invalid, end)
+            }
+        }
+    }
 }
 
 /// Everything `tapom plan --json` reports.
@@ -163,8 +237,8 @@ impl Observer for Timing<'_> {
 /// same tolerance is `tapom check --limit-tolerance`'s default.
 pub const LIMIT_TOLERANCE: f64 = 0.01;
 
-/// Times the re-checked path: [`timing::smooth_time`] with the dense re-check of every grid
-/// sample's motion (the polynomial between samples, as `tapom check` runs it) until `end`.
+/// Times the re-checked path: [`timing::smooth_time`] with the re-check of every grid
+/// sample's motion (the polynomial between samples, as `tapom check` reads it) until `end`.
 fn time_final_path(
     checker: &Checker,
     path: &[Config],
@@ -173,25 +247,16 @@ fn time_final_path(
     opts: &PlanOptions,
     end: Instant,
 ) -> Result<timing::Outcome, timing::TimingError> {
-    // A candidate that fails usually fails over far more than 10 re-check steps, so a pass
-    // at 10 times the step finds where to insert knots at a tenth of the cost; only a
-    // candidate that passes it gets the full-resolution re-check, which alone accepts it.
     let mut check = |tr: &Trajectory| {
-        for resolution in [10.0 * opts.recheck_resolution, opts.recheck_resolution] {
-            let bad = crate::trajectory::dense_check_motion(
+        opts.recheck
+            .motion(
                 checker,
                 tr,
-                resolution,
                 crate::trajectory::OnInvalid::NextSegment,
                 Some(end),
             )
             .map(|(_, bad)| bad)
-            .ok_or_else(|| "the smoothed path's re-check ran past the time limit".to_string())?;
-            if !bad.is_empty() {
-                return Ok(bad);
-            }
-        }
-        Ok(Vec::new())
+            .ok_or_else(|| "the smoothed path's re-check ran past the time limit".to_string())
     };
     timing::smooth_time(path, names, limits, LIMIT_TOLERANCE, &mut check)
 }
@@ -376,11 +441,9 @@ pub fn plan(
         let mut certified_rechecks = 0u32;
         let mut recheck = |timing: &mut Timing, points: &[Config]| {
             crate::events::stage(timing, "recheck", |_| {
-                dense_check_until(checker, points, opts.recheck_resolution, Some(end))
-                    .unwrap_or_else(|| {
-                        certified_rechecks += 1;
-                        certified_check(checker, points)
-                    })
+                let (r, fell_back) = opts.recheck.path(checker, points, end);
+                certified_rechecks += fell_back as u32;
+                r
             })
         };
         let mut final_path = None;
@@ -415,17 +478,17 @@ pub fn plan(
                 report.recheck_failures += 1;
                 report.info.insert(
                     "failure".into(),
-                    format!("the raw path failed the dense re-check at {} rad (with --motion discrete, a finer planner.motion_resolution or --motion certified avoids this)", opts.recheck_resolution).into(),
+                    format!("the raw path failed the re-check ({}; with --motion discrete, a finer planner.motion_resolution or --motion certified avoids this)", opts.recheck.name()).into(),
                 );
                 report.stage = Some("recheck".into());
             }
         }
-        if certified_rechecks > 0 {
-            report.info.insert(
-                "recheck_mode".into(),
-                "certified per edge: the dense re-check would have run past the time limit".into(),
-            );
-        }
+        let mode = if certified_rechecks > 0 {
+            "certified per edge: the dense re-check would have run past the time limit".into()
+        } else {
+            opts.recheck.name()
+        };
+        report.info.insert("recheck_mode".into(), mode.into());
         if let Some(final_path) = final_path {
             let names = scene.robot.joint_names();
             let limits = timing::Limits::of(&scene.robot, params.joint_acceleration);

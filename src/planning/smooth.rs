@@ -9,6 +9,13 @@ use rand::Rng;
 
 /// Random shortcuts: pick two waypoints, replace what lies between with a straight edge
 /// when that edge is valid. Then drop waypoints whose neighbours see each other.
+///
+/// Shortcutting only removes waypoints, so every edge it can try joins two of the input's
+/// waypoints, and an edge check is deterministic: an edge that failed once fails again. Failed
+/// edges are remembered by the input indices of their ends and never checked twice (a path
+/// of a dozen waypoints has only a few dozen edges to try, and 200 draws would otherwise
+/// re-check each several times), and the draws stop once every edge the path could still take
+/// has failed. The result is the same as checking each draw, at the cost of the distinct edges.
 pub fn shortcut<V: Validity, R: Rng>(
     p: &Problem<V>,
     path: &[Config],
@@ -17,21 +24,49 @@ pub fn shortcut<V: Validity, R: Rng>(
     rng: &mut R,
 ) -> Vec<Config> {
     let mut path = path.to_vec();
+    // input index of every waypoint still on the path
+    let mut ids: Vec<usize> = (0..path.len()).collect();
+    let mut failed = std::collections::HashSet::new();
+    let edge_valid = |failed: &mut std::collections::HashSet<(usize, usize)>,
+                      path: &[Config],
+                      ids: &[usize],
+                      i: usize,
+                      j: usize| {
+        if failed.contains(&(ids[i], ids[j])) {
+            return false;
+        }
+        let ok = p.edge_valid(&path[i], &path[j]);
+        if !ok {
+            failed.insert((ids[i], ids[j]));
+        }
+        ok
+    };
     for _ in 0..iters {
         if path.len() < 3 || budget.expired() {
             break;
         }
         let i = rng.random_range(0..path.len() - 2);
         let j = rng.random_range(i + 2..path.len());
-        if p.edge_valid(&path[i], &path[j]) {
+        if edge_valid(&mut failed, &path, &ids, i, j) {
             path.drain(i + 1..j);
+            ids.drain(i + 1..j);
+        } else {
+            // (n - 1)(n - 2) / 2 edges skip a waypoint or more; all failed: nothing is left
+            // to draw that could succeed
+            let n = path.len();
+            if failed.len() >= (n - 1) * (n - 2) / 2
+                && (0..n - 2).all(|a| (a + 2..n).all(|b| failed.contains(&(ids[a], ids[b]))))
+            {
+                break;
+            }
         }
     }
     // greedy pass: skip every waypoint whose neighbours connect directly
     let mut k = 1;
     while k + 1 < path.len() {
-        if p.edge_valid(&path[k - 1], &path[k + 1]) {
+        if edge_valid(&mut failed, &path, &ids, k - 1, k + 1) {
             path.remove(k);
+            ids.remove(k);
         } else {
             k += 1;
         }
@@ -161,6 +196,117 @@ mod tests {
         // the random shortcuts find the symmetric way over the top, (0,0) (0.5,0.6) (1,0):
         // 2 sqrt(0.61) = 1.562, which the greedy pass alone never reaches
         assert!((best - 2.0 * 0.61f64.sqrt()).abs() < 1e-12, "{best}");
+    }
+
+    /// The disc world, counting the edges it is asked about.
+    struct Counting {
+        world: Discs,
+        edges: std::cell::RefCell<Vec<(Config, Config)>>,
+    }
+
+    impl crate::planning::validity::StateValidity for Counting {
+        fn is_valid(&self, q: &[f64]) -> bool {
+            self.world.is_valid(q)
+        }
+    }
+
+    impl crate::planning::validity::MotionValidity for Counting {
+        fn motion_valid(&self, a: &[f64], b: &[f64]) -> bool {
+            self.edges.borrow_mut().push((a.to_vec(), b.to_vec()));
+            self.world.motion_valid(a, b)
+        }
+    }
+
+    /// Shortcutting without the memory of failed edges: what `shortcut` must return.
+    fn shortcut_checking_every_draw<V: Validity>(
+        p: &Problem<V>,
+        path: &[Config],
+        iters: usize,
+        rng: &mut impl Rng,
+    ) -> Vec<Config> {
+        let mut path = path.to_vec();
+        for _ in 0..iters {
+            if path.len() < 3 {
+                break;
+            }
+            let i = rng.random_range(0..path.len() - 2);
+            let j = rng.random_range(i + 2..path.len());
+            if p.edge_valid(&path[i], &path[j]) {
+                path.drain(i + 1..j);
+            }
+        }
+        let mut k = 1;
+        while k + 1 < path.len() {
+            if p.edge_valid(&path[k - 1], &path[k + 1]) {
+                path.remove(k);
+            } else {
+                k += 1;
+            }
+        }
+        path
+    }
+
+    /// 13 waypoints 15 degrees apart on a half circle of radius 0.5 around a disc of radius
+    /// 0.3: an edge skipping up to 7 steps (105 degrees) clears the disc, a longer one does
+    /// not. At every seed, 200 draws check each edge at most once and return exactly what
+    /// checking every draw returns, in far fewer edge checks.
+    #[test]
+    fn shortcut_checks_each_edge_once_and_returns_what_checking_every_draw_returns() {
+        let path: Vec<Config> = (0..13)
+            .map(|k| {
+                let a = std::f64::consts::PI * (1.0 - k as f64 / 12.0);
+                vec![0.5 * a.cos(), 0.5 * a.sin()]
+            })
+            .collect();
+        let p = Problem {
+            validity: Counting {
+                world: Discs {
+                    discs: vec![([0.0, 0.0], 0.3)],
+                },
+                edges: Default::default(),
+            },
+            start: path[0].clone(),
+            goal: path[12].clone(),
+            bounds: vec![(-2.0, 2.0); 2],
+        };
+        assert!(path.windows(2).all(|w| p.edge_valid(&w[0], &w[1])));
+        assert!(p.edge_valid(&path[0], &path[7]) && !p.edge_valid(&path[0], &path[8]));
+        let (mut with_memory, mut every_draw) = (0, 0);
+        for seed in 0..10 {
+            p.validity.edges.borrow_mut().clear();
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+            let out = shortcut(&p, &path, 200, &unlimited(), &mut rng);
+            {
+                let edges = p.validity.edges.borrow();
+                let mut seen = std::collections::HashSet::new();
+                for (a, b) in edges.iter() {
+                    let key: Vec<u64> = a.iter().chain(b).map(|x| x.to_bits()).collect();
+                    assert!(
+                        seen.insert(key),
+                        "seed {seed}: {a:?} -> {b:?} checked twice"
+                    );
+                }
+                with_memory += edges.len();
+            }
+            p.validity.edges.borrow_mut().clear();
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+            let every = shortcut_checking_every_draw(&p, &path, 200, &mut rng);
+            every_draw += p.validity.edges.borrow().len();
+            assert_eq!(out, every, "seed {seed}");
+            // one edge cannot cover the half circle; two or three of at most 105 degrees do
+            assert!((3..=4).contains(&out.len()), "seed {seed}: {out:?}");
+            let world = problem(
+                Discs {
+                    discs: vec![([0.0, 0.0], 0.3)],
+                },
+                &path,
+            );
+            assert!(out.windows(2).all(|w| world.edge_valid(&w[0], &w[1])));
+        }
+        assert!(
+            with_memory * 5 < every_draw,
+            "{with_memory} edge checks with the memory, {every_draw} checking every draw"
+        );
     }
 
     #[test]

@@ -261,7 +261,7 @@ mod tests {
             seed: 0,
             motion: MotionCheck::CERTIFIED,
             smooth: true,
-            recheck_resolution: 1e-3,
+            recheck: crate::planning::Recheck::Certified,
             cancel: None,
         }
     }

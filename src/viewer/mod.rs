@@ -51,7 +51,7 @@ pub fn scene_draw_list(
             seed: spec.seed,
             motion: crate::collision::MotionCheck::CERTIFIED,
             smooth: true,
-            recheck_resolution: 1e-4,
+            recheck: crate::planning::Recheck::Certified,
             cancel: None,
         };
         match scene.validate_query(&checker) {

@@ -414,7 +414,7 @@ impl Controller {
             seed: self.seed,
             motion: MotionCheck::CERTIFIED,
             smooth: true,
-            recheck_resolution: 1e-4,
+            recheck: crate::planning::Recheck::Certified,
             cancel: None,
         };
         match Stepper::spawn(scene, params, opts) {
