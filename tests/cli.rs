@@ -377,3 +377,67 @@ fn a_bad_rate_is_refused_with_the_flag_and_value() {
         assert!(!dir.path().join("jt.json").exists());
     }
 }
+
+/// `--recheck`: the certified re-check by default, the dense one on request (both named in
+/// `info.recheck_mode`, the same path either way); a bad name or resolution exits 2 naming
+/// the flag and the value. `tapom check --certified` proves the written motion and says so.
+#[test]
+fn the_recheck_is_certified_by_default_and_dense_on_request() {
+    let dir = temp_files(&[]);
+    let plan = |extra: &[&str]| {
+        let mut args = vec![
+            "plan".to_string(),
+            scene_path("window.toml").display().to_string(),
+            "--planner".into(),
+            "rrt-connect".into(),
+            "--json".into(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        tapom_json(args)
+    };
+    let out = dir.path().join("w.json");
+    let out_s = out.display().to_string();
+    let certified = plan(&["--out", &out_s]);
+    assert_eq!(certified["info"]["recheck_mode"], "certified");
+    let dense = plan(&["--recheck", "dense"]);
+    assert_eq!(dense["info"]["recheck_mode"], "dense at 0.0001 rad");
+    assert_eq!(certified["waypoints"], dense["waypoints"]);
+    assert_eq!(certified["joint_path_length"], dense["joint_path_length"]);
+    // the dense re-check samples tens of thousands of states; the certified one a few
+    // thousand, the timed motion's included
+    let (c, d) = (
+        certified["collision_checks"].as_u64().unwrap(),
+        dense["collision_checks"].as_u64().unwrap(),
+    );
+    assert!(c * 5 < d, "certified {c} state checks, dense {d}");
+
+    let check = tapom_json([
+        "check".to_string(),
+        scene_path("window.toml").display().to_string(),
+        out_s.clone(),
+        "--certified".into(),
+        "--json".into(),
+    ]);
+    assert_eq!(check["valid"], true);
+    assert_eq!(check["mode"], "certified");
+    assert!(check["resolution"].is_null());
+
+    for (args, flag, shown) in [
+        (vec!["--recheck", "sparse"], "`--recheck`", "= \"sparse\":"),
+        (
+            vec!["--recheck", "dense", "--recheck-resolution", "0"],
+            "`--recheck-resolution`",
+            "= 0.0:",
+        ),
+    ] {
+        let o = tapom()
+            .arg("plan")
+            .arg(scene_path("window.toml"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(flag) && err.contains(shown), "{args:?}: {err}");
+    }
+}

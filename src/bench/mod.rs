@@ -136,7 +136,7 @@ pub struct Run {
     pub simplify_s: f64,
     pub iterations: u64,
     pub raw_waypoints: usize,
-    /// The dense re-check of the returned path (s), part of `time_s`.
+    /// The re-check of the returned path (s), part of `time_s`.
     #[serde(default)]
     pub recheck_s: f64,
     /// State checks per second of the whole run (`collision_checks / total_s`): the

@@ -428,10 +428,19 @@ fn run_trajectory(p: &Path, _: &Ctx) -> Result<(), String> {
         t.validate(p, scene).map_err(err)?;
         let limits = tapom::planning::timing::Limits::of(&scene.robot, 1.0);
         let _ = tapom::trajectory::check_limits(&t, &limits, 0.01);
+        let checker = scene.checker();
         let _ = tapom::trajectory::dense_check_motion(
-            &scene.checker(),
+            &checker,
             &t,
             1e-2,
+            tapom::trajectory::OnInvalid::Stop,
+            None,
+        );
+        // the certified motion check reads the same values (speed bounds, the range within
+        // the joint limits) and must end as fast on absurd ones
+        let _ = tapom::trajectory::certified_check_motion(
+            &checker,
+            &t,
             tapom::trajectory::OnInvalid::Stop,
             None,
         );
