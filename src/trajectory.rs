@@ -574,34 +574,16 @@ pub fn dense_check_motion(
     on_invalid: OnInvalid,
     deadline: Option<std::time::Instant>,
 ) -> Option<(CheckReport, Vec<usize>)> {
-    let mut report = CheckReport {
-        valid: true,
-        states_checked: 0,
-        resolution,
-        first_invalid: None,
-    };
-    let mut bad = Vec::new();
-    let mut note = |report: &mut CheckReport, segment: usize, s: f64, q: &[f64], st| {
-        report.valid = false;
-        if report.first_invalid.is_none() {
-            report.first_invalid = Some(InvalidState {
-                segment,
-                s,
-                q: q.to_vec(),
-                status: st,
-            });
-        }
-        bad.push(segment);
-    };
+    let mut found = Findings::new(resolution);
     let Some(first) = tr.points.first() else {
-        return Some((report, bad));
+        return Some(found.done());
     };
-    report.states_checked += 1;
+    found.report.states_checked += 1;
     let st = checker.check_state(first);
     if !st.is_valid() {
-        note(&mut report, 0, 0.0, first, st);
+        found.note(0, 0.0, first, st);
         if on_invalid == OnInvalid::Stop {
-            return Some((report, bad));
+            return Some(found.done());
         }
     }
     let mut polys = Vec::new();
@@ -647,17 +629,17 @@ pub fn dense_check_motion(
                     *qj = poly_at(c, tau);
                 }
             }
-            report.states_checked += 1;
-            if report.states_checked.is_multiple_of(256)
+            found.report.states_checked += 1;
+            if found.report.states_checked.is_multiple_of(256)
                 && deadline.is_some_and(|d| std::time::Instant::now() >= d)
             {
                 return None;
             }
             let st = checker.check_state(&q);
             if !st.is_valid() {
-                note(&mut report, k, tau, &q, st);
+                found.note(k, tau, &q, st);
                 match on_invalid {
-                    OnInvalid::Stop => return Some((report, bad)),
+                    OnInvalid::Stop => return Some(found.done()),
                     OnInvalid::NextSegment => break,
                 }
             }
@@ -666,7 +648,45 @@ pub fn dense_check_motion(
             }
         }
     }
-    Some((report, bad))
+    Some(found.done())
+}
+
+/// What a motion re-check found: its report, and every segment with an invalid state.
+struct Findings {
+    report: CheckReport,
+    bad: Vec<usize>,
+}
+
+impl Findings {
+    fn new(resolution: f64) -> Findings {
+        Findings {
+            report: CheckReport {
+                valid: true,
+                states_checked: 0,
+                resolution,
+                first_invalid: None,
+            },
+            bad: Vec::new(),
+        }
+    }
+
+    /// An invalid state at `s` of `segment`; the report keeps the first.
+    fn note(&mut self, segment: usize, s: f64, q: &[f64], status: StateStatus) {
+        self.report.valid = false;
+        if self.report.first_invalid.is_none() {
+            self.report.first_invalid = Some(InvalidState {
+                segment,
+                s,
+                q: q.to_vec(),
+                status,
+            });
+        }
+        self.bad.push(segment);
+    }
+
+    fn done(self) -> (CheckReport, Vec<usize>) {
+        (self.report, self.bad)
+    }
 }
 
 /// One segment of a trajectory's motion (the polynomial per joint between two points) as a
@@ -764,34 +784,16 @@ pub fn certified_check_motion(
         MotionCheck::Discrete { .. } => unreachable!("CERTIFIED is the certified mode"),
     };
     let before = checker.counters().states;
-    let mut report = CheckReport {
-        valid: true,
-        states_checked: 0,
-        resolution: 0.0,
-        first_invalid: None,
-    };
-    let mut bad = Vec::new();
-    let mut note = |report: &mut CheckReport, segment: usize, s: f64, q: &[f64], st| {
-        report.valid = false;
-        if report.first_invalid.is_none() {
-            report.first_invalid = Some(InvalidState {
-                segment,
-                s,
-                q: q.to_vec(),
-                status: st,
-            });
-        }
-        bad.push(segment);
-    };
+    let mut found = Findings::new(0.0);
     let Some(first) = tr.points.first() else {
-        return Some((report, bad));
+        return Some(found.done());
     };
     let st = checker.check_state(first);
     if !st.is_valid() {
-        note(&mut report, 0, 0.0, first, st);
+        found.note(0, 0.0, first, st);
         if on_invalid == OnInvalid::Stop {
-            report.states_checked = checker.counters().states - before;
-            return Some((report, bad));
+            found.report.states_checked = checker.counters().states - before;
+            return Some(found.done());
         }
     }
     let limits: Vec<Option<(f64, f64)>> = checker
@@ -821,19 +823,18 @@ pub fn certified_check_motion(
             .zip(&limits)
             .filter_map(|(c, l)| l.and_then(|(lo, hi)| leaves_range(c, lo, hi, 1e-12)))
             .reduce(f64::min);
-        let found =
-            out.or_else(|| checker.first_invalid_on_sweep(&sweep, min_clearance, max_steps));
-        if let Some(s) = found {
+        let hit = out.or_else(|| checker.first_invalid_on_sweep(&sweep, min_clearance, max_steps));
+        if let Some(s) = hit {
             sweep.at(s, &mut q);
             let st = checker.check_state(&q);
-            note(&mut report, k, s, &q, st);
+            found.note(k, s, &q, st);
             if on_invalid == OnInvalid::Stop {
                 break;
             }
         }
     }
-    report.states_checked = checker.counters().states - before;
-    Some((report, bad))
+    found.report.states_checked = checker.counters().states - before;
+    Some(found.done())
 }
 
 /// Uniform steps per segment above which [`dense_check_motion`] steps by local bounds.
