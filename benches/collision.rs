@@ -6,14 +6,17 @@
 //! - certified edges of up to 0.1 rad from free states, and discrete edges at 5e-3 rad.
 //!
 //! `-- --soundness N` instead runs the property checks at scale: N uniform plus N
-//! near-contact states per scene against the reference, and N certified 0.1 rad edges per
-//! scene against the dense re-check at 1e-4 rad (`tests/fast_checker.rs` is the CI-sized
-//! run). A plain `main`, not criterion: the inputs are fixed per scene and timed whole.
+//! near-contact states per scene against the reference, N certified 0.1 rad edges per scene
+//! against the dense re-check at 1e-4 rad (`tests/fast_checker.rs` is the CI-sized run), and
+//! N / 10 timed cubics per scene (the certified re-check of a timed motion,
+//! `trajectory::certified_check_motion`) against the dense re-check of the same curve. A
+//! plain `main`, not criterion: the inputs are fixed per scene and timed whole.
 
+use rand::{Rng, SeedableRng};
 use std::time::Instant;
 use tapom::collision::samples::{near_contact_states, random_states, short_edges};
 use tapom::collision::{Checker, MotionCheck};
-use tapom::trajectory::dense_check;
+use tapom::trajectory::{certified_check_motion, dense_check, dense_check_motion, OnInvalid};
 use tapom::Scene;
 
 fn scenes() -> Vec<Scene> {
@@ -97,6 +100,7 @@ fn throughput(scenes: &[Scene]) {
 
 fn soundness(scenes: &[Scene], n: usize) {
     let (mut states, mut disagree, mut edges, mut accepted, mut refused) = (0, 0, 0, 0, 0);
+    let (mut total_curves, mut total_curves_acc, mut total_curves_bad) = (0, 0, 0);
     for scene in scenes {
         let c = scene.checker();
         let r = c.reference();
@@ -118,15 +122,55 @@ fn soundness(scenes: &[Scene], n: usize) {
                 }
             }
         }
+        // timed cubics between the same end points: end velocities (per unit of the
+        // segment's time) of up to twice each joint's motion plus 0.05 rad, so the curve
+        // bows away from its chord by up to about half the chord
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(14);
+        let (mut curves, mut curves_acc, mut curves_bad) = (0, 0, 0);
+        for (a, b) in es.iter().take((es.len() / 10).max(1)) {
+            let mut vel = || -> Vec<f64> {
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| {
+                        (y - x) * rng.random_range(-2.0..2.0) + rng.random_range(-0.05..0.05)
+                    })
+                    .collect()
+            };
+            let tr = tapom::trajectory::Trajectory {
+                joint_names: c.robot.joint_names(),
+                points: vec![a.clone(), b.clone()],
+                times: Some(vec![0.0, 1.0]),
+                velocities: Some(vec![vel(), vel()]),
+                accelerations: None,
+            };
+            curves += 1;
+            let certified = certified_check_motion(&c, &tr, OnInvalid::Stop, None)
+                .is_some_and(|(r, _)| r.valid);
+            if certified {
+                curves_acc += 1;
+                let dense = dense_check_motion(&c, &tr, 1e-4, OnInvalid::Stop, None)
+                    .is_some_and(|(r, _)| r.valid);
+                if !dense {
+                    curves_bad += 1;
+                    println!("  {}: certified cubic refused densely: {tr:?}", scene.name);
+                }
+            }
+        }
         println!(
-            "{:<12} {} states, {} answered differently by parry; {} edges, {} certified, {} refused by the dense re-check",
+            "{:<12} {} states, {} answered differently by parry; {} edges, {} certified, {} refused by the dense re-check; {} cubics, {} certified, {} refused by the dense re-check",
             scene.name,
             qs.len(),
             d,
             es.len(),
             acc,
-            bad
+            bad,
+            curves,
+            curves_acc,
+            curves_bad
         );
+        total_curves += curves;
+        total_curves_acc += curves_acc;
+        total_curves_bad += curves_bad;
         states += qs.len();
         disagree += d;
         edges += es.len();
@@ -134,7 +178,7 @@ fn soundness(scenes: &[Scene], n: usize) {
         refused += bad;
     }
     println!(
-        "all scenes: {states} states, {disagree} answered differently by parry (near contact, where parry's GJK is off: see tests/fast_checker.rs); {edges} edges, {accepted} certified, {refused} refused by the dense re-check at 1e-4 rad"
+        "all scenes: {states} states, {disagree} answered differently by parry (near contact, where parry's GJK is off: see tests/fast_checker.rs); {edges} edges, {accepted} certified, {refused} refused by the dense re-check at 1e-4 rad; {total_curves} timed cubics, {total_curves_acc} certified, {total_curves_bad} refused by the dense re-check"
     );
 }
 
