@@ -3,7 +3,7 @@
 //! edges run on the compiled fast path (`compiled.rs`); `reference()` gives the plain parry
 //! path on the same model, which tests and benches hold the fast one to.
 
-use super::compiled::{with_workspace, Compiled, Hit, Sweep};
+use super::compiled::{with_workspace, Compiled, Hit, Straight, Sweep};
 use super::model::CollisionModel;
 use super::reference::Reference;
 use crate::math::{to_parry, Pose};
@@ -315,17 +315,7 @@ impl Checker {
             MotionCheck::Certified {
                 min_clearance,
                 max_steps,
-            } => {
-                self.counters.states.fetch_add(1, Ordering::Relaxed);
-                if !self.within_limits(b) || !self.within_limits(a) {
-                    return Some(1.0);
-                }
-                let (res, steps) = with_workspace(|ws| {
-                    self.compiled.certified(ws, a, b, min_clearance, max_steps)
-                });
-                self.counters.states.fetch_add(steps - 1, Ordering::Relaxed);
-                res
-            }
+            } => self.certified_on(&Straight { a, b }, min_clearance, max_steps),
         }
     }
 
@@ -341,6 +331,17 @@ impl Checker {
         max_steps: usize,
     ) -> Option<f64> {
         self.counters.motions.fetch_add(1, Ordering::Relaxed);
+        self.certified_on(sweep, min_clearance, max_steps)
+    }
+
+    /// The certified check of one sweep, its states counted (the motion is the caller's to
+    /// count): limits at both ends, then the compiled bisection.
+    fn certified_on<S: Sweep + ?Sized>(
+        &self,
+        sweep: &S,
+        min_clearance: f64,
+        max_steps: usize,
+    ) -> Option<f64> {
         self.counters.states.fetch_add(1, Ordering::Relaxed);
         if !self.within_limits(sweep.end()) || !self.within_limits(sweep.start()) {
             return Some(1.0);

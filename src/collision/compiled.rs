@@ -613,23 +613,10 @@ impl Compiled {
         None
     }
 
-    /// Is the straight edge a -> b free? `a` is assumed valid; `b` is checked first. Returns
-    /// the parameter of a proven collision, or of the place where the clearance ran out
-    /// (within `min_clearance` of contact, or after `max_steps` evaluated states), and the
-    /// number of states evaluated. [`Compiled::certified_sweep`] on the straight edge.
-    pub fn certified(
-        &self,
-        ws: &mut Workspace,
-        a: &[f64],
-        b: &[f64],
-        min_clearance: f64,
-        max_steps: usize,
-    ) -> (Option<f64>, u64) {
-        self.certified_sweep(ws, &Straight { a, b }, min_clearance, max_steps)
-    }
-
-    /// Is every state of the sweep free? Its start is assumed valid; its end is checked
-    /// first. Returns as [`Compiled::certified`] does (the parameter is the sweep's `s`).
+    /// Is every state of the sweep free (a straight edge: [`Straight`])? Its start is
+    /// assumed valid; its end is checked first. Returns the sweep's parameter `s` of a proven
+    /// collision, or of the place where the clearance ran out (within `min_clearance` of
+    /// contact, or after `max_steps` evaluated states), and the number of states evaluated.
     ///
     /// Bisection on clearances at the ends of each interval: a point of sphere i moves at
     /// most `T_i * len` over an interval of length `len` (its per-joint rates times the
@@ -653,9 +640,7 @@ impl Compiled {
             return (Some(1.0), 1);
         }
         let dof = self.dof;
-        let mut delta = std::mem::take(&mut ws.delta);
-        sweep.speed_bounds(&mut delta);
-        ws.delta = delta;
+        sweep.speed_bounds(&mut ws.delta);
         let travel = |rates: &[f32], delta: &[f64]| -> f32 {
             rates
                 .iter()

@@ -715,20 +715,21 @@ impl DrawList {
         }
         let (Paint::Look { base: plain } | Paint::Tint(plain)) = paint;
         let alpha = plain[3];
+        // the visual meshes' paint: a ghost of it around the collision shapes
+        let look = match (geometry, paint) {
+            (RobotGeometry::Both, Paint::Look { mut base }) => {
+                base[3] *= GHOST_ALPHA;
+                Paint::Look { base }
+            }
+            (RobotGeometry::Both, Paint::Tint(mut c)) => {
+                c[3] *= GHOST_ALPHA;
+                Paint::Tint(c)
+            }
+            _ => paint,
+        };
         let frames = scene.robot.fk_all(q);
         for (l, link) in scene.robot.links.iter().enumerate() {
             let at = scene.base * frames[l];
-            let look = match (geometry, paint) {
-                (RobotGeometry::Both, Paint::Look { mut base }) => {
-                    base[3] *= GHOST_ALPHA;
-                    Paint::Look { base }
-                }
-                (RobotGeometry::Both, Paint::Tint(mut c)) => {
-                    c[3] *= GHOST_ALPHA;
-                    Paint::Tint(c)
-                }
-                _ => paint,
-            };
             let visual =
                 geometry != RobotGeometry::Collision && self.link_visual(link, &at, look, cache);
             let collision_color = match geometry {

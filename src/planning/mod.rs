@@ -146,8 +146,8 @@ impl Recheck {
         }
     }
 
-    /// Re-checks the timed motion segment by segment; the failing segments, or `Err` when
-    /// `end` passed first.
+    /// Re-checks the timed motion segment by segment: the report and the failing segments,
+    /// or `None` when `end` passed first.
     pub fn motion(
         &self,
         checker: &Checker,
