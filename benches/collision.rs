@@ -11,6 +11,10 @@
 //! N / 10 timed cubics per scene (the certified re-check of a timed motion,
 //! `trajectory::certified_check_motion`) against the dense re-check of the same curve. A
 //! plain `main`, not criterion: the inputs are fixed per scene and timed whole.
+//! `TAPOM_BENCH_SCENE=name` runs only the scenes whose file name holds it, `TAPOM_BENCH_ONLY=
+//! random|near|certified|discrete` only that column, and `TAPOM_BENCH_NO_REFERENCE=1` leaves
+//! the parry reference out, and `TAPOM_BENCH_PASSES=N` times N passes instead of 3 (for
+//! profiling the fast checker alone).
 
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -23,6 +27,12 @@ fn scenes() -> Vec<Scene> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     tapom::scene::scene_files(&dir)
         .into_iter()
+        .filter(|p| {
+            // TAPOM_BENCH_SCENE: only the scenes whose file name holds it (for profiling)
+            let only = std::env::var("TAPOM_BENCH_SCENE").unwrap_or_default();
+            p.file_stem()
+                .is_some_and(|n| n.to_string_lossy().contains(&only))
+        })
         .filter_map(|p| Scene::load(&p).ok())
         .collect()
 }
@@ -31,7 +41,12 @@ fn scenes() -> Vec<Scene> {
 fn rate<T>(items: &[T], mut f: impl FnMut(&T) -> bool) -> f64 {
     let mut best = f64::INFINITY;
     let mut sink = 0usize;
-    for _ in 0..3 {
+    // TAPOM_BENCH_PASSES: more passes, for a profiler to see the timed part
+    let passes = std::env::var("TAPOM_BENCH_PASSES")
+        .ok()
+        .and_then(|p| p.parse().ok())
+        .unwrap_or(3usize);
+    for _ in 0..passes {
         let t = Instant::now();
         for x in items {
             sink += f(std::hint::black_box(x)) as usize;
@@ -52,7 +67,7 @@ fn m(x: f64) -> String {
 
 fn throughput(scenes: &[Scene]) {
     println!(
-        "{:<12} | {:>22} | {:>22} | {:>22} | {:>22}",
+        "{:<12} | {:>22} | {:>22} | {:>22} | {:>22} | certified edges",
         "states/s",
         "random: fast / parry",
         "near: fast / parry",
@@ -67,20 +82,58 @@ fn throughput(scenes: &[Scene]) {
         let random = random_states(&c, 20_000, 1);
         let near = near_contact_states(&c, 20_000, 2);
         let edges = short_edges(&c, 2_000, 0.1, 3);
-        let (fr, rr) = (
-            rate(&random, |q| c.is_valid(q)),
-            rate(&random[..4000], |q| r.is_valid(q)),
-        );
-        let (fne, rne) = (
-            rate(&near, |q| c.is_valid(q)),
-            rate(&near[..4000.min(near.len())], |q| r.is_valid(q)),
-        );
-        let fc = rate(&edges, |(a, b)| c.motion_valid(a, b, cert));
-        let rc = rate(&edges[..200], |(a, b)| r.motion_valid(a, b, cert));
-        let fd = rate(&edges, |(a, b)| c.motion_valid(a, b, disc));
-        let rd = rate(&edges[..200], |(a, b)| r.motion_valid(a, b, disc));
+        // for profiling: TAPOM_BENCH_ONLY=random|near|certified|discrete times only that
+        // column, TAPOM_BENCH_NO_REFERENCE=1 leaves parry out (its columns print 0)
+        let only = std::env::var("TAPOM_BENCH_ONLY").unwrap_or_default();
+        let reference = std::env::var_os("TAPOM_BENCH_NO_REFERENCE").is_none();
+        let want = |col: &str| only.is_empty() || only == col;
+        let time = |col: &str, run: &mut dyn FnMut() -> f64| if want(col) { run() } else { 0.0 };
+        let fr = time("random", &mut || rate(&random, |q| c.is_valid(q)));
+        let rr = time("random", &mut || {
+            if reference {
+                rate(&random[..4000], |q| r.is_valid(q))
+            } else {
+                0.0
+            }
+        });
+        let fne = time("near", &mut || rate(&near, |q| c.is_valid(q)));
+        let rne = time("near", &mut || {
+            if reference {
+                rate(&near[..4000.min(near.len())], |q| r.is_valid(q))
+            } else {
+                0.0
+            }
+        });
+        let fc = time("certified", &mut || {
+            rate(&edges, |(a, b)| c.motion_valid(a, b, cert))
+        });
+        let rc = time("certified", &mut || {
+            if reference {
+                rate(&edges[..200], |(a, b)| r.motion_valid(a, b, cert))
+            } else {
+                0.0
+            }
+        });
+        let fd = time("discrete", &mut || {
+            rate(&edges, |(a, b)| c.motion_valid(a, b, disc))
+        });
+        let rd = time("discrete", &mut || {
+            if reference {
+                rate(&edges[..200], |(a, b)| r.motion_valid(a, b, disc))
+            } else {
+                0.0
+            }
+        });
+        // evaluated states per certified edge (the end state included), and how many it
+        // proves free
+        c.reset_counters();
+        let free = edges
+            .iter()
+            .filter(|(a, b)| c.motion_valid(a, b, cert))
+            .count();
+        let per_edge = c.counters().states as f64 / edges.len() as f64;
         println!(
-            "{:<12} | {:>9} / {:>7} {:>4.0}x | {:>9} / {:>7} {:>4.0}x | {:>9} / {:>7} {:>4.0}x | {:>9} / {:>7} {:>4.0}x",
+            "{:<12} | {:>9} / {:>7} {:>4.0}x | {:>9} / {:>7} {:>4.0}x | {:>9} / {:>7} {:>4.0}x | {:>9} / {:>7} {:>4.0}x | {:>5.1} states/edge, {:>4} of {} free",
             scene.name,
             m(fr),
             m(rr),
@@ -93,7 +146,10 @@ fn throughput(scenes: &[Scene]) {
             fc / rc,
             m(fd),
             m(rd),
-            fd / rd
+            fd / rd,
+            per_edge,
+            free,
+            edges.len()
         );
     }
 }

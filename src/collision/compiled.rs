@@ -81,6 +81,14 @@ pub struct Compiled {
     pub pruned: Vec<(usize, usize)>,
     /// Per shape: its hull, for the hull kernel (`hull.rs`), when it is a convex polyhedron.
     pub hulls: Vec<Option<Hull>>,
+    /// Per body: its shapes (consecutive in [`Compiled::shapes`]) and, when there are
+    /// several, one sphere around all of theirs in its key link's frame. A mesh body made
+    /// of several convex pieces (a gripper finger of four) is then ruled out against an
+    /// obstacle or another body by one test instead of one per piece.
+    pub body_shapes: Vec<std::ops::Range<usize>>,
+    pub body_bound: Vec<Option<Sphere>>,
+    /// Runs of [`Compiled::pairs`] that join the same two bodies: (body a, body b, range).
+    pub pair_groups: Vec<(usize, usize, std::ops::Range<usize>)>,
 }
 
 /// The other shape of a hull kernel query.
@@ -92,18 +100,28 @@ enum Other {
 
 /// Scratch memory of one thread: link frames, shape poses, placed shapes and world sphere
 /// centres, computed lazily per state.
+///
+/// What is computed for a state is stamped with that state's number (`epoch`, raised by
+/// every [`Compiled::pose`]), so posing a new state invalidates everything at once without
+/// touching the per-shape arrays: the check of a state that needs two shapes pays for two.
 #[derive(Default)]
 pub struct Workspace {
     frames: Vec<Frame>,
+    /// The posed state's number; a stamp equal to it marks a value computed for this state.
+    epoch: u32,
     /// Per shape: world rotation and position (f32), and parry's pose of it when asked.
     rot: Vec<Mat3A>,
     pos: Vec<Vec3A>,
     pose: Vec<Option<parry3d::math::Pose>>,
     bound_c: Vec<Vec3A>,
-    shape_ready: Vec<bool>,
+    /// Per shape: the state its frame, parry pose, placed shape and sphere centres were
+    /// computed for.
+    frame_at: Vec<u32>,
+    pose_at: Vec<u32>,
+    placed_at: Vec<u32>,
+    spheres_at: Vec<u32>,
     placed: Vec<Option<Placed>>,
     sphere_c: Vec<Vec3A>,
-    sphere_ready: Vec<bool>,
     /// Per shape: the hull vertex its last support point was found at (kept across states:
     /// the hill climb starts there).
     hint: Vec<u32>,
@@ -121,6 +139,12 @@ pub struct Workspace {
     items: Vec<u32>,
     queue: VecDeque<(usize, usize, std::ops::Range<usize>)>,
     cands: Vec<u32>,
+}
+
+/// Shape `s` as placed by [`Compiled::place`] for the posed state.
+#[inline]
+fn placed_of(ws: &Workspace, s: usize) -> &Placed {
+    ws.placed[s].as_ref().expect("placed for this state")
 }
 
 thread_local! {
@@ -277,7 +301,37 @@ impl Compiled {
             .flat_map(|(i, s)| s.spheres.clone().map(move |_| i as u32))
             .collect();
         let hulls = shapes.iter().map(|s| Hull::of(&s.shape)).collect();
+        let body_bound = body_shapes
+            .iter()
+            .map(|mine| {
+                (mine.len() > 1).then(|| {
+                    // each shape's bounding sphere in the key link's frame, then one around
+                    // them all
+                    let in_link: Vec<Sphere> = mine
+                        .iter()
+                        .map(|&i| {
+                            let sh: &CShape = &shapes[i];
+                            Sphere {
+                                c: sh.local.pos + sh.local.rot * sh.bound.c,
+                                r: sh.bound.r,
+                            }
+                        })
+                        .collect();
+                    enclosing_spheres(&in_link)
+                })
+            })
+            .collect();
+        let body_ranges = body_shapes
+            .iter()
+            .map(|mine| match (mine.first(), mine.last()) {
+                (Some(&f), Some(&l)) => f..l + 1,
+                _ => 0..0,
+            })
+            .collect();
         let mut c = Compiled {
+            body_shapes: body_ranges,
+            body_bound,
+            pair_groups: Vec::new(),
             hulls,
             shapes,
             spheres,
@@ -300,7 +354,23 @@ impl Compiled {
                 c.pairs.push(p);
             }
         }
+        for (i, p) in c.pairs.iter().enumerate() {
+            let bodies = (c.shapes[p.a].body, c.shapes[p.b].body);
+            match c.pair_groups.last_mut() {
+                Some((a, b, range)) if (*a, *b) == bodies => range.end = i + 1,
+                _ => c.pair_groups.push((bodies.0, bodies.1, i..i + 1)),
+            }
+        }
         c
+    }
+
+    /// The world centre and radius of body `b`'s sphere around its shapes, when it has
+    /// several (at the posed state).
+    #[inline]
+    fn body_sphere(&self, ws: &Workspace, b: usize) -> Option<(Vec3A, f32)> {
+        let s = self.body_bound[b]?;
+        let f = &ws.frames[self.body_link[b]];
+        Some((f.pos + f.rot * s.c, s.r))
     }
 
     /// Sets up `ws` for configuration `q`: link frames now, each shape's frame (and
@@ -309,19 +379,39 @@ impl Compiled {
     pub fn pose(&self, ws: &mut Workspace, q: &[f64]) {
         self.chain.world(q, &mut ws.frames);
         let n = self.shapes.len();
-        ws.rot.resize(n, Mat3A::IDENTITY);
-        ws.pos.resize(n, Vec3A::ZERO);
-        ws.bound_c.resize(n, Vec3A::ZERO);
-        ws.shape_ready.clear();
-        ws.shape_ready.resize(n, false);
-        ws.pose.clear();
-        ws.pose.resize(n, None);
-        ws.placed.clear();
-        ws.placed.resize(n, None);
-        ws.sphere_ready.clear();
-        ws.sphere_ready.resize(n, false);
-        ws.sphere_c.resize(self.spheres.len(), Vec3A::ZERO);
-        ws.hint.resize(n, 0);
+        if ws.frame_at.len() < n {
+            // first use (or a bigger model): grown once
+            ws.rot.resize(n, Mat3A::IDENTITY);
+            ws.pos.resize(n, Vec3A::ZERO);
+            ws.bound_c.resize(n, Vec3A::ZERO);
+            ws.pose.resize(n, None);
+            ws.placed.resize(n, None);
+            ws.hint.resize(n, 0);
+            for stamps in [
+                &mut ws.frame_at,
+                &mut ws.pose_at,
+                &mut ws.placed_at,
+                &mut ws.spheres_at,
+            ] {
+                stamps.resize(n, 0);
+            }
+        }
+        if ws.sphere_c.len() < self.spheres.len() {
+            ws.sphere_c.resize(self.spheres.len(), Vec3A::ZERO);
+        }
+        // a new state: every stamp is now stale (stamps start at 0, states at 1)
+        ws.epoch = ws.epoch.wrapping_add(1);
+        if ws.epoch == 0 {
+            for stamps in [
+                &mut ws.frame_at,
+                &mut ws.pose_at,
+                &mut ws.placed_at,
+                &mut ws.spheres_at,
+            ] {
+                stamps.fill(0);
+            }
+            ws.epoch = 1;
+        }
     }
 
     /// Runs `f` on the hull kernel's sides for shape `s` and `other` (placed at the posed
@@ -345,7 +435,7 @@ impl Compiled {
             return None;
         }
         // the non-hull sides: exact kernel shapes only
-        let core = |p: Placed| (p.exact && !p.opaque).then_some((p.outer, p.radius));
+        let core = |p: &Placed| (p.exact && !p.opaque).then_some((p.outer, p.radius));
         let centre = |c: &Core| match *c {
             Core::Point(p) => p,
             Core::Segment(a, b) => 0.5 * (a + b),
@@ -362,7 +452,8 @@ impl Compiled {
                 hint: &mut ha,
             },
             None => {
-                let (c, r) = core(self.placed(ws, s))?;
+                self.place(ws, s);
+                let (c, r) = core(placed_of(ws, s))?;
                 radius += r;
                 Side::Core(c)
             }
@@ -382,14 +473,15 @@ impl Compiled {
                         },
                     ),
                     None => {
-                        let (c, r) = core(self.placed(ws, b))?;
+                        self.place(ws, b);
+                        let (c, r) = core(placed_of(ws, b))?;
                         radius += r;
                         (centre(&c), Side::Core(c))
                     }
                 }
             }
             Other::Obstacle(o) => {
-                let (c, r) = core(self.obstacles.parts[o].placed)?;
+                let (c, r) = core(&self.obstacles.parts[o].placed)?;
                 radius += r;
                 (centre(&c), Side::Core(c))
             }
@@ -418,7 +510,7 @@ impl Compiled {
     /// Poses shape `s` at the current state, once.
     #[inline]
     fn frame(&self, ws: &mut Workspace, s: usize) {
-        if ws.shape_ready[s] {
+        if ws.frame_at[s] == ws.epoch {
             return;
         }
         let sh = &self.shapes[s];
@@ -426,24 +518,26 @@ impl Compiled {
         ws.rot[s] = f.rot;
         ws.pos[s] = f.pos;
         ws.bound_c[s] = f.pos + f.rot * sh.bound.c;
-        ws.shape_ready[s] = true;
+        ws.frame_at[s] = ws.epoch;
     }
 
     /// parry's pose of shape `s` (for the fallback tests), made when first asked.
     #[inline]
     fn parry_pose(&self, ws: &mut Workspace, s: usize) -> parry3d::math::Pose {
         self.frame(ws, s);
-        *ws.pose[s].get_or_insert_with(|| {
-            parry3d::math::Pose::from_parts(
+        if ws.pose_at[s] != ws.epoch {
+            ws.pose[s] = Some(parry3d::math::Pose::from_parts(
                 ws.pos[s].into(),
                 glam::Quat::from_mat3a(&ws.rot[s]).normalize(),
-            )
-        })
+            ));
+            ws.pose_at[s] = ws.epoch;
+        }
+        ws.pose[s].expect("stamped with this state")
     }
 
     #[inline]
     fn sphere_centres(&self, ws: &mut Workspace, s: usize) {
-        if ws.sphere_ready[s] {
+        if ws.spheres_at[s] == ws.epoch {
             return;
         }
         self.frame(ws, s);
@@ -451,18 +545,20 @@ impl Compiled {
         for k in self.shapes[s].spheres.clone() {
             ws.sphere_c[k] = t + m * self.spheres[k].c;
         }
-        ws.sphere_ready[s] = true;
+        ws.spheres_at[s] = ws.epoch;
     }
 
+    /// Places shape `s` for the kernels at the posed state, once; [`placed_of`] reads it
+    /// (by reference: a placed shape is a few hundred bytes, and copies of it were a
+    /// measurable part of a state check).
     #[inline]
-    fn placed(&self, ws: &mut Workspace, s: usize) -> Placed {
-        if let Some(p) = ws.placed[s] {
-            return p;
+    fn place(&self, ws: &mut Workspace, s: usize) {
+        if ws.placed_at[s] == ws.epoch {
+            return;
         }
         self.frame(ws, s);
-        let p = Placed::at(&self.shapes[s].kind, ws.rot[s], ws.pos[s]);
-        ws.placed[s] = Some(p);
-        p
+        ws.placed[s] = Some(Placed::at(&self.shapes[s].kind, ws.rot[s], ws.pos[s]));
+        ws.placed_at[s] = ws.epoch;
     }
 
     /// Does shape `s` touch obstacle `o` at the posed state?
@@ -470,8 +566,8 @@ impl Compiled {
     fn shape_hits_obstacle(&self, ws: &mut Workspace, s: usize, o: usize) -> bool {
         let sh = &self.shapes[s];
         let ob = &self.obstacles.parts[o];
-        let pl = self.placed(ws, s);
-        if let Some(hit) = decide(&pl, &ob.placed) {
+        self.place(ws, s);
+        if let Some(hit) = decide(placed_of(ws, s), &ob.placed) {
             return hit;
         }
         // left open (near contact, or a hull): the spheres may still rule it out before parry
@@ -502,10 +598,11 @@ impl Compiled {
         if (ws.bound_c[a] - ws.bound_c[b]).length_squared() > reach * reach {
             return false;
         }
-        let (pa, pb) = (self.placed(ws, a), self.placed(ws, b));
+        self.place(ws, a);
+        self.place(ws, b);
         // closed-form kernels are cheaper than the fitted spheres; the spheres filter only
         // what would go to parry
-        if let Some(hit) = decide(&pa, &pb) {
+        if let Some(hit) = decide(placed_of(ws, a), placed_of(ws, b)) {
             return hit;
         }
         if sa.spheres.len() > 1 || sb.spheres.len() > 1 {
@@ -530,14 +627,17 @@ impl Compiled {
 
     /// A lower bound on the distance from shape `s` to obstacle `o` at the posed state: the
     /// kernels' bound, raised by a certificate from parry where that can matter (below
-    /// `horizon`, and within the kernels' slack: near a cylinder's end or a hull).
+    /// `horizon`, and within the kernels' slack: near a cylinder's end or a hull). Past
+    /// `horizon` the bound may stop short of the distance: callers need no more.
     fn obstacle_lower_bound(&self, ws: &mut Workspace, s: usize, o: usize, horizon: f32) -> f32 {
         let ob = &self.obstacles.parts[o];
-        let pl = self.placed(ws, s);
-        let lb = lower_bound(&pl, &ob.placed).unwrap_or(f32::NEG_INFINITY);
-        if lb < horizon && lb < slack(&pl, &ob.placed) {
+        self.place(ws, s);
+        let pl = placed_of(ws, s);
+        let lb = lower_bound(pl, &ob.placed).unwrap_or(f32::NEG_INFINITY);
+        if lb < horizon && lb < slack(pl, &ob.placed) {
             let scale = self.scale(ws, s, Other::Obstacle(o));
-            let gjk = |a: &mut Side, b: &mut Side, d, r| hull::lower_bound(a, b, d, r, scale);
+            let gjk =
+                |a: &mut Side, b: &mut Side, d, r| hull::lower_bound(a, b, d, r, scale, horizon);
             if let Some(h) = self.with_sides(ws, s, Other::Obstacle(o), gjk) {
                 return lb.max(h);
             }
@@ -564,11 +664,14 @@ impl Compiled {
         floor: f32,
         horizon: f32,
     ) -> f32 {
-        let (pa, pb) = (self.placed(ws, a), self.placed(ws, b));
-        let lb = floor.max(lower_bound(&pa, &pb).unwrap_or(f32::NEG_INFINITY));
-        if lb < horizon && lb < slack(&pa, &pb) {
+        self.place(ws, a);
+        self.place(ws, b);
+        let (pa, pb) = (placed_of(ws, a), placed_of(ws, b));
+        let lb = floor.max(lower_bound(pa, pb).unwrap_or(f32::NEG_INFINITY));
+        if lb < horizon && lb < slack(pa, pb) {
             let scale = self.scale(ws, a, Other::Shape(b));
-            let gjk = |x: &mut Side, y: &mut Side, d, r| hull::lower_bound(x, y, d, r, scale);
+            let gjk =
+                |x: &mut Side, y: &mut Side, d, r| hull::lower_bound(x, y, d, r, scale, horizon);
             if let Some(h) = self.with_sides(ws, a, Other::Shape(b), gjk) {
                 return lb.max(h);
             }
@@ -584,7 +687,53 @@ impl Compiled {
     /// self-collision pairs.
     #[inline]
     pub fn first_hit(&self, ws: &mut Workspace) -> Option<Hit> {
-        for s in 0..self.shapes.len() {
+        for b in 0..self.body_shapes.len() {
+            if let Some((c, r)) = self.body_sphere(ws, b) {
+                if !self.obstacles.within(c, r + BAND, |_| true) {
+                    continue; // no piece of this body comes near an obstacle
+                }
+            }
+            if let Some(hit) = self.body_hits_obstacle(ws, b) {
+                return Some(hit);
+            }
+        }
+        for (ba, bb, range) in &self.pair_groups {
+            if let (Some((ca, ra)), Some((cb, rb))) =
+                (self.body_sphere(ws, *ba), self.body_sphere(ws, *bb))
+            {
+                let reach = ra + rb + BAND;
+                if (ca - cb).length_squared() > reach * reach {
+                    continue;
+                }
+            } else if range.len() > 1 {
+                // one of the bodies has a single shape: its own sphere against the other's
+                let single = |b: usize| self.body_bound[b].is_none();
+                let (one, many) = if single(*ba) { (*ba, *bb) } else { (*bb, *ba) };
+                if let Some((cm, rm)) = self.body_sphere(ws, many) {
+                    let s = self.body_shapes[one].start;
+                    self.frame(ws, s);
+                    let reach = rm + self.shapes[s].bound.r + BAND;
+                    if (ws.bound_c[s] - cm).length_squared() > reach * reach {
+                        continue;
+                    }
+                }
+            }
+            for p in &self.pairs[range.clone()] {
+                if self.shapes_touch(ws, p.a, p.b) {
+                    return Some(Hit::SelfPair {
+                        a: self.shapes[p.a].body,
+                        b: self.shapes[p.b].body,
+                    });
+                }
+            }
+        }
+        None
+    }
+
+    /// The first obstacle that a shape of body `b` touches at the posed state.
+    #[inline]
+    fn body_hits_obstacle(&self, ws: &mut Workspace, b: usize) -> Option<Hit> {
+        for s in self.body_shapes[b].clone() {
             self.frame(ws, s);
             let (c, r) = (ws.bound_c[s], self.shapes[s].bound.r + BAND);
             let mut found = None;
@@ -599,14 +748,6 @@ impl Compiled {
                 return Some(Hit::Obstacle {
                     body: self.shapes[s].body,
                     obstacle: o,
-                });
-            }
-        }
-        for p in &self.pairs {
-            if self.shapes_touch(ws, p.a, p.b) {
-                return Some(Hit::SelfPair {
-                    a: self.shapes[p.a].body,
-                    b: self.shapes[p.b].body,
                 });
             }
         }

@@ -468,14 +468,30 @@ pub fn decide(a: &mut Side, b: &mut Side, dir: Vec3A, radius: f32) -> Option<boo
 
 /// A proven lower bound on the distance between the shapes (cores swept by `radius`),
 /// rounding of the support points at `scale` metres from the origin allowed for; 0 or less
-/// when they may touch.
+/// when they may touch. Once it exceeds `enough` the run stops there: a caller that only
+/// needs the clearance up to a horizon (the certified check) pays for no more.
 #[inline]
-pub fn lower_bound(a: &mut Side, b: &mut Side, dir: Vec3A, radius: f32, scale: f32) -> f32 {
-    let g = gjk(a, b, dir, f32::INFINITY, f32::NEG_INFINITY, 1e-6);
+pub fn lower_bound(
+    a: &mut Side,
+    b: &mut Side,
+    dir: Vec3A,
+    radius: f32,
+    scale: f32,
+    enough: f32,
+) -> f32 {
+    let rounding = 1e-6 * (1.0 + scale);
+    let g = gjk(
+        a,
+        b,
+        dir,
+        enough + radius + rounding,
+        f32::NEG_INFINITY,
+        1e-6,
+    );
     if g.inside.is_some() {
         return 0.0;
     }
-    g.lower - radius - 1e-6 * (1.0 + scale)
+    g.lower - radius - rounding
 }
 
 #[cfg(test)]
@@ -585,7 +601,14 @@ mod tests {
                     None => Side::Core(placed.outer),
                 };
                 let ans = decide(&mut a, &mut b, tb - ta, radius);
-                let lb = lower_bound(&mut a, &mut b, tb - ta, radius, 1.0);
+                let lb = lower_bound(&mut a, &mut b, tb - ta, radius, 1.0, f32::INFINITY);
+                // stopped once past 1 cm: never above the full run, and at least 1 cm or
+                // the full run's bound (the same iterates up to where it stops)
+                let cut = lower_bound(&mut a, &mut b, tb - ta, radius, 1.0, 0.01);
+                assert!(
+                    cut <= lb + 1e-5 && cut >= lb.min(0.01) - 1e-5,
+                    "{cut} vs {lb}"
+                );
                 // the bounds meet: two points of the shapes that far apart
                 let g = gjk(
                     &mut a,
