@@ -138,10 +138,19 @@ fn ur5e_self_collision_and_ignore_list() {
         "wrist_3 vs upper arm stays checked"
     );
     assert!(!has("forearm_link", "upper_arm_link"), "adjacent");
+    // ur5e.ignore.toml is `tapom robot`'s: the pair in contact at the default pose goes,
+    // the pairs that collide in some sampled configurations stay
     assert!(
-        !has("shoulder_link", "wrist_2_link"),
-        "from ur5e.ignore.toml"
+        !has("wrist_1_link", "wrist_3_link"),
+        "from ur5e.ignore.toml (default pose)"
     );
+    for (a, b) in [
+        ("shoulder_link", "wrist_2_link"),
+        ("shoulder_link", "wrist_1_link"),
+        ("base_link_inertia", "wrist_1_link"),
+    ] {
+        assert!(has(a, b), "{a}-{b} collides in 3-9 % of samples: checked");
+    }
     assert!(!has("wrist_3_link", "object"), "the object's own tip group");
     assert!(has("forearm_link", "object"));
     // the elbow folded and the wrist turned back so the tool flange meets the forearm

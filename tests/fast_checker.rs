@@ -163,14 +163,36 @@ fn parry_reports_contact_where_there_is_none_and_the_fast_checks_agree() {
 /// Self pairs pruned at load never collide: no sampled configuration within the limits puts
 /// them in contact (the reference checker, on the unpruned model, says so), and the proof
 /// does drop pairs on both robots (the object is held clear of the UR's second wrist link,
-/// the ABB's joint limits keep its forearm off its upper arm).
+/// the ABB's joint limits keep its forearm off its upper arm). The bundled ABB ignore file
+/// (`tapom robot`'s) already disables those two link pairs, so `bt` is loaded here with a
+/// shorter, hand-written list that leaves them to the proof.
 #[test]
 fn pruned_self_pairs_never_collide() {
     use tapom::collision::Who;
-    for (name, expect) in [
-        ("window.toml", vec![("wrist_2_link", "object")]),
+    let abb = common::root().join("assets/robots/abb_irb4600_60_205.urdf");
+    let bt = std::fs::read_to_string(common::scene_path("bt.toml"))
+        .unwrap()
+        .replace(
+            "urdf = \"../assets/robots/abb_irb4600_60_205.urdf\"",
+            &format!(
+                "urdf = \"{}\"\nignore_file = \"hand.ignore.toml\"",
+                common::path_str(&abb)
+            ),
+        );
+    let hand = r#"pairs = [
+    ["base_link", "link_1"], ["base_link", "link_2"], ["link_1", "link_2"],
+    ["link_1", "link_3"], ["link_2", "link_3"], ["link_3", "link_4"], ["link_3", "link_5"],
+    ["link_3", "link_6"], ["link_4", "link_5"], ["link_4", "link_6"], ["link_5", "link_6"],
+]
+"#;
+    let dir = common::temp_files(&[("bt.toml", &bt), ("hand.ignore.toml", hand)]);
+    for (path, expect) in [
         (
-            "bt.toml",
+            common::scene_path("window.toml"),
+            vec![("wrist_2_link", "object")],
+        ),
+        (
+            dir.path().join("bt.toml"),
             vec![
                 ("link_2", "link_4"),
                 ("link_2", "link_5"),
@@ -178,7 +200,8 @@ fn pruned_self_pairs_never_collide() {
             ],
         ),
     ] {
-        let scene = Scene::load(common::scene_path(name)).unwrap();
+        let name = path.display().to_string();
+        let scene = Scene::load(&path).unwrap();
         let c = scene.checker();
         let pruned: Vec<(String, String)> = c
             .compiled
