@@ -44,6 +44,8 @@ pub struct CShape {
     pub rates: Vec<f32>,
     /// Whether the shape moves at all (a base link does not).
     pub moves: bool,
+    /// The degrees of freedom that move it, from the base to its link.
+    pub dofs: Vec<usize>,
 }
 
 /// A self-collision pair of shapes, with the joints that move one relative to the other.
@@ -127,6 +129,11 @@ pub struct Workspace {
     hint: Vec<u32>,
     q: Vec<f64>,
     delta: Vec<f64>,
+    /// World axes of the revolute joints at the posed state, and per sphere and joint the
+    /// distance of the sphere's farthest point from that axis at the sweep's two ends (two
+    /// blocks: end, start).
+    axes: Vec<Option<(Vec3A, Vec3A)>>,
+    axis_d: Vec<f32>,
     sphere_travel: Vec<f32>,
     shape_travel: Vec<f32>,
     pair_travel: Vec<f32>,
@@ -205,6 +212,14 @@ impl Compiled {
         let mut body_link = Vec::new();
         let mut body_shapes: Vec<Vec<usize>> = Vec::new();
         let chain = Chain::new(robot, &model.base);
+        // joints each body hangs from, base first
+        let chain_dofs = |link: usize| -> Vec<usize> {
+            robot
+                .chain_to(link)
+                .into_iter()
+                .filter_map(|j| robot.joint_dof[j])
+                .collect()
+        };
         for (bi, body) in model.bodies.iter().enumerate() {
             let (key, link_offset) = chain.anchor(body.link);
             body_link.push(key);
@@ -251,18 +266,11 @@ impl Compiled {
                     bound,
                     rates: max_rates,
                     moves,
+                    dofs: chain_dofs(body.link),
                 });
             }
             body_shapes.push(mine);
         }
-        // joints each body hangs from
-        let chain_dofs = |link: usize| -> Vec<usize> {
-            robot
-                .chain_to(link)
-                .into_iter()
-                .filter_map(|j| robot.joint_dof[j])
-                .collect()
-        };
         let mut pairs = Vec::new();
         for &(ba, bb) in &model.self_pairs {
             let (ca, cb) = (
@@ -830,7 +838,8 @@ impl Compiled {
             }
         }
         let all = 0..ws.items.len();
-        // the end state is posed already; then the start
+        // the end state is posed already; then the start (their clearances capped by the
+        // load-time travel, which only makes them more than enough)
         if self.clearances(ws, m, 1.0, all.clone()).is_err() {
             return (Some(1.0), 1);
         }
@@ -840,12 +849,30 @@ impl Compiled {
             return (Some(f64::MIN_POSITIVE), 2);
         }
         ws.evals.push(0.0);
+        let block = self.spheres.len() + self.pairs.len();
+        // proven by its two ends alone: done; else the travel is tightened with both ends'
+        // distances to the joint axes before any split
+        let whole = self.interval_failing(ws, block, 0, 1.0, m, all.clone());
+        if whole.is_empty() {
+            return (None, 2);
+        }
+        ws.items.truncate(all.end);
+        // both ends' axis distances, the end posed again (only edges that need a split
+        // pay for this)
+        self.axis_distances(ws, 1);
+        self.pose(ws, b);
+        self.axis_distances(ws, 0);
+        // the give-up test below uses the tightened travel too: an interval that still
+        // fails when its (tightened) travel is under 2 * min_clearance has both ends within
+        // 4 * min_clearance of contact, which is what min_clearance refuses. (With the
+        // load-time travel there, it splits on to where that one gives up: 20 to 25 % more
+        // states per edge, to prove 1 more edge in 2 000.)
+        let max_travel = self.tighten_travel(ws).min(max_travel);
         let mut queue = std::mem::take(&mut ws.queue);
         queue.clear();
         queue.push_back((1, 0, all));
         let mut steps = 2u64;
         let mut result = None;
-        let block = self.spheres.len() + self.pairs.len();
         while let Some((e0, e1, items)) = queue.pop_front() {
             let (s0, s1) = (ws.evals[e0], ws.evals[e1]);
             let len = (s1 - s0) as f32;
@@ -877,6 +904,83 @@ impl Compiled {
         }
         ws.queue = queue;
         (result, steps)
+    }
+
+    /// Writes block `block` of the axis distances: for every sphere of a moving shape and
+    /// every revolute joint that moves it, the distance of the sphere's farthest point from
+    /// the joint's axis at the posed state.
+    fn axis_distances(&self, ws: &mut Workspace, block: usize) {
+        let (n, dof) = (self.spheres.len(), self.dof);
+        ws.axis_d.resize(2 * n * dof, f32::INFINITY);
+        self.chain.revolute_axes(&ws.frames, &mut ws.axes);
+        for (s, sh) in self.shapes.iter().enumerate() {
+            if !sh.moves {
+                continue;
+            }
+            self.sphere_centres(ws, s);
+            for k in sh.spheres.clone() {
+                let (c, r) = (ws.sphere_c[k], self.spheres[k].r);
+                for &j in &sh.dofs {
+                    if let Some((o, a)) = ws.axes[j] {
+                        ws.axis_d[(block * n + k) * dof + j] = (c - o).cross(a).length() + r;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Tightens the sweep's travel bounds with the axis distances at its two ends, and
+    /// returns the largest.
+    ///
+    /// A point's speed per unit of revolute joint j is its distance from j's axis. That
+    /// distance changes only through the joints after j on the point's chain (the ones
+    /// before move the axis and the point together, j turns the point about the axis), by
+    /// at most A = sum over them of rate * speed bound per unit s. So over the sweep it is at
+    /// most min(d0 + A s, d1 + A (1 - s)) <= (d0 + d1 + A) / 2, where d0, d1 are its values at
+    /// the ends. The load-time rate (the largest over every configuration) stays the bound
+    /// where that is smaller. A sphere's travel is the sum over its joints; a shape's, the
+    /// largest of its spheres'; a pair's, at most the sum of its two shapes'.
+    fn tighten_travel(&self, ws: &mut Workspace) -> f64 {
+        let (n, dof) = (self.spheres.len(), self.dof);
+        for (s, sh) in self.shapes.iter().enumerate() {
+            if !sh.moves {
+                continue;
+            }
+            let mut shape_t = 0.0f32;
+            for k in sh.spheres.clone() {
+                let rates = &self.sphere_rates[k * dof..(k + 1) * dof];
+                let mut t = ws.sphere_travel[k];
+                // from the tip back: `after` is the drift of the distance to this axis
+                let mut after = 0.0f32;
+                for &j in sh.dofs.iter().rev() {
+                    let speed = ws.delta[j].abs() as f32;
+                    let mut rate = rates[j];
+                    if ws.axes[j].is_some() {
+                        let (d1, d0) = (ws.axis_d[k * dof + j], ws.axis_d[(n + k) * dof + j]);
+                        // f32 kinematics: a micrometre, and rounding of the sum
+                        let tight = (0.5 * (d0 + d1 + after)) * (1.0 + 1e-5) + 1e-5;
+                        if tight < rate {
+                            t -= (rate - tight) * speed;
+                            rate = tight;
+                        }
+                    }
+                    after += rate * speed;
+                }
+                let t = t.max(0.0);
+                ws.sphere_travel[k] = t;
+                shape_t = shape_t.max(t);
+            }
+            ws.shape_travel[s] = ws.shape_travel[s].min(shape_t);
+        }
+        for (i, p) in self.pairs.iter().enumerate() {
+            let t = ws.shape_travel[p.a] + ws.shape_travel[p.b];
+            ws.pair_travel[i] = ws.pair_travel[i].min(t);
+        }
+        ws.shape_travel
+            .iter()
+            .chain(&ws.pair_travel)
+            .cloned()
+            .fold(0.0f32, f32::max) as f64
     }
 
     /// The items (spheres, then self pairs) of `items` that the interval between the
@@ -1007,5 +1111,101 @@ impl Compiled {
             ws.clear_arena[base + n + i] = lb.min(horizon);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+    use rand::{Rng, SeedableRng};
+
+    /// The travel bounds tightened with the ends' axis distances still bound how far every
+    /// sphere moves between any two points of the edge, on long and short edges of both
+    /// robots (sampled at 64 points; the sphere's centre moves no more than its points).
+    #[test]
+    fn tightened_travel_bounds_every_spheres_motion() {
+        for name in ["window", "bt"] {
+            let path = format!("{}/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+            let scene = Scene::load(path).unwrap();
+            let c = &scene.checker().compiled;
+            let limits = scene.robot.limits();
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(21);
+            let mut ws = Workspace::default();
+            let (mut tighter, mut total) = (0usize, 0usize);
+            for trial in 0..300 {
+                let span = if trial % 2 == 0 { 0.1 } else { 1.0 };
+                let a: Vec<f64> = limits
+                    .iter()
+                    .map(|&(lo, hi)| rng.random_range(lo..hi))
+                    .collect();
+                let b: Vec<f64> = a
+                    .iter()
+                    .zip(&limits)
+                    .map(|(v, &(lo, hi))| (v + rng.random_range(-span..span)).clamp(lo, hi))
+                    .collect();
+                let edge = Straight { a: &a, b: &b };
+                // the static travel, as certified_sweep computes it, then tightened
+                edge.speed_bounds(&mut ws.delta);
+                let dof = scene.robot.dof();
+                let travel = |rates: &[f32], delta: &[f64]| -> f32 {
+                    rates
+                        .iter()
+                        .zip(delta)
+                        .map(|(r, d)| r * d.abs() as f32)
+                        .sum()
+                };
+                ws.sphere_travel = (0..c.spheres.len())
+                    .map(|k| travel(&c.sphere_rates[k * dof..(k + 1) * dof], &ws.delta))
+                    .collect();
+                let loose = ws.sphere_travel.clone();
+                ws.shape_travel = c
+                    .shapes
+                    .iter()
+                    .map(|s| travel(&s.rates, &ws.delta))
+                    .collect();
+                ws.pair_travel = c
+                    .pairs
+                    .iter()
+                    .map(|p| travel(&p.rates, &ws.delta))
+                    .collect();
+                c.pose(&mut ws, &b);
+                c.axis_distances(&mut ws, 0);
+                c.pose(&mut ws, &a);
+                c.axis_distances(&mut ws, 1);
+                let _ = c.tighten_travel(&mut ws);
+                // the centres along the edge
+                let mut centres = Vec::new();
+                let mut q = Vec::new();
+                for i in 0..64 {
+                    edge.at(i as f64 / 63.0, &mut q);
+                    c.pose(&mut ws, &q);
+                    for s in 0..c.shapes.len() {
+                        c.sphere_centres(&mut ws, s);
+                    }
+                    centres.push(ws.sphere_c[..c.spheres.len()].to_vec());
+                }
+                for k in 0..c.spheres.len() {
+                    total += 1;
+                    tighter += (ws.sphere_travel[k] < 0.9 * loose[k]) as usize;
+                    for i in 0..64 {
+                        for j in i + 1..64 {
+                            let moved = (centres[j][k] - centres[i][k]).length();
+                            let bound = ws.sphere_travel[k] * (j - i) as f32 / 63.0;
+                            assert!(
+                                moved <= bound + 2e-5,
+                                "{name}: sphere {k} moved {moved} > {bound} (loose {})",
+                                loose[k] * (j - i) as f32 / 63.0
+                            );
+                        }
+                    }
+                }
+            }
+            // and the tightening does something
+            assert!(
+                tighter * 4 > total,
+                "{name}: {tighter} of {total} tighter by 10 %"
+            );
+        }
     }
 }

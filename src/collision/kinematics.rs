@@ -80,12 +80,16 @@ pub struct Chain {
     base: Frame,
     /// Per robot link: its key link (an index into the computed frames) and its offset.
     anchor: Vec<(usize, Frame)>,
+    /// Per degree of freedom of a revolute joint: the step whose frame it turns, and its
+    /// axis in that frame (the same before and after the turn).
+    revolute: Vec<Option<(usize, Vec3A)>>,
 }
 
 impl Chain {
     pub fn new(robot: &Robot, base: &Pose) -> Chain {
         let mut steps: Vec<Step> = Vec::new();
         let mut anchor: Vec<(usize, Frame)> = Vec::with_capacity(robot.links.len());
+        let mut revolute = vec![None; robot.dof()];
         for link in &robot.links {
             let Some(j) = link.parent_joint else {
                 anchor.push((steps.len(), Frame::IDENTITY));
@@ -115,6 +119,9 @@ impl Chain {
                     Motion::Revolute { dof, axis }
                 }
             };
+            if let Motion::Revolute { dof, .. } = motion {
+                revolute[dof] = Some((steps.len(), a));
+            }
             if let Motion::Fixed = motion {
                 anchor.push((key, origin));
             } else {
@@ -131,7 +138,21 @@ impl Chain {
             steps,
             base: Frame::from_pose(base),
             anchor,
+            revolute,
         }
+    }
+
+    /// Per degree of freedom, the world axis of its revolute joint (a point on it and its
+    /// unit direction) from the key frames of [`Chain::world`]; `None` for prismatic ones.
+    #[inline]
+    pub fn revolute_axes(&self, frames: &[Frame], out: &mut Vec<Option<(Vec3A, Vec3A)>>) {
+        out.clear();
+        out.extend(self.revolute.iter().map(|r| {
+            r.map(|(step, a)| {
+                let f = &frames[step];
+                (f.pos, f.rot * a)
+            })
+        }));
     }
 
     /// Key link and constant offset of robot link `link`.
