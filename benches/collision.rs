@@ -88,41 +88,28 @@ fn throughput(scenes: &[Scene]) {
         let reference = std::env::var_os("TAPOM_BENCH_NO_REFERENCE").is_none();
         let want = |col: &str| only.is_empty() || only == col;
         let time = |col: &str, run: &mut dyn FnMut() -> f64| if want(col) { run() } else { 0.0 };
+        // the same for parry's column
+        let parry = |col: &str, run: &mut dyn FnMut() -> f64| {
+            if reference {
+                time(col, run)
+            } else {
+                0.0
+            }
+        };
         let fr = time("random", &mut || rate(&random, |q| c.is_valid(q)));
-        let rr = time("random", &mut || {
-            if reference {
-                rate(&random[..4000], |q| r.is_valid(q))
-            } else {
-                0.0
-            }
-        });
+        let rr = parry("random", &mut || rate(&random[..4000], |q| r.is_valid(q)));
+        let near_ref = &near[..4000.min(near.len())];
         let fne = time("near", &mut || rate(&near, |q| c.is_valid(q)));
-        let rne = time("near", &mut || {
-            if reference {
-                rate(&near[..4000.min(near.len())], |q| r.is_valid(q))
-            } else {
-                0.0
-            }
+        let rne = parry("near", &mut || rate(near_ref, |q| r.is_valid(q)));
+        let on = |a: &Vec<f64>, b: &Vec<f64>, mode| c.motion_valid(a, b, mode);
+        let on_ref = |a: &Vec<f64>, b: &Vec<f64>, mode| r.motion_valid(a, b, mode);
+        let fc = time("certified", &mut || rate(&edges, |(a, b)| on(a, b, cert)));
+        let rc = parry("certified", &mut || {
+            rate(&edges[..200], |(a, b)| on_ref(a, b, cert))
         });
-        let fc = time("certified", &mut || {
-            rate(&edges, |(a, b)| c.motion_valid(a, b, cert))
-        });
-        let rc = time("certified", &mut || {
-            if reference {
-                rate(&edges[..200], |(a, b)| r.motion_valid(a, b, cert))
-            } else {
-                0.0
-            }
-        });
-        let fd = time("discrete", &mut || {
-            rate(&edges, |(a, b)| c.motion_valid(a, b, disc))
-        });
-        let rd = time("discrete", &mut || {
-            if reference {
-                rate(&edges[..200], |(a, b)| r.motion_valid(a, b, disc))
-            } else {
-                0.0
-            }
+        let fd = time("discrete", &mut || rate(&edges, |(a, b)| on(a, b, disc)));
+        let rd = parry("discrete", &mut || {
+            rate(&edges[..200], |(a, b)| on_ref(a, b, disc))
         });
         // evaluated states per certified edge (the end state included), and how many it
         // proves free
