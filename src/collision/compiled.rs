@@ -865,7 +865,7 @@ impl Compiled {
         // the give-up test below uses the tightened travel too: an interval that still
         // fails when its (tightened) travel is under 2 * min_clearance has both ends within
         // 4 * min_clearance of contact, which is what min_clearance refuses. (With the
-        // load-time travel there, it splits on to where that one gives up: 20 to 25 % more
+        // load-time travel there, it splits on to where that one gives up: 20 to 35 % more
         // states per edge, to prove 1 more edge in 2 000.)
         let max_travel = self.tighten_travel(ws).min(max_travel);
         let mut queue = std::mem::take(&mut ws.queue);
