@@ -148,6 +148,16 @@ pub struct Workspace {
     cands: Vec<u32>,
 }
 
+/// The largest travel of a shape or self pair over the sweep (as last computed in `ws`).
+#[inline]
+fn max_travel(ws: &Workspace) -> f64 {
+    ws.shape_travel
+        .iter()
+        .chain(&ws.pair_travel)
+        .cloned()
+        .fold(0.0f32, f32::max) as f64
+}
+
 /// Shape `s` as placed by [`Compiled::place`] for the posed state.
 #[inline]
 fn placed_of(ws: &Workspace, s: usize) -> &Placed {
@@ -210,7 +220,7 @@ impl Compiled {
         let mut spheres = Vec::new();
         let mut sphere_rates = Vec::new();
         let mut body_link = Vec::new();
-        let mut body_shapes: Vec<Vec<usize>> = Vec::new();
+        let mut body_shapes: Vec<std::ops::Range<usize>> = Vec::new();
         let chain = Chain::new(robot, &model.base);
         // joints each body hangs from, base first
         let chain_dofs = |link: usize| -> Vec<usize> {
@@ -223,7 +233,7 @@ impl Compiled {
         for (bi, body) in model.bodies.iter().enumerate() {
             let (key, link_offset) = chain.anchor(body.link);
             body_link.push(key);
-            let mut mine = Vec::new();
+            let first = shapes.len();
             for s in &body.shapes {
                 let in_link = crate::math::to_parry(&body.offset) * s.local;
                 let fitted = fit(&s.shape);
@@ -254,7 +264,6 @@ impl Compiled {
                     rot: Mat3A::from_quat(s.local.rotation.normalize()),
                     pos: s.local.translation.into(),
                 };
-                mine.push(shapes.len());
                 shapes.push(CShape {
                     body: bi,
                     local: link_offset
@@ -269,7 +278,7 @@ impl Compiled {
                     dofs: chain_dofs(body.link),
                 });
             }
-            body_shapes.push(mine);
+            body_shapes.push(first..shapes.len());
         }
         let mut pairs = Vec::new();
         for &(ba, bb) in &model.self_pairs {
@@ -277,8 +286,8 @@ impl Compiled {
                 chain_dofs(model.bodies[ba].link),
                 chain_dofs(model.bodies[bb].link),
             );
-            for &sa in &body_shapes[ba] {
-                for &sb in &body_shapes[bb] {
+            for sa in body_shapes[ba].clone() {
+                for sb in body_shapes[bb].clone() {
                     let rates = (0..dof)
                         .map(|j| {
                             if ca.contains(&j) && cb.contains(&j) {
@@ -316,8 +325,8 @@ impl Compiled {
                     // each shape's bounding sphere in the key link's frame, then one around
                     // them all
                     let in_link: Vec<Sphere> = mine
-                        .iter()
-                        .map(|&i| {
+                        .clone()
+                        .map(|i| {
                             let sh: &CShape = &shapes[i];
                             Sphere {
                                 c: sh.local.pos + sh.local.rot * sh.bound.c,
@@ -329,15 +338,8 @@ impl Compiled {
                 })
             })
             .collect();
-        let body_ranges = body_shapes
-            .iter()
-            .map(|mine| match (mine.first(), mine.last()) {
-                (Some(&f), Some(&l)) => f..l + 1,
-                _ => 0..0,
-            })
-            .collect();
         let mut c = Compiled {
-            body_shapes: body_ranges,
+            body_shapes,
             body_bound,
             pair_groups: Vec::new(),
             hulls,
@@ -370,6 +372,18 @@ impl Compiled {
             }
         }
         c
+    }
+
+    /// A sphere around every shape of body `b` at the posed state: its sphere around its
+    /// shapes, or its one shape's bounding sphere.
+    #[inline]
+    fn reach(&self, ws: &mut Workspace, b: usize) -> (Vec3A, f32) {
+        if let Some(sphere) = self.body_sphere(ws, b) {
+            return sphere;
+        }
+        let s = self.body_shapes[b].start;
+        self.frame(ws, s);
+        (ws.bound_c[s], self.shapes[s].bound.r)
     }
 
     /// The world centre and radius of body `b`'s sphere around its shapes, when it has
@@ -706,24 +720,13 @@ impl Compiled {
             }
         }
         for (ba, bb, range) in &self.pair_groups {
-            if let (Some((ca, ra)), Some((cb, rb))) =
-                (self.body_sphere(ws, *ba), self.body_sphere(ws, *bb))
-            {
+            // several shape pairs: the two bodies' spheres first (one pair is tested by
+            // shapes_touch's own bounding spheres)
+            if range.len() > 1 {
+                let ((ca, ra), (cb, rb)) = (self.reach(ws, *ba), self.reach(ws, *bb));
                 let reach = ra + rb + BAND;
                 if (ca - cb).length_squared() > reach * reach {
                     continue;
-                }
-            } else if range.len() > 1 {
-                // one of the bodies has a single shape: its own sphere against the other's
-                let single = |b: usize| self.body_bound[b].is_none();
-                let (one, many) = if single(*ba) { (*ba, *bb) } else { (*bb, *ba) };
-                if let Some((cm, rm)) = self.body_sphere(ws, many) {
-                    let s = self.body_shapes[one].start;
-                    self.frame(ws, s);
-                    let reach = rm + self.shapes[s].bound.r + BAND;
-                    if (ws.bound_c[s] - cm).length_squared() > reach * reach {
-                        continue;
-                    }
                 }
             }
             for p in &self.pairs[range.clone()] {
@@ -788,36 +791,9 @@ impl Compiled {
         if self.first_hit(ws).is_some() {
             return (Some(1.0), 1);
         }
-        let dof = self.dof;
         sweep.speed_bounds(&mut ws.delta);
-        let travel = |rates: &[f32], delta: &[f64]| -> f32 {
-            rates
-                .iter()
-                .zip(delta)
-                .map(|(r, d)| r * d.abs() as f32)
-                .sum::<f32>()
-        };
-        ws.sphere_travel.clear();
-        for k in 0..self.spheres.len() {
-            let t = travel(&self.sphere_rates[k * dof..(k + 1) * dof], &ws.delta);
-            ws.sphere_travel.push(t);
-        }
-        ws.shape_travel.clear();
-        for s in &self.shapes {
-            let t = travel(&s.rates, &ws.delta);
-            ws.shape_travel.push(t);
-        }
-        ws.pair_travel.clear();
-        for p in &self.pairs {
-            let t = travel(&p.rates, &ws.delta);
-            ws.pair_travel.push(t);
-        }
-        let max_travel = ws
-            .shape_travel
-            .iter()
-            .chain(&ws.pair_travel)
-            .cloned()
-            .fold(0.0f32, f32::max) as f64;
+        self.load_time_travel(ws);
+        let max_travel = max_travel(ws);
         if max_travel <= 0.0 {
             return (None, 1);
         }
@@ -906,6 +882,35 @@ impl Compiled {
         (result, steps)
     }
 
+    /// The travel of every sphere, shape and self pair over the whole sweep from the
+    /// load-time rates (valid in every configuration) and the sweep's speed bounds in
+    /// `ws.delta`.
+    fn load_time_travel(&self, ws: &mut Workspace) {
+        let dof = self.dof;
+        let travel = |rates: &[f32], delta: &[f64]| -> f32 {
+            rates
+                .iter()
+                .zip(delta)
+                .map(|(r, d)| r * d.abs() as f32)
+                .sum::<f32>()
+        };
+        ws.sphere_travel.clear();
+        for k in 0..self.spheres.len() {
+            let t = travel(&self.sphere_rates[k * dof..(k + 1) * dof], &ws.delta);
+            ws.sphere_travel.push(t);
+        }
+        ws.shape_travel.clear();
+        for s in &self.shapes {
+            let t = travel(&s.rates, &ws.delta);
+            ws.shape_travel.push(t);
+        }
+        ws.pair_travel.clear();
+        for p in &self.pairs {
+            let t = travel(&p.rates, &ws.delta);
+            ws.pair_travel.push(t);
+        }
+    }
+
     /// Writes block `block` of the axis distances: for every sphere of a moving shape and
     /// every revolute joint that moves it, the distance of the sphere's farthest point from
     /// the joint's axis at the posed state.
@@ -976,11 +981,7 @@ impl Compiled {
             let t = ws.shape_travel[p.a] + ws.shape_travel[p.b];
             ws.pair_travel[i] = ws.pair_travel[i].min(t);
         }
-        ws.shape_travel
-            .iter()
-            .chain(&ws.pair_travel)
-            .cloned()
-            .fold(0.0f32, f32::max) as f64
+        max_travel(ws)
     }
 
     /// The items (spheres, then self pairs) of `items` that the interval between the
@@ -1145,30 +1146,10 @@ mod tests {
                     .map(|(v, &(lo, hi))| (v + rng.random_range(-span..span)).clamp(lo, hi))
                     .collect();
                 let edge = Straight { a: &a, b: &b };
-                // the static travel, as certified_sweep computes it, then tightened
+                // the load-time travel, as certified_sweep computes it, then tightened
                 edge.speed_bounds(&mut ws.delta);
-                let dof = scene.robot.dof();
-                let travel = |rates: &[f32], delta: &[f64]| -> f32 {
-                    rates
-                        .iter()
-                        .zip(delta)
-                        .map(|(r, d)| r * d.abs() as f32)
-                        .sum()
-                };
-                ws.sphere_travel = (0..c.spheres.len())
-                    .map(|k| travel(&c.sphere_rates[k * dof..(k + 1) * dof], &ws.delta))
-                    .collect();
+                c.load_time_travel(&mut ws);
                 let loose = ws.sphere_travel.clone();
-                ws.shape_travel = c
-                    .shapes
-                    .iter()
-                    .map(|s| travel(&s.rates, &ws.delta))
-                    .collect();
-                ws.pair_travel = c
-                    .pairs
-                    .iter()
-                    .map(|p| travel(&p.rates, &ws.delta))
-                    .collect();
                 c.pose(&mut ws, &b);
                 c.axis_distances(&mut ws, 0);
                 c.pose(&mut ws, &a);
