@@ -61,6 +61,13 @@ pub struct PlannerParams {
     /// Iterations of the start -> goal BiRRT that TAPOM runs before its high level (0: none);
     /// the same search then continues beside the keyframe passes.
     pub direct_probe_iters: usize,
+    /// State checks the start -> goal BiRRT beside the passes gets per state check of
+    /// everything else (the high level, keyframes, pushes, local trees, segments): it catches
+    /// up after every step of a pass. 1 is an even split; more favours the direct search
+    /// where the passes do not help, and delays the passes where they do. 0 runs the passes
+    /// alone, with the direct search only once they can do nothing more (the paper's low
+    /// level, for ablations and for tests of the passes).
+    pub direct_share: f64,
     /// High-level paths tried, best first, before giving up (P* and its fallbacks).
     pub max_hl_paths: usize,
     // --- sampling-based planners (TAPOM's trees and the baselines) ---
@@ -108,6 +115,7 @@ impl Default for PlannerParams {
             time_limit: 600.0,
             b_min_iters: 300,
             direct_probe_iters: 4000,
+            direct_share: 1.0,
             max_hl_paths: 3,
             range: 0.2,
             goal_bias: 0.05,
@@ -153,6 +161,7 @@ impl PlannerParams {
             ("gamma", self.gamma),
             ("epsilon", self.epsilon),
             ("pose_tilt", self.pose_tilt),
+            ("direct_share", self.direct_share),
         ];
         for (k, v) in nonneg {
             if !v.is_finite() || v < 0.0 {

@@ -32,6 +32,9 @@ fn params(scene: &Scene) -> PlannerParams {
     p.b_min_iters = 300;
     p.time_limit = 30.0;
     p.direct_probe_iters = 0;
+    // the passes alone: these tests are about them (the start -> goal search beside them
+    // has tests of its own)
+    p.direct_share = 0.0;
     p
 }
 
@@ -125,13 +128,13 @@ fn tapom_solves_every_paper_scene_through_its_keyframes() {
     // (scene, seed, channels on the route at that seed): rescue's channel graph has no edge from its one
     // channel to the goal (the goal holds the rod in the opening), so its P* is start -> goal
     for (name, seed, channels) in [
-        ("bt.toml", 4, 1),
+        ("bt.toml", 0, 1),
         ("pd.toml", 4, 1),
         ("ci.toml", 5, 1),
         ("rescue.toml", 1, 0),
         ("ra.toml", 4, 2),
-        ("real_shelf.toml", 4, 1),
-        ("slot_h30.toml", 4, 1),
+        ("real_shelf.toml", 3, 1),
+        ("slot_h30.toml", 0, 1),
         ("slot_h20.toml", 1, 1),
         ("slot_h15.toml", 1, 1),
     ] {
@@ -773,8 +776,11 @@ fn cli_plan_writes_a_trajectory_that_check_accepts() {
         "4",
         "--b-min-iters",
         "300",
-        // TAPOM's own route (the probe would connect this easy window directly)
+        // TAPOM's own route (the probe, or the search beside the passes, would connect this
+        // easy window directly)
         "--direct-probe-iters",
+        "0",
+        "--direct-share",
         "0",
         "--out",
     ]
@@ -1142,4 +1148,55 @@ fn what_the_certified_recheck_accepts_passes_the_dense_recheck() {
             );
         }
     }
+}
+
+/// TAPOM's start -> goal search draws from a stream of its own, seeded like RRT-Connect's, and
+/// gets as many state checks as everything else (`direct_share` 1, the defaults otherwise).
+/// So wherever it is what solves a seed, it has run exactly RRT-Connect's iterations for that
+/// seed, and wherever the passes solve it first, it has run fewer: the passes drawing more or
+/// less never changes which samples the direct search sees.
+#[test]
+fn tapoms_start_goal_search_is_rrt_connects_run_with_the_same_seed() {
+    let scene = Scene::load(common::scene_path("pd.toml")).unwrap();
+    let mut p = scene.params.clone();
+    p.time_limit = 60.0;
+    assert_eq!(p.direct_share, 1.0, "the documented default");
+    let (mut by_direct, mut by_passes) = (0, 0);
+    for seed in 0..5 {
+        let plan = |planner| {
+            planning::plan(
+                &scene,
+                &scene.checker(),
+                &p,
+                &opts(planner, seed),
+                &mut NullObserver,
+            )
+        };
+        let (t, r) = (plan(PlannerKind::Tapom), plan(PlannerKind::RrtConnect));
+        assert_solved(&scene, &t);
+        assert_solved(&scene, &r);
+        let direct = &t.info["direct_search"];
+        let iters = direct["iterations"].as_u64().unwrap();
+        let how = t
+            .info
+            .get("fallback")
+            .and_then(|f| f.as_str())
+            .unwrap_or("");
+        if how.contains("direct probe") || how.contains("beside them") {
+            by_direct += 1;
+            assert_eq!(iters, r.iterations, "seed {seed}: {:?}", t.info);
+        } else {
+            by_passes += 1;
+            assert!(iters < r.iterations, "seed {seed}: {iters} {:?}", t.info);
+        }
+        // past the probe, the high level and the passes made state checks of their own
+        let others = direct["other_checks"].as_u64().unwrap();
+        assert_eq!(
+            others == 0,
+            how.contains("direct probe"),
+            "seed {seed}: {others}"
+        );
+    }
+    // pd: some seeds go to each (seed 2 ends in the probe, seed 1 beside the passes)
+    assert!(by_direct >= 2 && by_passes >= 1, "{by_direct} {by_passes}");
 }

@@ -234,6 +234,12 @@ pub fn run(path: &Path, a: &Args) -> Result<i32, Error> {
                 println!("  {key}: {}", f.as_str().unwrap_or(""));
             }
         }
+        if let Some(d) = report.info.get("direct_search") {
+            println!(
+                "  start -> goal search (RRT-Connect's draws, `direct_share` of the work): {} iterations, {} state checks; everything else {} state checks",
+                d["iterations"], d["checks"], d["other_checks"]
+            );
+        }
         println!(
             "  time per stage: {}",
             report

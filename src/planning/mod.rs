@@ -36,6 +36,9 @@ use std::time::Instant;
 /// Share of the time limit the search may use (the high level, IK, keyframes and the planner
 /// itself); smoothing and the re-check have the rest.
 pub const SEARCH_SHARE: f64 = 0.97;
+/// Mixed into the seed for TAPOM's high level and passes, whose stream is kept apart from
+/// the direct search's (which is RRT-Connect's own).
+const PASS_STREAM: u64 = 0x9e37_79b9_7f4a_7c15;
 /// Smoothing stops at this share of the time limit.
 pub const SMOOTH_SHARE: f64 = 0.98;
 /// The dense re-check gives up at this share (or earlier, when its rate says it will not
@@ -307,22 +310,16 @@ pub fn plan(
         // else. Where the passage is not narrow this is all it takes (the high level,
         // keyframes and pushes would cost more than the search); where it is, it costs one
         // small budget, and the same search continues beside the keyframe passes.
-        let mut direct = tapom::Direct::new(&problem);
+        let mut direct = tapom::Direct::new(&problem, opts.seed);
+        // the high level and the passes draw from their own stream, so that the direct
+        // search's draws are RRT-Connect's whatever they do
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(opts.seed ^ PASS_STREAM);
         let mut probe_iters = 0u64;
         let probe = Budget::iterations(params.direct_probe_iters as u64).within(&overall);
         let probed = (params.direct_probe_iters > 0)
-            .then(|| {
-                direct.run(
-                    &problem,
-                    params,
-                    &probe,
-                    &mut probe_iters,
-                    &mut rng,
-                    &mut timing,
-                )
-            })
+            .then(|| direct.run(&problem, params, &probe, &mut probe_iters, &mut timing))
             .flatten();
-        if let Some(path) = probed {
+        let mut r = if let Some(path) = probed {
             let mut info = serde_json::Map::new();
             info.insert(
                 "fallback".into(),
@@ -376,7 +373,20 @@ pub fn plan(
             r.iterations += probe_iters;
             topo = Some(t);
             r
-        }
+        };
+        // what the start -> goal search beside the passes did, and what everything else did
+        // (state checks): the split `direct_share` sets, and the iterations that RRT-Connect
+        // with the same seed would have run to this point
+        let checks = checker.counters().states;
+        r.info.insert(
+            "direct_search".into(),
+            serde_json::json!({
+                "iterations": direct.iterations(),
+                "checks": direct.work(),
+                "other_checks": checks.saturating_sub(direct.work()),
+            }),
+        );
+        r
     } else {
         crate::events::stage(&mut timing, "search", |_| match opts.planner {
             PlannerKind::TapomNoHighlevel | PlannerKind::RrtConnect => {

@@ -240,6 +240,7 @@ fn prepare<R: Rng>(
     variant: Variant,
     rank: usize,
     route: &[NodeId],
+    straight_only: bool,
     overall: &Budget,
     rng: &mut R,
     obs: &mut dyn Observer,
@@ -265,7 +266,16 @@ fn prepare<R: Rng>(
         .collect();
     let mut per_channel = stage(obs, "keyframes", |obs| {
         route_keys(
-            scene, topo, p, params, &hl.nodes, &channels, overall, rng, obs,
+            scene,
+            topo,
+            p,
+            params,
+            &hl.nodes,
+            &channels,
+            straight_only,
+            overall,
+            rng,
+            obs,
         )
     })?;
     stage(obs, "local_trees", |obs| {
@@ -279,8 +289,17 @@ fn prepare<R: Rng>(
     })
 }
 
+/// Pull-backs tried from the goal (or start) before a route through its own channel is
+/// prepared: the pull-back is nearly deterministic (IK tracking of a straight line), so a
+/// second try is only for the tracker's random restarts.
+const STRAIGHT_TRIES: usize = 2;
+
 /// Keyframes stage: the keys of every channel of a route, in route order (passages, else the
-/// paper's keyframes), then Select. Err names a channel without keys.
+/// paper's keyframes), then Select. Err names a channel without keys. With `straight_only`
+/// (a route through the channel the goal or start holds the object in), a channel is first
+/// asked for a straight pull-back from that state with a clear entry, and the route is
+/// refused before any other sampling when there is none: such a route is only worth its
+/// passes when the object comes straight out.
 #[allow(clippy::too_many_arguments)]
 fn route_keys<R: Rng>(
     scene: &Scene,
@@ -289,6 +308,7 @@ fn route_keys<R: Rng>(
     params: &PlannerParams,
     route: &[NodeId],
     channels: &[usize],
+    straight_only: bool,
     overall: &Budget,
     rng: &mut R,
     obs: &mut dyn Observer,
@@ -322,6 +342,19 @@ fn route_keys<R: Rng>(
         } else {
             None
         };
+        if straight_only {
+            let settings = PushSettings::default();
+            let straight = target.is_some()
+                && (0..STRAIGHT_TRIES).any(|_| {
+                    sample_passage(scene, p, ch, sign, &hint, target, &settings, rng)
+                        .is_some_and(|k| k.anchored && k.clear_entry)
+                });
+            if !straight {
+                return Err(format!(
+                    "channel {c}: no straight pull-back with a clear entry from the state that holds the object in it"
+                ));
+            }
+        }
         let mut all = passages(scene, p, ch, sign, &hint, target, params, overall, rng);
         let pushed = all.len();
         if all.is_empty() {
@@ -632,34 +665,98 @@ fn connect_pass<R: Rng>(
 }
 
 /// The start -> goal BiRRT that keeps TAPOM from ever solving less than RRT-Connect: its
-/// trees persist, so each call (the probe before the high level, then one share after every
-/// failed pass) continues the same search.
+/// trees persist, so each call (the probe before the high level, then a catch-up after every
+/// step of the passes) continues the same search.
+///
+/// It draws from a random stream of its own, seeded like RRT-Connect's: its calls together are
+/// RRT-Connect's run with the same seed, draw for draw, however much the passes between them
+/// draw. So TAPOM solves a seed no later than RRT-Connect's iterations on it plus the passes
+/// run meanwhile, and whether a change to the passes wins a seed is not decided by which
+/// samples it leaves to the direct search.
 pub struct Direct {
     search: BiRrt,
+    rng: rand_pcg::Pcg64,
+    /// State checks the direct search has made (the checker counts them), over every call.
+    work: u64,
 }
 
+/// The smallest share the direct search gets when it catches up, in iterations: below this
+/// a call costs more in bookkeeping than it searches.
+const MIN_CATCH_UP: u64 = 64;
+
 impl Direct {
-    pub fn new(p: &Problem<CheckerSpace<'_>>) -> Direct {
+    pub fn new(p: &Problem<CheckerSpace<'_>>, seed: u64) -> Direct {
+        use rand::SeedableRng;
         Direct {
             search: BiRrt::new(&p.start, &p.goal),
+            rng: rand_pcg::Pcg64::seed_from_u64(seed),
+            work: 0,
         }
     }
 
+    /// Runs the direct search until it has made `direct_share` times as many state checks as the rest of the run
+    /// (the high level, keyframes, pushes, local trees and BiRRT segments: everything the
+    /// checker counted that was not the direct search). Work is counted in state checks, not
+    /// seconds, so the schedule is the same on every run of a seed; a state check is most of
+    /// what each stage costs. Called after every step of the passes, it keeps TAPOM within
+    /// about 1 + 1 / `direct_share` times RRT-Connect's work on any seed, wherever the passes
+    /// do not help.
+    pub fn catch_up(
+        &mut self,
+        p: &Problem<CheckerSpace<'_>>,
+        params: &PlannerParams,
+        overall: &Budget,
+        iterations: &mut u64,
+        obs: &mut dyn Observer,
+    ) -> Option<Vec<Config>> {
+        let others = p
+            .validity
+            .checker
+            .counters()
+            .states
+            .saturating_sub(self.work);
+        let owed = others as f64 * params.direct_share - self.work as f64;
+        if params.direct_share <= 0.0 || owed <= 0.0 || overall.expired() {
+            return None;
+        }
+        // the direct search's own cost per iteration so far converts checks to iterations
+        let per_iteration = (self.work as f64 / self.search.iterations.max(1) as f64).max(1.0);
+        let n = ((owed / per_iteration).ceil() as u64).max(MIN_CATCH_UP);
+        self.run(
+            p,
+            params,
+            &Budget::iterations(n).within(overall),
+            iterations,
+            obs,
+        )
+    }
+
+    /// Iterations run so far, over every call.
+    pub fn iterations(&self) -> u64 {
+        self.search.iterations
+    }
+
+    /// State checks made so far, over every call.
+    pub fn work(&self) -> u64 {
+        self.work
+    }
+
     /// Grows the direct search within `budget`; reports it as a segment start -> goal.
-    pub fn run<R: Rng>(
+    pub fn run(
         &mut self,
         p: &Problem<CheckerSpace<'_>>,
         params: &PlannerParams,
         budget: &Budget,
         iterations: &mut u64,
-        rng: &mut R,
         obs: &mut dyn Observer,
     ) -> Option<Vec<Config>> {
         stage(obs, "fallback", |obs| {
             let before = self.search.iterations;
+            let checks = p.validity.checker.counters().states;
             let res = self
                 .search
-                .run(p, &Settings::of(params), &p.bounds, budget, rng);
+                .run(p, &Settings::of(params), &p.bounds, budget, &mut self.rng);
+            self.work += p.validity.checker.counters().states - checks;
             let it = self.search.iterations - before;
             *iterations += it;
             obs.event(&Event::Segment {
@@ -678,10 +775,12 @@ impl Direct {
 }
 
 /// Runs the low level on the ranked high-level paths of `topo`: P* first, then its fallbacks.
-/// `direct` is the start -> goal search the caller probed before the high level. When a full pass over all of them connects nothing, the start -> goal BiRRT gets as many
-/// iterations as that pass used (so TAPOM solves whatever RRT-Connect solves, at worst at
-/// about half its speed), then another pass runs with every budget multiplied by kappa
-/// (segments resume their trees with only the new iterations), until the overall limit.
+/// `direct` is the start -> goal search the caller probed before the high level. After every
+/// step of a pass (a route's keys and local trees, then its connection) it catches up to
+/// `direct_share` times the state checks of everything else ([`Direct::catch_up`]), so
+/// TAPOM solves whatever RRT-Connect solves, at worst after about twice its work. When a
+/// full pass connects nothing, another runs with every budget multiplied by kappa (segments
+/// resume their trees with only the new iterations), until the overall limit.
 /// With no high-level path, or no keyframes anywhere, all the time goes to the direct BiRRT.
 #[allow(clippy::too_many_arguments)]
 pub fn plan<R: Rng>(
@@ -747,7 +846,7 @@ pub fn plan<R: Rng>(
         }
     }
     if n_hl == 0 {
-        let path = direct.run(p, params, overall, &mut iterations, rng, obs);
+        let path = direct.run(p, params, overall, &mut iterations, obs);
         return fallback(
             path,
             "no high-level path joins start and goal (no channel-graph route)".into(),
@@ -764,8 +863,16 @@ pub fn plan<R: Rng>(
         params.b_min * 1e3
     };
     let mut round = 0i32;
+    // the checks made by everything but the direct search
+    let pass_states = |direct: &Direct| p.validity.checker.counters().states - direct.work;
+    let beside = |round: i32| {
+        format!(
+            "no keyframe sequence connected in {} pass(es); the start -> goal BiRRT beside them did",
+            round + 1
+        )
+    };
     loop {
-        let round_start = iterations;
+        let round_start = pass_states(direct);
         for (rank, slot) in prepared.iter_mut().enumerate() {
             if overall.expired() {
                 break;
@@ -779,6 +886,7 @@ pub fn plan<R: Rng>(
                     variant,
                     rank,
                     &routes[rank],
+                    rank >= n_star_routes,
                     overall,
                     rng,
                     obs,
@@ -800,6 +908,9 @@ pub fn plan<R: Rng>(
                     }
                 }
                 *slot = Some(prep);
+                if let Some(path) = direct.catch_up(p, params, overall, &mut iterations, obs) {
+                    return fallback(Some(path), beside(round), iterations, info);
+                }
             }
             let Some(Ok(prep)) = slot else {
                 continue;
@@ -856,6 +967,9 @@ pub fn plan<R: Rng>(
                     info,
                 };
             }
+            if let Some(path) = direct.catch_up(p, params, overall, &mut iterations, obs) {
+                return fallback(Some(path), beside(round), iterations, info);
+            }
         }
         info.insert("rounds".into(), (round + 1).into());
         if overall.expired() {
@@ -871,7 +985,7 @@ pub fn plan<R: Rng>(
                     _ => None,
                 })
                 .collect();
-            let path = direct.run(p, params, overall, &mut iterations, rng, obs);
+            let path = direct.run(p, params, overall, &mut iterations, obs);
             return fallback(
                 path,
                 format!("no keyframes on any high-level path ({})", why.join("; ")),
@@ -879,19 +993,11 @@ pub fn plan<R: Rng>(
                 info,
             );
         }
-        // as many direct iterations as this pass used
-        let spent = (iterations - round_start).max(base as u64);
-        let budget = Budget::iterations(spent).within(overall);
-        if let Some(path) = direct.run(p, params, &budget, &mut iterations, rng, obs) {
-            return fallback(
-                Some(path),
-                format!(
-                    "no keyframe sequence connected in {} pass(es); the start -> goal BiRRT did",
-                    round + 1
-                ),
-                iterations,
-                info,
-            );
+        // the direct search has caught up after every step; a pass that could do nothing
+        // more (every segment's budget spent) leaves it the rest of the time
+        if pass_states(direct) == round_start {
+            let path = direct.run(p, params, overall, &mut iterations, obs);
+            return fallback(path, beside(round), iterations, info);
         }
         if overall.expired() {
             break;
