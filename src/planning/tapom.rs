@@ -854,6 +854,14 @@ pub fn plan<R: Rng>(
             info,
         );
     }
+    // the goal's (or start's) own channels go first: a straight pull-back out of one, with a
+    // clear entry, is the strongest evidence of a route there is, and two pull-backs refuse
+    // one without it before anything else is sampled. Tried after P*'s routes, each of which
+    // the direct search catches up with, `compartment` paid about three times over for its
+    // winning route (BENCHMARKS.md).
+    let order: Vec<usize> = (n_star_routes..routes.len())
+        .chain(0..n_star_routes)
+        .collect();
     let mut prepared: Vec<Option<Result<Prepared, String>>> =
         (0..routes.len()).map(|_| None).collect();
     let mut cache = SegmentCache::new();
@@ -873,7 +881,8 @@ pub fn plan<R: Rng>(
     };
     loop {
         let round_start = pass_states(direct);
-        for (rank, slot) in prepared.iter_mut().enumerate() {
+        for &rank in &order {
+            let slot = &mut prepared[rank];
             if overall.expired() {
                 break;
             }
@@ -947,7 +956,7 @@ pub fn plan<R: Rng>(
                 if prep.rank >= n_star_routes {
                     info.insert(
                         "high_level_fallback".into(),
-                        "P* did not connect; the channel the goal or start holds the object in did, alone".into(),
+                        "the channel the goal or start holds the object in, alone, pulled straight out of it (tried before P*)".into(),
                     );
                 } else if prep.rank >= n_hl {
                     info.insert(
