@@ -1182,7 +1182,8 @@ fn tapoms_start_goal_search_is_rrt_connects_run_with_the_same_seed() {
             .get("fallback")
             .and_then(|f| f.as_str())
             .unwrap_or("");
-        if how.contains("direct probe") || how.contains("beside them") {
+        // every `fallback` of a solved run means the direct search found the path
+        if t.info.contains_key("fallback") {
             by_direct += 1;
             assert_eq!(iters, r.iterations, "seed {seed}: {:?}", t.info);
         } else {

@@ -36,8 +36,8 @@ use std::time::Instant;
 /// Share of the time limit the search may use (the high level, IK, keyframes and the planner
 /// itself); smoothing and the re-check have the rest.
 pub const SEARCH_SHARE: f64 = 0.97;
-/// Mixed into the seed for TAPOM's high level and passes, whose stream is kept apart from
-/// the direct search's (which is RRT-Connect's own).
+/// Mixed into the seed for TAPOM's passes (passages, keyframes, local trees, segments), whose
+/// stream is kept apart from the direct search's (which is RRT-Connect's own).
 const PASS_STREAM: u64 = 0x9e37_79b9_7f4a_7c15;
 /// Smoothing stops at this share of the time limit.
 pub const SMOOTH_SHARE: f64 = 0.98;
@@ -311,8 +311,9 @@ pub fn plan(
         // keyframes and pushes would cost more than the search); where it is, it costs one
         // small budget, and the same search continues beside the keyframe passes.
         let mut direct = tapom::Direct::new(&problem, opts.seed);
-        // the high level and the passes draw from their own stream, so that the direct
-        // search's draws are RRT-Connect's whatever they do
+        // the passes draw from a stream of their own (the high level seeds its own from
+        // the seed), so that the direct search's draws are RRT-Connect's whatever they do;
+        // smoothing then draws from the outer `rng`, untouched by the search
         let mut rng = rand_pcg::Pcg64::seed_from_u64(opts.seed ^ PASS_STREAM);
         let mut probe_iters = 0u64;
         let probe = Budget::iterations(params.direct_probe_iters as u64).within(&overall);

@@ -128,8 +128,10 @@ impl Stepper {
         let mut params = params.with_iteration_budgets();
         params.time_limit = UNLIMITED_S;
         // a stepped run is for watching TAPOM's stages: the direct probe would end most runs
-        // before the high level is shown
+        // before the high level is shown, and the search beside the passes most of the rest
+        // before a connection is (it runs only when a pass can do nothing more)
         params.direct_probe_iters = 0;
+        params.direct_share = 0.0;
         params
             .validate()
             .map_err(|(k, v, r)| crate::Error::field(&scene.path, format!("planner.{k}"), v, r))?;
@@ -370,6 +372,7 @@ goal = [1]
         let mut params = params;
         params.b_min_iters = 300;
         params.direct_probe_iters = 0;
+        params.direct_share = 0.0;
         let direct = plan(&scene, &checker, &params, &opts(), &mut c);
         assert!(direct.success);
         assert_eq!(n, c.events.len());

@@ -346,8 +346,9 @@ fn route_keys<R: Rng>(
             let settings = PushSettings::default();
             let straight = target.is_some()
                 && (0..STRAIGHT_TRIES).any(|_| {
-                    sample_passage(scene, p, ch, sign, &hint, target, &settings, rng)
-                        .is_some_and(|k| k.anchored && k.clear_entry)
+                    !overall.expired()
+                        && sample_passage(scene, p, ch, sign, &hint, target, &settings, rng)
+                            .is_some_and(|k| k.anchored && k.clear_entry)
                 });
             if !straight {
                 return Err(format!(
@@ -700,7 +701,9 @@ impl Direct {
     /// seconds, so the schedule is the same on every run of a seed; a state check is most of
     /// what each stage costs. Called after every step of the passes, it keeps TAPOM within
     /// about 1 + 1 / `direct_share` times RRT-Connect's work on any seed, wherever the passes
-    /// do not help.
+    /// do not help: "about", because the passes run one step ahead of each catch-up, a
+    /// catch-up converts checks to iterations at the average cost so far, IK is not a state
+    /// check, and under a time limit a slow step can use time that the direct search is owed.
     pub fn catch_up(
         &mut self,
         p: &Problem<CheckerSpace<'_>>,
@@ -709,14 +712,23 @@ impl Direct {
         iterations: &mut u64,
         obs: &mut dyn Observer,
     ) -> Option<Vec<Config>> {
-        let others = p
-            .validity
-            .checker
-            .counters()
-            .states
-            .saturating_sub(self.work);
-        let owed = others as f64 * params.direct_share - self.work as f64;
-        if params.direct_share <= 0.0 || owed <= 0.0 || overall.expired() {
+        let owed = |d: &Direct| {
+            let others = p.validity.checker.counters().states.saturating_sub(d.work);
+            others as f64 * params.direct_share - d.work as f64
+        };
+        if params.direct_share <= 0.0 || owed(self) <= 0.0 || overall.expired() {
+            return None;
+        }
+        // with no probe, nothing says yet what an iteration costs: a first small share
+        // measures it (taking one check per iteration would overshoot several times over)
+        if self.search.iterations == 0 {
+            let first = Budget::iterations(MIN_CATCH_UP).within(overall);
+            if let Some(path) = self.run(p, params, &first, iterations, obs) {
+                return Some(path);
+            }
+        }
+        let owed = owed(self);
+        if owed <= 0.0 || overall.expired() {
             return None;
         }
         // the direct search's own cost per iteration so far converts checks to iterations
@@ -774,7 +786,9 @@ impl Direct {
     }
 }
 
-/// Runs the low level on the ranked high-level paths of `topo`: P* first, then its fallbacks.
+/// Runs the low level on the routes of `topo`: the channels the goal or start holds the object
+/// in, alone, first (when not already among the others), then P*, its fallbacks and its
+/// channels alone.
 /// `direct` is the start -> goal search the caller probed before the high level. After every
 /// step of a pass (a route's keys and local trees, then its connection) it catches up to
 /// `direct_share` times the state checks of everything else ([`Direct::catch_up`]), so
@@ -872,7 +886,13 @@ pub fn plan<R: Rng>(
     };
     let mut round = 0i32;
     // the checks made by everything but the direct search
-    let pass_states = |direct: &Direct| p.validity.checker.counters().states - direct.work;
+    let pass_states = |direct: &Direct| {
+        p.validity
+            .checker
+            .counters()
+            .states
+            .saturating_sub(direct.work)
+    };
     let beside = |round: i32| {
         format!(
             "no keyframe sequence connected in {} pass(es); the start -> goal BiRRT beside them did",
