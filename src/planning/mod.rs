@@ -378,13 +378,12 @@ pub fn plan(
         // what the start -> goal search beside the passes did, and what everything else did
         // (state checks): the split `direct_share` sets, and the iterations that RRT-Connect
         // with the same seed would have run to this point
-        let checks = checker.counters().states;
         r.info.insert(
             "direct_search".into(),
             serde_json::json!({
                 "iterations": direct.iterations(),
                 "checks": direct.work(),
-                "other_checks": checks.saturating_sub(direct.work()),
+                "other_checks": direct.other_checks(&problem),
             }),
         );
         r

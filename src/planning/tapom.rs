@@ -712,10 +712,7 @@ impl Direct {
         iterations: &mut u64,
         obs: &mut dyn Observer,
     ) -> Option<Vec<Config>> {
-        let owed = |d: &Direct| {
-            let others = p.validity.checker.counters().states.saturating_sub(d.work);
-            others as f64 * params.direct_share - d.work as f64
-        };
+        let owed = |d: &Direct| d.other_checks(p) as f64 * params.direct_share - d.work as f64;
         if params.direct_share <= 0.0 || owed(self) <= 0.0 || overall.expired() {
             return None;
         }
@@ -751,6 +748,16 @@ impl Direct {
     /// State checks made so far, over every call.
     pub fn work(&self) -> u64 {
         self.work
+    }
+
+    /// State checks the rest of the run has made so far (the high level, keyframes, pushes,
+    /// local trees, segments): everything the checker counted that was not this search.
+    pub fn other_checks(&self, p: &Problem<CheckerSpace<'_>>) -> u64 {
+        p.validity
+            .checker
+            .counters()
+            .states
+            .saturating_sub(self.work)
     }
 
     /// Grows the direct search within `budget`; reports it as a segment start -> goal.
@@ -885,14 +892,6 @@ pub fn plan<R: Rng>(
         params.b_min * 1e3
     };
     let mut round = 0i32;
-    // the checks made by everything but the direct search
-    let pass_states = |direct: &Direct| {
-        p.validity
-            .checker
-            .counters()
-            .states
-            .saturating_sub(direct.work)
-    };
     let beside = |round: i32| {
         format!(
             "no keyframe sequence connected in {} pass(es); the start -> goal BiRRT beside them did",
@@ -900,7 +899,7 @@ pub fn plan<R: Rng>(
         )
     };
     loop {
-        let round_start = pass_states(direct);
+        let round_start = direct.other_checks(p);
         for &rank in &order {
             let slot = &mut prepared[rank];
             if overall.expired() {
@@ -1024,7 +1023,7 @@ pub fn plan<R: Rng>(
         }
         // the direct search has caught up after every step; a pass that could do nothing
         // more (every segment's budget spent) leaves it the rest of the time
-        if pass_states(direct) == round_start {
+        if direct.other_checks(p) == round_start {
             let path = direct.run(p, params, overall, &mut iterations, obs);
             return fallback(path, beside(round), iterations, info);
         }
