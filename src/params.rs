@@ -142,6 +142,17 @@ impl PlannerParams {
         self
     }
 
+    /// These parameters for a run that is watched (a stepped run in the app, `tapom render`'s
+    /// pictures): iteration budgets, so that a seed gives the same run on any machine, and no
+    /// direct probe and no search beside the passes, either of which would end most runs
+    /// before TAPOM's stages are shown.
+    pub fn for_watching(self) -> PlannerParams {
+        let mut p = self.with_iteration_budgets();
+        p.direct_probe_iters = 0;
+        p.direct_share = 0.0;
+        p
+    }
+
     /// Checks ranges; returns (field, value, reason) of the first bad one.
     pub fn validate(&self) -> Result<(), (&'static str, f64, &'static str)> {
         let pos = [

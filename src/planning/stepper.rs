@@ -125,13 +125,8 @@ impl Stepper {
     /// paused step would otherwise use up second-based budgets, and the run would depend on
     /// how fast they click.
     pub fn spawn(scene: Scene, params: PlannerParams, mut opts: PlanOptions) -> Result<Stepper> {
-        let mut params = params.with_iteration_budgets();
+        let mut params = params.for_watching();
         params.time_limit = UNLIMITED_S;
-        // a stepped run is for watching TAPOM's stages: the direct probe would end most runs
-        // before the high level is shown, and the search beside the passes most of the rest
-        // before a connection is (it runs only when a pass can do nothing more)
-        params.direct_probe_iters = 0;
-        params.direct_share = 0.0;
         params
             .validate()
             .map_err(|(k, v, r)| crate::Error::field(&scene.path, format!("planner.{k}"), v, r))?;

@@ -56,12 +56,9 @@ pub fn scene_draw_list(
         };
         match scene.validate_query(&checker) {
             Ok(()) => {
-                // iteration budgets, so the same seed draws the same picture on any machine,
-                // and no direct probe or search beside the passes, so that the picture shows
+                // the same seed draws the same picture on any machine, and the picture shows
                 // TAPOM's stages (as a stepped run in the app does)
-                let mut params = scene.params.clone().with_iteration_budgets();
-                params.direct_probe_iters = 0;
-                params.direct_share = 0.0;
+                let params = scene.params.clone().for_watching();
                 let report = crate::planning::plan(scene, &checker, &params, &opts, &mut trace);
                 if !report.success {
                     note = Some(format!(
