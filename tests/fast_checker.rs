@@ -36,6 +36,7 @@ fn fast_and_reference_agree_on_every_state() {
         let mut invalid = 0;
         let mut parry_wrong = 0;
         let mut ties = 0;
+        let mut micro_ties = 0;
         for q in &states {
             let (fast, slow) = (c.check_state(q), reference.check_state(q));
             assert_eq!(c.is_valid(q), fast.is_valid());
@@ -65,11 +66,27 @@ fn fast_and_reference_agree_on_every_state() {
             // ones) can land on the other side
             let tie = lower > -5e-5 && upper < 5e-5;
             assert!(proven || tie, "{}: q = {q:?}: fast {fast}, reference {slow}, independent distance in [{lower}, {upper}]", scene.name);
-            ties += (tie && !proven) as usize;
+            // within two micrometres of contact: below the precision of the f32 kinematics
+            // (and of the independent search's bound), so either answer is right. The fast
+            // checker decides there with its kernels in f64, parry with its GJK, and they
+            // fall on different sides about as often as not
+            let below_kinematics = lower > -2e-6 && upper < 2e-6;
+            if tie && !proven {
+                if below_kinematics {
+                    micro_ties += 1;
+                } else {
+                    ties += 1;
+                }
+            }
             parry_wrong += 1;
         }
-        println!("{}: {} states, {invalid} invalid, {near_free} near-contact free; {parry_wrong} where parry is off near contact ({ties} within 50 um)", scene.name, states.len());
+        println!("{}: {} states, {invalid} invalid, {near_free} near-contact free; {parry_wrong} where parry is off near contact ({ties} within 50 um, {micro_ties} more within 2 um)", scene.name, states.len());
         assert!(ties * 200 < states.len(), "{}: {ties} ties", scene.name);
+        assert!(
+            micro_ties * 100 < states.len(),
+            "{}: {micro_ties} ties within 2 um",
+            scene.name
+        );
         // both kinds occur, so agreement is not trivial
         if !scene.parts.is_empty() {
             assert!(invalid > 0 && invalid < states.len(), "{}", scene.name);

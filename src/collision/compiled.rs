@@ -8,9 +8,10 @@
 //! collision runs the same ladder over the pairs left after pruning.
 //!
 //! The answer is exact for the model's shapes: the spheres contain their shapes, so they
-//! only decide what needs the exact test; the exact test is closed form, and parry's (behind
-//! a distance certificate) wherever the kernels are not sure by a margin (`narrow::BAND`).
-//! It differs from the reference checker only near contact, where parry's GJK is off.
+//! only decide what needs the exact test; the exact test is closed form (in f64 within
+//! `narrow::BAND` of contact), and parry's (behind a distance certificate) for cylinders
+//! near their rim and hulls the hull kernel cannot settle. It differs from the reference
+//! checker only near contact, where parry's GJK is off.
 
 use super::hull::{self, Hull, Side};
 use super::kernels::Core;

@@ -8,6 +8,10 @@
 //! positive values are a lower bound (the best of the 15 separating axes) and whose negative
 //! values prove overlap. That is all the checker needs: a positive value proves freedom, a
 //! negative one proves contact, and certification only ever needs lower bounds.
+//!
+//! The same kernels exist in f64 ([`double`], [`core_distance_f64`]) for the few pairs the
+//! f32 ones put within rounding of contact: evaluated on the same placed cores, their sign
+//! is exact for the shapes as placed, where parry's GJK (asked there before) was not.
 
 use glam::{Mat3A, Vec3A};
 
@@ -35,193 +39,224 @@ pub enum Core {
     Box(Obb),
 }
 
-/// Distance from a point (in the box frame) to a box of half extents `h` centred at the
-/// origin; 0 inside.
-#[inline]
-pub fn point_box_local(p: Vec3A, h: Vec3A) -> f32 {
-    (p.abs() - h).max(Vec3A::ZERO).length()
-}
+/// The kernels, written once and instantiated twice: in f32 ([`single`], what every check
+/// runs) and in f64 ([`double`], the tie-break within [`super::narrow::BAND`] of contact,
+/// where the f32 kernels' rounding could give the wrong sign). `$f` is the float, `$v` and
+/// `$m` glam's vector and matrix of that precision.
+macro_rules! kernels {
+    ($f:ty, $v:ty, $m:ty) => {
+        /// Distance from a point (in the box frame) to a box of half extents `h` centred at the
+        /// origin; 0 inside.
+        #[inline]
+        pub fn point_box_local(p: $v, h: $v) -> $f {
+            (p.abs() - h).max(<$v>::ZERO).length()
+        }
 
-#[inline]
-pub fn point_segment(p: Vec3A, a: Vec3A, b: Vec3A) -> f32 {
-    let d = b - a;
-    let len2 = d.length_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(d) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + d * t)).length()
-}
-
-/// Distance between segments p0-p1 and q0-q1 (closest points of two segments, clamped;
-/// Ericson, Real-Time Collision Detection 5.1.9).
-#[inline]
-pub fn segment_segment(p0: Vec3A, p1: Vec3A, q0: Vec3A, q1: Vec3A) -> f32 {
-    let d1 = p1 - p0;
-    let d2 = q1 - q0;
-    let r = p0 - q0;
-    let a = d1.length_squared();
-    let e = d2.length_squared();
-    let f = d2.dot(r);
-    const TINY: f32 = 1e-12;
-    let (s, t);
-    if a <= TINY && e <= TINY {
-        return r.length();
-    }
-    if a <= TINY {
-        s = 0.0;
-        t = (f / e).clamp(0.0, 1.0);
-    } else {
-        let c = d1.dot(r);
-        if e <= TINY {
-            t = 0.0;
-            s = (-c / a).clamp(0.0, 1.0);
-        } else {
-            let b = d1.dot(d2);
-            let denom = a * e - b * b;
-            let mut s0 = if denom > TINY * a * e {
-                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+        #[inline]
+        pub fn point_segment(p: $v, a: $v, b: $v) -> $f {
+            let d = b - a;
+            let len2 = d.length_squared();
+            let t = if len2 > 0.0 {
+                ((p - a).dot(d) / len2).clamp(0.0, 1.0)
             } else {
                 0.0
             };
-            let mut t0 = (b * s0 + f) / e;
-            if t0 < 0.0 {
-                t0 = 0.0;
-                s0 = (-c / a).clamp(0.0, 1.0);
-            } else if t0 > 1.0 {
-                t0 = 1.0;
-                s0 = ((b - c) / a).clamp(0.0, 1.0);
-            }
-            s = s0;
-            t = t0;
+            (p - (a + d * t)).length()
         }
-    }
-    ((p0 + d1 * s) - (q0 + d2 * t)).length()
-}
 
-/// Exact distance from the segment a-b (in the box frame) to the box of half extents `h`:
-/// the squared distance along the segment is convex and piecewise quadratic, with a break
-/// wherever a coordinate crosses a face plane, so it is minimised piece by piece.
-#[inline]
-pub fn segment_box_local(a: Vec3A, b: Vec3A, h: Vec3A) -> f32 {
-    let d = b - a;
-    let (aa, dd, hh) = (a.to_array(), d.to_array(), h.to_array());
-    let mut breaks = [0.0f32; 8];
-    let mut n = 1;
-    for k in 0..3 {
-        if dd[k] != 0.0 {
-            for plane in [-hh[k], hh[k]] {
-                let t = (plane - aa[k]) / dd[k];
-                if t > 0.0 && t < 1.0 {
-                    breaks[n] = t;
-                    n += 1;
+        /// Distance between segments p0-p1 and q0-q1 (closest points of two segments, clamped;
+        /// Ericson, Real-Time Collision Detection 5.1.9).
+        #[inline]
+        pub fn segment_segment(p0: $v, p1: $v, q0: $v, q1: $v) -> $f {
+            let d1 = p1 - p0;
+            let d2 = q1 - q0;
+            let r = p0 - q0;
+            let a = d1.length_squared();
+            let e = d2.length_squared();
+            let f = d2.dot(r);
+            const TINY: $f = 1e-12;
+            let (s, t);
+            if a <= TINY && e <= TINY {
+                return r.length();
+            }
+            if a <= TINY {
+                s = 0.0;
+                t = (f / e).clamp(0.0, 1.0);
+            } else {
+                let c = d1.dot(r);
+                if e <= TINY {
+                    t = 0.0;
+                    s = (-c / a).clamp(0.0, 1.0);
+                } else {
+                    let b = d1.dot(d2);
+                    let denom = a * e - b * b;
+                    let mut s0 = if denom > TINY * a * e {
+                        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let mut t0 = (b * s0 + f) / e;
+                    if t0 < 0.0 {
+                        t0 = 0.0;
+                        s0 = (-c / a).clamp(0.0, 1.0);
+                    } else if t0 > 1.0 {
+                        t0 = 1.0;
+                        s0 = ((b - c) / a).clamp(0.0, 1.0);
+                    }
+                    s = s0;
+                    t = t0;
                 }
             }
+            ((p0 + d1 * s) - (q0 + d2 * t)).length()
         }
-    }
-    breaks[n] = 1.0;
-    n += 1;
-    // insertion sort of at most 8 values
-    for i in 1..n {
-        let mut j = i;
-        while j > 0 && breaks[j - 1] > breaks[j] {
-            breaks.swap(j - 1, j);
-            j -= 1;
-        }
-    }
-    let f = |t: f32| -> f32 {
-        let mut s = 0.0;
-        for k in 0..3 {
-            let x = aa[k] + t * dd[k];
-            let over = x.abs() - hh[k];
-            if over > 0.0 {
-                s += over * over;
+
+        /// Exact distance from the segment a-b (in the box frame) to the box of half extents `h`:
+        /// the squared distance along the segment is convex and piecewise quadratic, with a break
+        /// wherever a coordinate crosses a face plane, so it is minimised piece by piece.
+        #[inline]
+        pub fn segment_box_local(a: $v, b: $v, h: $v) -> $f {
+            let d = b - a;
+            let (aa, dd, hh) = (a.to_array(), d.to_array(), h.to_array());
+            let mut breaks = [0.0; 8];
+            let mut n = 1;
+            for k in 0..3 {
+                if dd[k] != 0.0 {
+                    for plane in [-hh[k], hh[k]] {
+                        let t = (plane - aa[k]) / dd[k];
+                        if t > 0.0 && t < 1.0 {
+                            breaks[n] = t;
+                            n += 1;
+                        }
+                    }
+                }
             }
-        }
-        s
-    };
-    let mut best = f(0.0).min(f(1.0));
-    for w in breaks[..n].windows(2) {
-        let (t0, t1) = (w[0], w[1]);
-        if t1 <= t0 {
-            continue;
-        }
-        // on this piece each coordinate is beyond the same face (or inside) throughout
-        let tm = 0.5 * (t0 + t1);
-        let (mut qa, mut qb) = (0.0f32, 0.0f32);
-        for k in 0..3 {
-            let x = aa[k] + tm * dd[k];
-            let off = if x > hh[k] {
-                aa[k] - hh[k]
-            } else if x < -hh[k] {
-                aa[k] + hh[k]
-            } else {
-                continue;
+            breaks[n] = 1.0;
+            n += 1;
+            // insertion sort of at most 8 values
+            for i in 1..n {
+                let mut j = i;
+                while j > 0 && breaks[j - 1] > breaks[j] {
+                    breaks.swap(j - 1, j);
+                    j -= 1;
+                }
+            }
+            let f = |t: $f| -> $f {
+                let mut s = 0.0;
+                for k in 0..3 {
+                    let x = aa[k] + t * dd[k];
+                    let over = x.abs() - hh[k];
+                    if over > 0.0 {
+                        s += over * over;
+                    }
+                }
+                s
             };
-            // (off + t d)^2 = d^2 t^2 + 2 off d t + off^2
-            qa += dd[k] * dd[k];
-            qb += 2.0 * off * dd[k];
+            let mut best = f(0.0).min(f(1.0));
+            for w in breaks[..n].windows(2) {
+                let (t0, t1) = (w[0], w[1]);
+                if t1 <= t0 {
+                    continue;
+                }
+                // on this piece each coordinate is beyond the same face (or inside) throughout
+                let tm = 0.5 * (t0 + t1);
+                let (mut qa, mut qb) = (0.0, 0.0);
+                for k in 0..3 {
+                    let x = aa[k] + tm * dd[k];
+                    let off = if x > hh[k] {
+                        aa[k] - hh[k]
+                    } else if x < -hh[k] {
+                        aa[k] + hh[k]
+                    } else {
+                        continue;
+                    };
+                    // (off + t d)^2 = d^2 t^2 + 2 off d t + off^2
+                    qa += dd[k] * dd[k];
+                    qb += 2.0 * off * dd[k];
+                }
+                if qa > 0.0 {
+                    let t = (-qb / (2.0 * qa)).clamp(t0, t1);
+                    best = best.min(f(t));
+                }
+            }
+            best.sqrt()
         }
-        if qa > 0.0 {
-            let t = (-qb / (2.0 * qa)).clamp(t0, t1);
-            best = best.min(f(t));
+
+        /// Separation of two boxes: the largest gap over the 15 separating axes. Positive: the boxes
+        /// are apart by at least this much (a lower bound on their distance). Zero or negative: no
+        /// axis separates them, so they overlap (the separating axis theorem is complete for boxes).
+        #[inline]
+        pub fn box_box(a: (&$v, &$m, &$v), b: (&$v, &$m, &$v)) -> $f {
+            let (a_c, a_axes, a_half) = a;
+            let (b_c, b_axes, b_half) = b;
+            // rotation of b in a's frame, with a small term against parallel edges
+            let at = a_axes.transpose();
+            let r = at * *b_axes;
+            let t = at * (*b_c - *a_c);
+            let rr = [
+                r.x_axis.to_array(),
+                r.y_axis.to_array(),
+                r.z_axis.to_array(),
+            ];
+            // m[i][j] = a_i . b_j = r.col(j)[i]
+            let m = |i: usize, j: usize| rr[j][i];
+            const PAR: $f = 1e-6;
+            let mut abs = [[0.0; 3]; 3];
+            for (i, row) in abs.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v = m(i, j).abs() + PAR;
+                }
+            }
+            let ha = a_half.to_array();
+            let hb = b_half.to_array();
+            let tt = t.to_array();
+            let mut best = <$f>::NEG_INFINITY;
+            for i in 0..3 {
+                let rb = hb[0] * abs[i][0] + hb[1] * abs[i][1] + hb[2] * abs[i][2];
+                best = best.max(tt[i].abs() - ha[i] - rb);
+            }
+            for j in 0..3 {
+                let ra = ha[0] * abs[0][j] + ha[1] * abs[1][j] + ha[2] * abs[2][j];
+                let tj = tt[0] * m(0, j) + tt[1] * m(1, j) + tt[2] * m(2, j);
+                best = best.max(tj.abs() - ra - hb[j]);
+            }
+            for i in 0..3 {
+                let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
+                for j in 0..3 {
+                    let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+                    let len2 = 1.0 - m(i, j) * m(i, j);
+                    if len2 < 1e-6 {
+                        continue; // parallel edges: the face axes decide
+                    }
+                    let tl = tt[i2] * m(i1, j) - tt[i1] * m(i2, j);
+                    let ra = ha[i1] * abs[i2][j] + ha[i2] * abs[i1][j];
+                    let rb = hb[j1] * abs[i][j2] + hb[j2] * abs[i][j1];
+                    best = best.max((tl.abs() - ra - rb) / len2.sqrt());
+                }
+            }
+            best
         }
-    }
-    best.sqrt()
+    };
 }
 
-/// Separation of two boxes: the largest gap over the 15 separating axes. Positive: the boxes
-/// are apart by at least this much (a lower bound on their distance). Zero or negative: no
-/// axis separates them, so they overlap (the separating axis theorem is complete for boxes).
+/// The f32 kernels.
+pub mod single {
+    use glam::{Mat3A, Vec3A};
+    kernels!(f32, Vec3A, Mat3A);
+}
+
+/// The same kernels in f64: exact to about 1e-15 m for the shapes as placed, so their sign
+/// decides a pair that the f32 kernels put within rounding of contact.
+pub mod double {
+    use glam::{DMat3, DVec3};
+    kernels!(f64, DVec3, DMat3);
+}
+
+pub use single::{point_box_local, point_segment, segment_box_local, segment_segment};
+
+/// Separation of two boxes (f32): see [`single::box_box`].
 #[inline]
 pub fn box_box(a: &Obb, b: &Obb) -> f32 {
-    // rotation of b in a's frame, with a small term against parallel edges
-    let at = a.axes.transpose();
-    let r = at * b.axes;
-    let t = at * (b.c - a.c);
-    let rr = [
-        r.x_axis.to_array(),
-        r.y_axis.to_array(),
-        r.z_axis.to_array(),
-    ];
-    // m[i][j] = a_i . b_j = r.col(j)[i]
-    let m = |i: usize, j: usize| rr[j][i];
-    const PAR: f32 = 1e-6;
-    let mut abs = [[0.0f32; 3]; 3];
-    for (i, row) in abs.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = m(i, j).abs() + PAR;
-        }
-    }
-    let ha = a.half.to_array();
-    let hb = b.half.to_array();
-    let tt = t.to_array();
-    let mut best = f32::NEG_INFINITY;
-    for i in 0..3 {
-        let rb = hb[0] * abs[i][0] + hb[1] * abs[i][1] + hb[2] * abs[i][2];
-        best = best.max(tt[i].abs() - ha[i] - rb);
-    }
-    for j in 0..3 {
-        let ra = ha[0] * abs[0][j] + ha[1] * abs[1][j] + ha[2] * abs[2][j];
-        let tj = tt[0] * m(0, j) + tt[1] * m(1, j) + tt[2] * m(2, j);
-        best = best.max(tj.abs() - ra - hb[j]);
-    }
-    for i in 0..3 {
-        let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
-        for j in 0..3 {
-            let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
-            let len2 = 1.0 - m(i, j) * m(i, j);
-            if len2 < 1e-6 {
-                continue; // parallel edges: the face axes decide
-            }
-            let tl = tt[i2] * m(i1, j) - tt[i1] * m(i2, j);
-            let ra = ha[i1] * abs[i2][j] + ha[i2] * abs[i1][j];
-            let rb = hb[j1] * abs[i][j2] + hb[j2] * abs[i][j1];
-            best = best.max((tl.abs() - ra - rb) / len2.sqrt());
-        }
-    }
-    best
+    single::box_box((&a.c, &a.axes, &a.half), (&b.c, &b.axes, &b.half))
 }
 
 /// Distance between two cores: exact for every pair but box-box (see [`box_box`]).
@@ -240,6 +275,35 @@ pub fn core_distance(a: &Core, b: &Core) -> f32 {
             segment_box_local(o.to_local(*s0), o.to_local(*s1), o.half)
         }
         (Core::Box(a), Core::Box(b)) => box_box(a, b),
+    }
+}
+
+/// [`core_distance`] in f64, from the same (f32) cores: the exact distance between the
+/// shapes as placed, without the f32 kernels' rounding (box-box: the sign is exact, a
+/// positive value a lower bound).
+pub fn core_distance_f64(a: &Core, b: &Core) -> f64 {
+    use glam::{DMat3, DVec3};
+    let v = |p: &Vec3A| DVec3::new(p.x as f64, p.y as f64, p.z as f64);
+    let m = |r: &Mat3A| DMat3::from_cols(v(&r.x_axis), v(&r.y_axis), v(&r.z_axis));
+    let local = |o: &Obb, p: &Vec3A| m(&o.axes).transpose() * (v(p) - v(&o.c));
+    match (a, b) {
+        (Core::Point(p), Core::Point(q)) => (v(p) - v(q)).length(),
+        (Core::Point(p), Core::Segment(s0, s1)) | (Core::Segment(s0, s1), Core::Point(p)) => {
+            double::point_segment(v(p), v(s0), v(s1))
+        }
+        (Core::Segment(p0, p1), Core::Segment(q0, q1)) => {
+            double::segment_segment(v(p0), v(p1), v(q0), v(q1))
+        }
+        (Core::Point(p), Core::Box(o)) | (Core::Box(o), Core::Point(p)) => {
+            double::point_box_local(local(o, p), v(&o.half))
+        }
+        (Core::Segment(s0, s1), Core::Box(o)) | (Core::Box(o), Core::Segment(s0, s1)) => {
+            double::segment_box_local(local(o, s0), local(o, s1), v(&o.half))
+        }
+        (Core::Box(a), Core::Box(b)) => double::box_box(
+            (&v(&a.c), &m(&a.axes), &v(&a.half)),
+            (&v(&b.c), &m(&b.axes), &v(&b.half)),
+        ),
     }
 }
 

@@ -11,6 +11,10 @@ use crate::math::Pose;
 use crate::robot::{JointKind, Robot};
 use glam::{Mat3A, Vec3A};
 
+/// Joints whose sines and cosines [`Chain::world`] computes in one SIMD call (more: one
+/// scalar call each).
+const LANES: usize = 8;
+
 #[derive(Clone, Copy, Debug)]
 enum Axis {
     /// Coordinate axis 0, 1, 2, with a sign.
@@ -165,6 +169,20 @@ impl Chain {
     #[inline]
     pub fn world(&self, q: &[f64], out: &mut Vec<Frame>) {
         out.clear();
+        // every joint's sine and cosine at once, eight lanes per SIMD call: one scalar
+        // `sin_cos` per joint was a third of the kinematics' time
+        let mut sin = [0.0f32; LANES];
+        let mut cos = [1.0f32; LANES];
+        let batched = q.len() <= LANES;
+        if batched {
+            let mut x = [0.0f32; LANES];
+            for (xi, &v) in x.iter_mut().zip(q) {
+                *xi = v as f32;
+            }
+            let (s, c) = wide::f32x8::from(x).sin_cos();
+            sin = s.to_array();
+            cos = c.to_array();
+        }
         for s in &self.steps {
             let parent = match s.parent {
                 None => {
@@ -180,7 +198,11 @@ impl Chain {
                 Motion::Fixed => {}
                 Motion::Revolute { dof, axis } => match axis {
                     Axis::Coord(k, sign) => {
-                        let (sn, cs) = (sign * q[dof] as f32).sin_cos();
+                        let (sn, cs) = if batched {
+                            (sign * sin[dof], cos[dof])
+                        } else {
+                            (sign * q[dof] as f32).sin_cos()
+                        };
                         let (c0, c1, c2) = (rot.x_axis, rot.y_axis, rot.z_axis);
                         match k {
                             0 => {

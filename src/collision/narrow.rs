@@ -6,12 +6,14 @@
 //! between two capsules, the one around it (a lower bound on its distance) and the one
 //! inside it (a proof of contact); hulls have no core and always go to parry.
 //!
-//! [`decide`] answers a pair only where its kernels are sure by more than [`BAND`]; in that
-//! thin band, and for hulls, parry's own intersection test decides. So the fast checker and
-//! the parry reference give the same answer on every state, and the kernels answer nearly
-//! all of them.
+//! [`decide`] answers a pair where its f32 kernels are sure by more than [`BAND`]. Within
+//! that thin band, a pair of shapes that are their own cores is settled by the same kernels
+//! in f64; a cylinder between its two capsules, and hulls, go to parry's own intersection
+//! test. The fast checker and the parry reference therefore differ only near contact, where
+//! parry's GJK is the less exact of the two (`tests/fast_checker.rs` settles each such
+//! state independently).
 
-use super::kernels::{core_distance, Core, Obb};
+use super::kernels::{core_distance, core_distance_f64, Core, Obb};
 use glam::{Mat3A, Vec3A};
 use parry3d::shape::SharedShape;
 
@@ -183,8 +185,9 @@ pub fn lower_bound(a: &Placed, b: &Placed) -> Option<f32> {
     Some(d)
 }
 
-/// Do the two shapes intersect? `Some` when the kernels are sure by more than [`BAND`],
-/// `None` when parry must decide.
+/// Do the two shapes intersect? `Some` when the kernels are sure: by more than [`BAND`] in
+/// f32, or, for two shapes that are their own cores (balls, capsules, boxes), by the f64
+/// kernels within the band; `None` when parry must decide (a cylinder near its rim).
 #[inline]
 pub fn decide(a: &Placed, b: &Placed) -> Option<bool> {
     let d = lower_bound(a, b)?;
@@ -192,7 +195,13 @@ pub fn decide(a: &Placed, b: &Placed) -> Option<bool> {
         return Some(false);
     }
     if a.exact && b.exact {
-        return (d < -BAND).then_some(true);
+        if d < -BAND {
+            return Some(true);
+        }
+        // within rounding of contact: the same cores in f64 settle it. parry would be
+        // asked here otherwise, and its GJK is less exact on rounded shapes than the
+        // closed forms (see `tests/fast_checker.rs`), and a hundred times slower
+        return Some(core_distance_f64(&a.outer, &b.outer) - (a.radius + b.radius) as f64 <= 0.0);
     }
     let (ia, ib) = (a.inner?, b.inner?);
     let d_in = core_distance(&ia, &ib) - a.radius - b.radius;
@@ -296,6 +305,42 @@ mod tests {
             SharedShape::cylinder(0.35, 0.008),
             SharedShape::cylinder(0.2, 0.04),
         ]
+    }
+
+    /// Within the band around contact the f64 kernels decide, so a gap or an overlap of two
+    /// micrometres (under `BAND`, a dozen f32 steps at a metre from the origin) is told
+    /// apart for every exact pair of kinds, and a cylinder near its rim still goes to parry.
+    #[test]
+    fn the_band_is_decided_in_f64() {
+        let at = |shape: &SharedShape, x: f32| {
+            let pose = parry3d::math::Pose::from_translation(glam::Vec3::new(x, 0.2, 0.1));
+            Placed::new(&ShapeKind::of(shape), &pose)
+        };
+        // each shape's reach along +x and -x from its centre
+        let ball = (SharedShape::ball(0.1), 0.1);
+        let capsule = (
+            SharedShape::capsule(
+                glam::Vec3::new(0.0, -0.2, 0.0),
+                glam::Vec3::new(0.0, 0.2, 0.0),
+                0.05,
+            ),
+            0.05,
+        );
+        let cuboid = (SharedShape::cuboid(0.3, 0.02, 0.02), 0.3);
+        for (a, ra) in [&ball, &capsule, &cuboid] {
+            for (b, rb) in [&ball, &capsule, &cuboid] {
+                for (gap, hit) in [(2e-6f32, false), (-2e-6, true)] {
+                    let (pa, pb) = (at(a, 1.0), at(b, 1.0 + ra + rb + gap));
+                    let d = lower_bound(&pa, &pb).unwrap();
+                    assert!(d.abs() <= BAND, "{d}: not in the band");
+                    assert_eq!(decide(&pa, &pb), Some(hit), "gap {gap}");
+                }
+            }
+        }
+        let cylinder = SharedShape::cylinder(0.2, 0.05);
+        let (pa, pb) = (at(&cylinder, 1.0), at(&ball.0, 1.0 + 0.05 + 0.1 + 2e-6));
+        assert!(lower_bound(&pa, &pb).unwrap().abs() <= BAND);
+        assert_eq!(decide(&pa, &pb), None);
     }
 
     /// The kernels' answer, where they give one, is parry's answer, except near contact
