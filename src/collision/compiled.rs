@@ -19,7 +19,7 @@ use super::kinematics::{Chain, Frame};
 use super::model::CollisionModel;
 use super::motion_bounds;
 use super::narrow::{
-    decide, fallback_intersects, lower_bound, parry_lower_bound, slack, Placed, ShapeKind, BAND,
+    decide, fallback_intersects, lower_bound_to, parry_lower_bound, slack, Placed, ShapeKind, BAND,
 };
 use super::obstacles::ObstacleSet;
 use super::spheres::{enclosing_spheres, fit, Sphere};
@@ -656,7 +656,7 @@ impl Compiled {
         let ob = &self.obstacles.parts[o];
         self.place(ws, s);
         let pl = placed_of(ws, s);
-        let lb = lower_bound(pl, &ob.placed).unwrap_or(f32::NEG_INFINITY);
+        let lb = lower_bound_to(pl, &ob.placed, horizon).unwrap_or(f32::NEG_INFINITY);
         if lb < horizon && lb < slack(pl, &ob.placed) {
             let scale = self.scale(ws, s, Other::Obstacle(o));
             let gjk =
@@ -690,7 +690,7 @@ impl Compiled {
         self.place(ws, a);
         self.place(ws, b);
         let (pa, pb) = (placed_of(ws, a), placed_of(ws, b));
-        let lb = floor.max(lower_bound(pa, pb).unwrap_or(f32::NEG_INFINITY));
+        let lb = floor.max(lower_bound_to(pa, pb, horizon).unwrap_or(f32::NEG_INFINITY));
         if lb < horizon && lb < slack(pa, pb) {
             let scale = self.scale(ws, a, Other::Shape(b));
             let gjk =

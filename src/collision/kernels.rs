@@ -115,6 +115,19 @@ macro_rules! kernels {
         /// wherever a coordinate crosses a face plane, so it is minimised piece by piece.
         #[inline]
         pub fn segment_box_local(a: $v, b: $v, h: $v) -> $f {
+            segment_box_local_to(a, b, h, <$f>::INFINITY)
+        }
+
+        /// [`segment_box_local`], or a lower bound of at least `cutoff` when the distance is
+        /// that large: the gap between the box and the segment's bounding box, which
+        /// settles most pairs that come near only by their bounding spheres before the
+        /// piecewise minimisation.
+        #[inline]
+        pub fn segment_box_local_to(a: $v, b: $v, h: $v, cutoff: $f) -> $f {
+            let gap = (a.min(b) - h).max(-(a.max(b) + h)).max(<$v>::ZERO).length();
+            if gap >= cutoff {
+                return gap;
+            }
             let d = b - a;
             let (aa, dd, hh) = (a.to_array(), d.to_array(), h.to_array());
             let mut breaks = [0.0; 8];
@@ -184,8 +197,10 @@ macro_rules! kernels {
         /// Separation of two boxes: the largest gap over the 15 separating axes. Positive: the boxes
         /// are apart by at least this much (a lower bound on their distance). Zero or negative: no
         /// axis separates them, so they overlap (the separating axis theorem is complete for boxes).
+        /// `cutoff`: the axes stop once one of them separates the boxes by that much (the
+        /// value is then still a lower bound, of at least `cutoff`).
         #[inline]
-        pub fn box_box(a: (&$v, &$m, &$v), b: (&$v, &$m, &$v)) -> $f {
+        pub fn box_box(a: (&$v, &$m, &$v), b: (&$v, &$m, &$v), cutoff: $f) -> $f {
             let (a_c, a_axes, a_half) = a;
             let (b_c, b_axes, b_half) = b;
             // rotation of b in a's frame, with a small term against parallel edges
@@ -214,10 +229,16 @@ macro_rules! kernels {
                 let rb = hb[0] * abs[i][0] + hb[1] * abs[i][1] + hb[2] * abs[i][2];
                 best = best.max(tt[i].abs() - ha[i] - rb);
             }
+            if best >= cutoff {
+                return best;
+            }
             for j in 0..3 {
                 let ra = ha[0] * abs[0][j] + ha[1] * abs[1][j] + ha[2] * abs[2][j];
                 let tj = tt[0] * m(0, j) + tt[1] * m(1, j) + tt[2] * m(2, j);
                 best = best.max(tj.abs() - ra - hb[j]);
+            }
+            if best >= cutoff {
+                return best;
             }
             for i in 0..3 {
                 let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
@@ -256,12 +277,24 @@ pub use single::{point_box_local, point_segment, segment_box_local, segment_segm
 /// Separation of two boxes (f32): see [`single::box_box`].
 #[inline]
 pub fn box_box(a: &Obb, b: &Obb) -> f32 {
-    single::box_box((&a.c, &a.axes, &a.half), (&b.c, &b.axes, &b.half))
+    single::box_box(
+        (&a.c, &a.axes, &a.half),
+        (&b.c, &b.axes, &b.half),
+        f32::INFINITY,
+    )
 }
 
 /// Distance between two cores: exact for every pair but box-box (see [`box_box`]).
 #[inline]
 pub fn core_distance(a: &Core, b: &Core) -> f32 {
+    core_distance_to(a, b, f32::INFINITY)
+}
+
+/// [`core_distance`] where it is under `cutoff`; past it, any lower bound of at least
+/// `cutoff` (a caller that only compares with `cutoff` needs no more, and the box kernels
+/// stop early).
+#[inline]
+pub fn core_distance_to(a: &Core, b: &Core, cutoff: f32) -> f32 {
     match (a, b) {
         (Core::Point(p), Core::Point(q)) => (*p - *q).length(),
         (Core::Point(p), Core::Segment(s0, s1)) | (Core::Segment(s0, s1), Core::Point(p)) => {
@@ -272,9 +305,11 @@ pub fn core_distance(a: &Core, b: &Core) -> f32 {
             point_box_local(o.to_local(*p), o.half)
         }
         (Core::Segment(s0, s1), Core::Box(o)) | (Core::Box(o), Core::Segment(s0, s1)) => {
-            segment_box_local(o.to_local(*s0), o.to_local(*s1), o.half)
+            single::segment_box_local_to(o.to_local(*s0), o.to_local(*s1), o.half, cutoff)
         }
-        (Core::Box(a), Core::Box(b)) => box_box(a, b),
+        (Core::Box(a), Core::Box(b)) => {
+            single::box_box((&a.c, &a.axes, &a.half), (&b.c, &b.axes, &b.half), cutoff)
+        }
     }
 }
 
@@ -303,6 +338,7 @@ pub fn core_distance_f64(a: &Core, b: &Core) -> f64 {
         (Core::Box(a), Core::Box(b)) => double::box_box(
             (&v(&a.c), &m(&a.axes), &v(&a.half)),
             (&v(&b.c), &m(&b.axes), &v(&b.half)),
+            f64::INFINITY,
         ),
     }
 }
@@ -355,6 +391,45 @@ mod tests {
         // past a corner: the segment from (0.5, 0.3, 0) to (0.5, 0.3, 1) is sqrt(0.2^2+0.2^2) away
         let d = segment_box_local(v(0.5, 0.3, 0.0), v(0.5, 0.3, 1.0), h);
         assert!((d - 0.08f32.sqrt()).abs() < 1e-6, "{d}");
+    }
+
+    /// Below its cutoff `core_distance_to` is `core_distance`; past it, a lower bound that is
+    /// still at least the cutoff, for every kind of pair.
+    #[test]
+    fn a_cutoff_changes_nothing_below_it() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(12);
+        let (mut early, mut n) = (0, 0);
+        for _ in 0..20_000 {
+            let (ka, kb) = (rng.random_range(0..3u32), rng.random_range(0..3u32));
+            let cutoff = rng.random_range(0.0f32..0.6);
+            let mut r = || rng.random_range(-1.0f32..1.0);
+            let mut core = |kind: u32| -> Core {
+                let p = v(r(), r(), r());
+                match kind {
+                    0 => Core::Point(p),
+                    1 => Core::Segment(p, p + 0.5 * v(r(), r(), r())),
+                    _ => Core::Box(Obb {
+                        c: p,
+                        axes: rot(v(r(), r(), r()) + v(0.0, 0.0, 1e-3), 3.0 * r()),
+                        half: v(0.3 * r().abs() + 0.01, 0.2 * r().abs() + 0.01, 0.05),
+                    }),
+                }
+            };
+            let (a, b) = (core(ka), core(kb));
+            let (full, cut) = (core_distance(&a, &b), core_distance_to(&a, &b, cutoff));
+            n += 1;
+            if full < cutoff {
+                assert_eq!(cut, full, "{a:?} {b:?} cutoff {cutoff}");
+            } else {
+                assert!(
+                    cut >= cutoff && cut <= full + 1e-6,
+                    "{cut} for {full}, cutoff {cutoff}"
+                );
+                early += (cut < full) as usize;
+            }
+        }
+        // the early answers are not just the full ones
+        assert!(early * 20 > n, "{early} of {n} stopped early");
     }
 
     #[test]

@@ -13,7 +13,7 @@
 //! parry's GJK is the less exact of the two (`tests/fast_checker.rs` settles each such
 //! state independently).
 
-use super::kernels::{core_distance, core_distance_f64, Core, Obb};
+use super::kernels::{core_distance, core_distance_f64, core_distance_to, Core, Obb};
 use glam::{Mat3A, Vec3A};
 use parry3d::shape::SharedShape;
 
@@ -170,15 +170,29 @@ pub fn slack(a: &Placed, b: &Placed) -> f32 {
 /// `None` when one of them has no kernel.
 #[inline]
 pub fn lower_bound(a: &Placed, b: &Placed) -> Option<f32> {
+    lower_bound_to(a, b, f32::INFINITY)
+}
+
+/// [`lower_bound`] where it is under `horizon`; past it, any lower bound of at least
+/// `horizon` (the kernels stop early: a caller that needs no more than `horizon` pays for
+/// no more).
+#[inline]
+pub fn lower_bound_to(a: &Placed, b: &Placed, horizon: f32) -> Option<f32> {
     if a.opaque || b.opaque {
         return None;
     }
-    let mut d = core_distance(&a.outer, &b.outer) - a.radius - b.radius;
+    let radii = a.radius + b.radius;
+    let mut d = core_distance_to(&a.outer, &b.outer, horizon + radii) - radii;
+    if d >= horizon {
+        return Some(d);
+    }
     // a cylinder near its flat ends: the end balls are tighter there
     for (x, y) in [(a, b), (b, a)] {
         if let Some(balls) = &x.end_balls {
             for (c, r) in balls {
-                d = d.max(core_distance(&Core::Point(*c), &y.outer) - r - y.radius);
+                let radii = r + y.radius;
+                let e = core_distance_to(&Core::Point(*c), &y.outer, horizon + radii) - radii;
+                d = d.max(e);
             }
         }
     }
@@ -190,7 +204,8 @@ pub fn lower_bound(a: &Placed, b: &Placed) -> Option<f32> {
 /// kernels within the band; `None` when parry must decide (a cylinder near its rim).
 #[inline]
 pub fn decide(a: &Placed, b: &Placed) -> Option<bool> {
-    let d = lower_bound(a, b)?;
+    // exact below twice the band, which is all the comparisons below need
+    let d = lower_bound_to(a, b, 2.0 * BAND)?;
     if d > BAND {
         return Some(false);
     }
