@@ -179,8 +179,8 @@ fn parry_reports_contact_where_there_is_none_and_the_fast_checks_agree() {
 
 /// Self pairs pruned at load never collide: no sampled configuration within the limits puts
 /// them in contact (the reference checker, on the unpruned model, says so), and the proof
-/// does drop pairs on both robots (the object is held clear of the UR's second wrist link,
-/// the ABB's joint limits keep its forearm off its upper arm). The bundled ABB ignore file
+/// does drop pairs on both robots (the object is held clear of the UR's two last wrist
+/// links, the ABB's joint limits keep its forearm and wrist off its upper arm). The bundled ABB ignore file
 /// (`tapom robot`'s) already disables those two link pairs, so `bt` is loaded here with a
 /// shorter, hand-written list that leaves them to the proof.
 #[test]
@@ -206,13 +206,14 @@ fn pruned_self_pairs_never_collide() {
     for (path, expect) in [
         (
             common::scene_path("window.toml"),
-            vec![("wrist_2_link", "object")],
+            vec![("wrist_1_link", "object"), ("wrist_2_link", "object")],
         ),
         (
             dir.path().join("bt.toml"),
             vec![
                 ("link_2", "link_4"),
                 ("link_2", "link_5"),
+                ("link_2", "link_6"),
                 ("link_5", "object"),
             ],
         ),

@@ -6,18 +6,26 @@
 //! bounds), so if `d` beats that, the whole box is free. Otherwise the box is split along
 //! its widest joint (in metres of travel). A colliding centre ends the search (the pair is
 //! kept), and so does the evaluation budget: a pair is pruned only when every box is proven.
+//! A few hundred random configurations go first, so that a pair that does collide is
+//! usually kept before the search starts, and a revolute joint is searched over one turn.
 //!
 //! The answer depends only on the robot and the object, not on the obstacles, so it is
 //! cached per robot and object (the app rebuilds its checker on every obstacle edit).
 
 use super::compiled::{Compiled, Workspace};
 use super::narrow::BAND;
-use crate::robot::Robot;
+use crate::robot::{JointKind, Robot};
+use rand::{Rng, SeedableRng};
 use std::collections::HashMap;
 use std::sync::Mutex;
 
 /// Box evaluations spent on one pair before it is kept unproven.
-pub const BUDGET: usize = 4000;
+pub const BUDGET: usize = 20_000;
+
+/// Random configurations tried on each pair before the proof: a pair that collides
+/// somewhere usually does so in a few percent of them, and is then kept at once instead of
+/// spending the proof's whole budget on finding that out.
+pub const SAMPLES: usize = 500;
 
 /// Proves each self pair of `c` free over the joint limits, or not. `true`: never collides.
 pub fn prove_pairs(c: &Compiled, robot: &Robot) -> Vec<bool> {
@@ -32,8 +40,18 @@ pub fn prove_pairs(c: &Compiled, robot: &Robot) -> Vec<bool> {
     }
     let mut ws = Workspace::default();
     let limits = robot.limits();
+    let revolute: Vec<bool> = robot
+        .active
+        .iter()
+        .map(|&j| {
+            matches!(
+                robot.joints[j].kind,
+                JointKind::Revolute | JointKind::Continuous
+            )
+        })
+        .collect();
     let out: Vec<bool> = (0..c.pairs.len())
-        .map(|i| never_collide(c, &mut ws, &limits, i))
+        .map(|i| never_collide(c, &mut ws, &limits, &revolute, i))
         .collect();
     if let Ok(mut m) = CACHE.lock() {
         m.get_or_insert_with(HashMap::new).insert(key, out.clone());
@@ -57,7 +75,13 @@ fn cache_key(c: &Compiled, robot: &Robot) -> String {
     format!("{joints:?}|{shapes:?}|{pairs:?}|{:?}", c.body_link)
 }
 
-fn never_collide(c: &Compiled, ws: &mut Workspace, limits: &[(f64, f64)], i: usize) -> bool {
+fn never_collide(
+    c: &Compiled,
+    ws: &mut Workspace,
+    limits: &[(f64, f64)],
+    revolute: &[bool],
+    i: usize,
+) -> bool {
     let pair = &c.pairs[i];
     let moving: Vec<usize> = (0..limits.len()).filter(|&j| pair.rates[j] > 0.0).collect();
     if moving.is_empty() {
@@ -65,9 +89,30 @@ fn never_collide(c: &Compiled, ws: &mut Workspace, limits: &[(f64, f64)], i: usi
     }
     // joints that do not move the pair apart sit at their middle
     let centre: Vec<f64> = limits.iter().map(|&(lo, hi)| 0.5 * (lo + hi)).collect();
-    let mut stack: Vec<Vec<(f64, f64)>> =
-        vec![moving.iter().map(|&j| limits[j]).collect::<Vec<_>>()];
     let mut q = centre;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(i as u64);
+    for _ in 0..SAMPLES {
+        for &j in &moving {
+            let (lo, hi) = limits[j];
+            q[j] = rng.random_range(lo..=hi);
+        }
+        c.pose(ws, &q);
+        if c.shapes_touch(ws, pair.a, pair.b) {
+            return false; // a colliding configuration exists
+        }
+    }
+    // a revolute joint's pose repeats every turn, so one turn of its range covers all of it
+    // (the UR5e's +-2 pi limits are two turns: the search over one is a quarter per pair of
+    // such joints)
+    let one_turn = |j: usize| -> (f64, f64) {
+        let (lo, hi) = limits[j];
+        if revolute[j] && hi - lo > std::f64::consts::TAU {
+            (lo, lo + std::f64::consts::TAU)
+        } else {
+            (lo, hi)
+        }
+    };
+    let mut stack: Vec<Vec<(f64, f64)>> = vec![moving.iter().map(|&j| one_turn(j)).collect()];
     let mut evals = 0;
     while let Some(bx) = stack.pop() {
         evals += 1;
