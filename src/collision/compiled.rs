@@ -19,7 +19,8 @@ use super::kinematics::{Chain, Frame};
 use super::model::CollisionModel;
 use super::motion_bounds;
 use super::narrow::{
-    decide, fallback_intersects, lower_bound_to, parry_lower_bound, slack, Placed, ShapeKind, BAND,
+    certificate_pays, decide, fallback_intersects, lower_bound_rim, parry_lower_bound, Placed,
+    ShapeKind, BAND,
 };
 use super::obstacles::ObstacleSet;
 use super::spheres::{enclosing_spheres, fit, Sphere};
@@ -656,8 +657,9 @@ impl Compiled {
         let ob = &self.obstacles.parts[o];
         self.place(ws, s);
         let pl = placed_of(ws, s);
-        let lb = lower_bound_to(pl, &ob.placed, horizon).unwrap_or(f32::NEG_INFINITY);
-        if lb < horizon && lb < slack(pl, &ob.placed) {
+        let (lb, rim) =
+            lower_bound_rim(pl, &ob.placed, horizon).unwrap_or((f32::NEG_INFINITY, f32::INFINITY));
+        if certificate_pays(pl, &ob.placed, lb, rim, horizon) {
             let scale = self.scale(ws, s, Other::Obstacle(o));
             let gjk =
                 |a: &mut Side, b: &mut Side, d, r| hull::lower_bound(a, b, d, r, scale, horizon);
@@ -690,8 +692,10 @@ impl Compiled {
         self.place(ws, a);
         self.place(ws, b);
         let (pa, pb) = (placed_of(ws, a), placed_of(ws, b));
-        let lb = floor.max(lower_bound_to(pa, pb, horizon).unwrap_or(f32::NEG_INFINITY));
-        if lb < horizon && lb < slack(pa, pb) {
+        let (lb, rim) =
+            lower_bound_rim(pa, pb, horizon).unwrap_or((f32::NEG_INFINITY, f32::INFINITY));
+        let lb = floor.max(lb);
+        if certificate_pays(pa, pb, lb, rim, horizon) {
             let scale = self.scale(ws, a, Other::Shape(b));
             let gjk =
                 |x: &mut Side, y: &mut Side, d, r| hull::lower_bound(x, y, d, r, scale, horizon);

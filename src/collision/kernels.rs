@@ -54,6 +54,12 @@ macro_rules! kernels {
 
         #[inline]
         pub fn point_segment(p: $v, a: $v, b: $v) -> $f {
+            point_segment_t(p, a, b).0
+        }
+
+        /// [`point_segment`] and the parameter of the closest point on the segment.
+        #[inline]
+        pub fn point_segment_t(p: $v, a: $v, b: $v) -> ($f, $f) {
             let d = b - a;
             let len2 = d.length_squared();
             let t = if len2 > 0.0 {
@@ -61,13 +67,19 @@ macro_rules! kernels {
             } else {
                 0.0
             };
-            (p - (a + d * t)).length()
+            ((p - (a + d * t)).length(), t)
         }
 
         /// Distance between segments p0-p1 and q0-q1 (closest points of two segments, clamped;
         /// Ericson, Real-Time Collision Detection 5.1.9).
         #[inline]
         pub fn segment_segment(p0: $v, p1: $v, q0: $v, q1: $v) -> $f {
+            segment_segment_st(p0, p1, q0, q1).0
+        }
+
+        /// [`segment_segment`] and the parameters of the closest points on the two segments.
+        #[inline]
+        pub fn segment_segment_st(p0: $v, p1: $v, q0: $v, q1: $v) -> ($f, $f, $f) {
             let d1 = p1 - p0;
             let d2 = q1 - q0;
             let r = p0 - q0;
@@ -77,7 +89,7 @@ macro_rules! kernels {
             const TINY: $f = 1e-12;
             let (s, t);
             if a <= TINY && e <= TINY {
-                return r.length();
+                return (r.length(), 0.0, 0.0);
             }
             if a <= TINY {
                 s = 0.0;
@@ -107,7 +119,7 @@ macro_rules! kernels {
                     t = t0;
                 }
             }
-            ((p0 + d1 * s) - (q0 + d2 * t)).length()
+            (((p0 + d1 * s) - (q0 + d2 * t)).length(), s, t)
         }
 
         /// Exact distance from the segment a-b (in the box frame) to the box of half extents `h`:
@@ -124,9 +136,16 @@ macro_rules! kernels {
         /// piecewise minimisation.
         #[inline]
         pub fn segment_box_local_to(a: $v, b: $v, h: $v, cutoff: $f) -> $f {
+            segment_box_local_t(a, b, h, cutoff).0
+        }
+
+        /// [`segment_box_local_to`] and the parameter of the segment's closest point (NaN
+        /// when it stopped at the cutoff).
+        #[inline]
+        pub fn segment_box_local_t(a: $v, b: $v, h: $v, cutoff: $f) -> ($f, $f) {
             let gap = (a.min(b) - h).max(-(a.max(b) + h)).max(<$v>::ZERO).length();
             if gap >= cutoff {
-                return gap;
+                return (gap, <$f>::NAN);
             }
             let d = b - a;
             let (aa, dd, hh) = (a.to_array(), d.to_array(), h.to_array());
@@ -164,7 +183,8 @@ macro_rules! kernels {
                 }
                 s
             };
-            let mut best = f(0.0).min(f(1.0));
+            let (f0, f1) = (f(0.0), f(1.0));
+            let (mut best, mut arg) = if f0 <= f1 { (f0, 0.0) } else { (f1, 1.0) };
             for w in breaks[..n].windows(2) {
                 let (t0, t1) = (w[0], w[1]);
                 if t1 <= t0 {
@@ -188,10 +208,13 @@ macro_rules! kernels {
                 }
                 if qa > 0.0 {
                     let t = (-qb / (2.0 * qa)).clamp(t0, t1);
-                    best = best.min(f(t));
+                    let ft = f(t);
+                    if ft < best {
+                        (best, arg) = (ft, t);
+                    }
                 }
             }
-            best.sqrt()
+            (best.sqrt(), arg)
         }
 
         /// Separation of two boxes: the largest gap over the 15 separating axes. Positive: the boxes
@@ -272,7 +295,9 @@ pub mod double {
     kernels!(f64, DVec3, DMat3);
 }
 
-pub use single::{point_box_local, point_segment, segment_box_local, segment_segment};
+pub use single::{
+    point_box_local, point_segment, point_segment_t, segment_box_local, segment_segment,
+};
 
 /// Separation of two boxes (f32): see [`single::box_box`].
 #[inline]
@@ -295,21 +320,93 @@ pub fn core_distance(a: &Core, b: &Core) -> f32 {
 /// stop early).
 #[inline]
 pub fn core_distance_to(a: &Core, b: &Core, cutoff: f32) -> f32 {
+    distance_and_feet::<false>(a, b, cutoff).0
+}
+
+/// How far beyond an end of its segment a core's closest point lies: the cosine between the
+/// segment's outward direction at that end and `w`, the way to the other core's closest
+/// point. 0 for a foot inside the segment (then `w` is perpendicular to it); 1 where it is
+/// not known (a degenerate segment, touching cores, a kernel stopped at its cutoff).
+#[inline]
+fn beyond(t: f32, d: Vec3A, w: Vec3A) -> f32 {
+    if t > 0.0 && t < 1.0 {
+        return 0.0;
+    }
+    let out = if t <= 0.0 { -d } else { d };
+    let n = (out.length_squared() * w.length_squared()).sqrt();
+    if n > 0.0 && t.is_finite() {
+        (out.dot(w) / n).max(0.0)
+    } else {
+        1.0
+    }
+}
+
+/// [`core_distance_to`], and for each core that is a segment how far beyond its ends the
+/// closest point lies ([`beyond`]; 0 for points and boxes). A cylinder's kernel is its
+/// enclosing capsule, whose distance is the cylinder's own wherever the capsule's closest
+/// point is on the cylinder's side, i.e. where this is 0: then a certificate from parry
+/// cannot raise it.
+#[inline]
+pub fn core_distance_feet(a: &Core, b: &Core, cutoff: f32) -> (f32, f32, f32) {
+    distance_and_feet::<true>(a, b, cutoff)
+}
+
+/// The one body of [`core_distance_to`] (`FEET` false: the ends are not looked at, and
+/// read 0) and [`core_distance_feet`].
+#[inline(always)]
+fn distance_and_feet<const FEET: bool>(a: &Core, b: &Core, cutoff: f32) -> (f32, f32, f32) {
+    let beyond = |t: f32, d: Vec3A, w: Vec3A| if FEET { beyond(t, d, w) } else { 0.0 };
+    let point_seg = |p: Vec3A, s0: Vec3A, s1: Vec3A| {
+        let (d, t) = point_segment_t(p, s0, s1);
+        (d, beyond(t, s1 - s0, p - (s0 + (s1 - s0) * t)))
+    };
+    let seg_box = |s0: &Vec3A, s1: &Vec3A, o: &Obb| {
+        let (la, lb) = (o.to_local(*s0), o.to_local(*s1));
+        let (d, t) = single::segment_box_local_t(la, lb, o.half, cutoff);
+        if !FEET {
+            return (d, 0.0);
+        }
+        let foot = la + (lb - la) * t;
+        (d, beyond(t, lb - la, foot.clamp(-o.half, o.half) - foot))
+    };
     match (a, b) {
-        (Core::Point(p), Core::Point(q)) => (*p - *q).length(),
-        (Core::Point(p), Core::Segment(s0, s1)) | (Core::Segment(s0, s1), Core::Point(p)) => {
-            point_segment(*p, *s0, *s1)
+        (Core::Point(p), Core::Point(q)) => ((*p - *q).length(), 0.0, 0.0),
+        (Core::Point(p), Core::Segment(s0, s1)) => {
+            let (d, x) = point_seg(*p, *s0, *s1);
+            (d, 0.0, x)
         }
-        (Core::Segment(p0, p1), Core::Segment(q0, q1)) => segment_segment(*p0, *p1, *q0, *q1),
+        (Core::Segment(s0, s1), Core::Point(p)) => {
+            let (d, x) = point_seg(*p, *s0, *s1);
+            (d, x, 0.0)
+        }
+        (Core::Segment(p0, p1), Core::Segment(q0, q1)) => {
+            let (d, s, t) = single::segment_segment_st(*p0, *p1, *q0, *q1);
+            if !FEET {
+                return (d, 0.0, 0.0);
+            }
+            let (c1, c2) = (*p0 + (*p1 - *p0) * s, *q0 + (*q1 - *q0) * t);
+            (
+                d,
+                beyond(s, *p1 - *p0, c2 - c1),
+                beyond(t, *q1 - *q0, c1 - c2),
+            )
+        }
         (Core::Point(p), Core::Box(o)) | (Core::Box(o), Core::Point(p)) => {
-            point_box_local(o.to_local(*p), o.half)
+            (point_box_local(o.to_local(*p), o.half), 0.0, 0.0)
         }
-        (Core::Segment(s0, s1), Core::Box(o)) | (Core::Box(o), Core::Segment(s0, s1)) => {
-            single::segment_box_local_to(o.to_local(*s0), o.to_local(*s1), o.half, cutoff)
+        (Core::Segment(s0, s1), Core::Box(o)) => {
+            let (d, x) = seg_box(s0, s1, o);
+            (d, x, 0.0)
         }
-        (Core::Box(a), Core::Box(b)) => {
-            single::box_box((&a.c, &a.axes, &a.half), (&b.c, &b.axes, &b.half), cutoff)
+        (Core::Box(o), Core::Segment(s0, s1)) => {
+            let (d, x) = seg_box(s0, s1, o);
+            (d, 0.0, x)
         }
+        (Core::Box(a), Core::Box(b)) => (
+            single::box_box((&a.c, &a.axes, &a.half), (&b.c, &b.axes, &b.half), cutoff),
+            0.0,
+            0.0,
+        ),
     }
 }
 

@@ -13,7 +13,9 @@
 //! parry's GJK is the less exact of the two (`tests/fast_checker.rs` settles each such
 //! state independently).
 
-use super::kernels::{core_distance, core_distance_f64, core_distance_to, Core, Obb};
+use super::kernels::{
+    core_distance, core_distance_f64, core_distance_feet, core_distance_to, Core, Obb,
+};
 use glam::{Mat3A, Vec3A};
 use parry3d::shape::SharedShape;
 
@@ -178,13 +180,42 @@ pub fn lower_bound(a: &Placed, b: &Placed) -> Option<f32> {
 /// no more).
 #[inline]
 pub fn lower_bound_to(a: &Placed, b: &Placed, horizon: f32) -> Option<f32> {
+    bound::<false>(a, b, horizon).map(|(d, _)| d)
+}
+
+/// [`lower_bound_to`], and how much a cylinder's enclosing capsule may leave it short at
+/// the pair's closest points: the cylinder's radius times how far beyond its flat end the
+/// capsule's closest point lies (0 where that point is on the cylinder's side, and then
+/// the bound is the cylinder's exact distance; 0 for exact shapes). A certificate from
+/// parry can raise the bound by about that much and no more.
+#[inline]
+pub fn lower_bound_rim(a: &Placed, b: &Placed, horizon: f32) -> Option<(f32, f32)> {
+    bound::<true>(a, b, horizon)
+}
+
+/// The one body of [`lower_bound_to`] (`RIM` false: the rim is not computed, and reads 0)
+/// and [`lower_bound_rim`].
+#[inline(always)]
+fn bound<const RIM: bool>(a: &Placed, b: &Placed, horizon: f32) -> Option<(f32, f32)> {
     if a.opaque || b.opaque {
         return None;
     }
     let radii = a.radius + b.radius;
-    let mut d = core_distance_to(&a.outer, &b.outer, horizon + radii) - radii;
+    // two exact shapes have no rim to look at
+    let (core, beyond_a, beyond_b) = if RIM && !(a.exact && b.exact) {
+        core_distance_feet(&a.outer, &b.outer, horizon + radii)
+    } else {
+        (
+            core_distance_to(&a.outer, &b.outer, horizon + radii),
+            0.0,
+            0.0,
+        )
+    };
+    let mut d = core - radii;
+    let rim = |p: &Placed, beyond: f32| if p.exact { 0.0 } else { p.radius * beyond };
+    let rim = rim(a, beyond_a) + rim(b, beyond_b);
     if d >= horizon {
-        return Some(d);
+        return Some((d, rim));
     }
     // a cylinder near its flat ends: the end balls are tighter there
     for (x, y) in [(a, b), (b, a)] {
@@ -196,7 +227,17 @@ pub fn lower_bound_to(a: &Placed, b: &Placed, horizon: f32) -> Option<f32> {
             }
         }
     }
-    Some(d)
+    Some((d, rim))
+}
+
+/// Is a certificate from parry worth its cost for a pair whose kernels give `lb` (with
+/// `rim` from [`lower_bound_rim`]) when the caller needs no more than `horizon`? Only below
+/// the horizon and the kernels' slack, and only where the capsule may leave a cylinder short
+/// by more than a twentieth of the bound (a hundredth of a millimetre near contact). A
+/// trade of cost only: every bound used is a true one.
+#[inline]
+pub fn certificate_pays(a: &Placed, b: &Placed, lb: f32, rim: f32, horizon: f32) -> bool {
+    lb < horizon && lb < slack(a, b) && rim > (0.05 * lb).max(1e-5)
 }
 
 /// Do the two shapes intersect? `Some` when the kernels are sure: by more than [`BAND`] in
@@ -356,6 +397,47 @@ mod tests {
         let (pa, pb) = (at(&cylinder, 1.0), at(&ball.0, 1.0 + 0.05 + 0.1 + 2e-6));
         assert!(lower_bound(&pa, &pb).unwrap().abs() <= BAND);
         assert_eq!(decide(&pa, &pb), None);
+    }
+
+    /// A cylinder's bound is its exact distance wherever the other shape's closest point
+    /// faces its side (rim 0, so no certificate is asked for), and is marked as possibly
+    /// short beyond its flat ends, where the enclosing capsule's cap is what is measured.
+    #[test]
+    fn the_rim_tells_a_cylinders_side_from_its_ends() {
+        let cylinder = SharedShape::cylinder(0.2, 0.05); // axis y, half height 0.2
+        let ball = SharedShape::ball(0.1);
+        let place = |shape: &SharedShape, p: glam::Vec3| {
+            let pose = parry3d::math::Pose::from_translation(p);
+            (pose, Placed::new(&ShapeKind::of(shape), &pose))
+        };
+        let (pc, c) = place(&cylinder, glam::Vec3::new(1.0, 0.2, 0.1));
+        for (offset, side) in [
+            (glam::Vec3::new(0.3, 0.05, 0.0), true),  // beside the side
+            (glam::Vec3::new(0.0, 0.45, 0.0), false), // straight beyond the top face
+            (glam::Vec3::new(0.2, 0.4, 0.0), false),  // past the rim
+        ] {
+            let (pb, b) = place(&ball, glam::Vec3::new(1.0, 0.2, 0.1) + offset);
+            let exact = parry3d::query::distance(&pc, cylinder.as_ref(), &pb, ball.as_ref())
+                .unwrap()
+                .distance;
+            let (lb, rim) = lower_bound_rim(&c, &b, f32::INFINITY).unwrap();
+            assert!(lb <= exact + 1e-6, "{lb} above {exact}");
+            if side {
+                assert_eq!(rim, 0.0);
+                assert!((lb - exact).abs() < 1e-5, "{lb} vs {exact}");
+                assert!(!certificate_pays(&c, &b, lb, rim, f32::INFINITY));
+            } else {
+                assert!(rim > 0.0, "{offset}: rim {rim}");
+            }
+        }
+        // beyond the flat face the capsule's cap is 0.05 short: a certificate pays there
+        let (pb, b) = place(&ball, glam::Vec3::new(1.0, 0.2 + 0.2 + 0.1 + 0.01, 0.1));
+        let (lb, rim) = lower_bound_rim(&c, &b, f32::INFINITY).unwrap();
+        let exact = parry3d::query::distance(&pc, cylinder.as_ref(), &pb, ball.as_ref())
+            .unwrap()
+            .distance;
+        assert!((exact - 0.01).abs() < 1e-4 && lb < exact, "{lb} {exact}");
+        assert!(certificate_pays(&c, &b, lb, rim, f32::INFINITY));
     }
 
     /// The kernels' answer, where they give one, is parry's answer, except near contact
