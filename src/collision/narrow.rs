@@ -241,8 +241,9 @@ pub fn certificate_pays(a: &Placed, b: &Placed, lb: f32, rim: f32, horizon: f32)
 }
 
 /// Do the two shapes intersect? `Some` when the kernels are sure: by more than [`BAND`] in
-/// f32, or, for two shapes that are their own cores (balls, capsules, boxes), by the f64
-/// kernels within the band; `None` when parry must decide (a cylinder near its rim).
+/// f32, or, for two shapes that are their own cores (balls, capsules, boxes, and a cylinder
+/// whose closest point is on its side), by the f64 kernels within the band; `None` when
+/// parry must decide (a cylinder near its rim).
 #[inline]
 pub fn decide(a: &Placed, b: &Placed) -> Option<bool> {
     // exact below twice the band, which is all the comparisons below need
@@ -250,14 +251,30 @@ pub fn decide(a: &Placed, b: &Placed) -> Option<bool> {
     if d > BAND {
         return Some(false);
     }
+    let radii = a.radius + b.radius;
+    // within rounding of contact: the same cores in f64 settle it. parry would be asked
+    // here otherwise, and its GJK is less exact on rounded shapes than the closed forms
+    // (see `tests/fast_checker.rs`), and a hundred times slower
+    let in_f64 = || Some(core_distance_f64(&a.outer, &b.outer) - radii as f64 <= 0.0);
     if a.exact && b.exact {
         if d < -BAND {
             return Some(true);
         }
-        // within rounding of contact: the same cores in f64 settle it. parry would be
-        // asked here otherwise, and its GJK is less exact on rounded shapes than the
-        // closed forms (see `tests/fast_checker.rs`), and a hundred times slower
-        return Some(core_distance_f64(&a.outer, &b.outer) - (a.radius + b.radius) as f64 <= 0.0);
+        return in_f64();
+    }
+    // A cylinder whose capsule's closest point is on the cylinder's side is its capsule
+    // there (`lower_bound_rim`): the capsule distance is its distance, and an overlap of the
+    // capsule, whose closest point on the axis is then inside it, is an overlap of the
+    // cylinder.
+    let (core, beyond_a, beyond_b) = core_distance_feet(&a.outer, &b.outer, f32::INFINITY);
+    if (a.exact || beyond_a == 0.0) && (b.exact || beyond_b == 0.0) {
+        let d = core - radii;
+        if d < -BAND {
+            return Some(true);
+        }
+        if d <= BAND {
+            return in_f64();
+        }
     }
     let (ia, ib) = (a.inner?, b.inner?);
     let d_in = core_distance(&ia, &ib) - a.radius - b.radius;
@@ -365,7 +382,8 @@ mod tests {
 
     /// Within the band around contact the f64 kernels decide, so a gap or an overlap of two
     /// micrometres (under `BAND`, a dozen f32 steps at a metre from the origin) is told
-    /// apart for every exact pair of kinds, and a cylinder near its rim still goes to parry.
+    /// apart for every exact pair of kinds and beside a cylinder's side, and a cylinder near
+    /// its rim still goes to parry.
     #[test]
     fn the_band_is_decided_in_f64() {
         let at = |shape: &SharedShape, x: f32| {
@@ -393,10 +411,25 @@ mod tests {
                 }
             }
         }
+        // a cylinder beside its side is its capsule: decided in the band both ways, and
+        // an overlap near its flat end (past the capsule inside it) is proven too
         let cylinder = SharedShape::cylinder(0.2, 0.05);
-        let (pa, pb) = (at(&cylinder, 1.0), at(&ball.0, 1.0 + 0.05 + 0.1 + 2e-6));
-        assert!(lower_bound(&pa, &pb).unwrap().abs() <= BAND);
-        assert_eq!(decide(&pa, &pb), None);
+        let place = |shape: &SharedShape, x: f32, y: f32| {
+            let pose = parry3d::math::Pose::from_translation(glam::Vec3::new(x, y, 0.1));
+            Placed::new(&ShapeKind::of(shape), &pose)
+        };
+        let c = place(&cylinder, 1.0, 0.2);
+        for (gap, hit) in [(2e-6f32, false), (-2e-6, true)] {
+            let b = place(&ball.0, 1.0 + 0.05 + 0.1 + gap, 0.2);
+            assert!(lower_bound(&c, &b).unwrap().abs() <= BAND);
+            assert_eq!(decide(&c, &b), Some(hit), "gap {gap}");
+        }
+        let b = place(&ball.0, 1.0 + 0.05 + 0.1 - 1e-3, 0.2 + 0.19);
+        assert!(lower_bound(&c, &b).unwrap() < 0.0);
+        assert_eq!(decide(&c, &b), Some(true));
+        // past the rim the capsule's cap is what the kernels see: parry decides
+        let b = place(&ball.0, 1.0 + 0.06, 0.2 + 0.29);
+        assert_eq!(decide(&c, &b), None);
     }
 
     /// A cylinder's bound is its exact distance wherever the other shape's closest point
