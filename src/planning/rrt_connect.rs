@@ -19,14 +19,17 @@ enum Step {
     Reached(usize),
 }
 
+/// One step of tree `t` towards `target`, from `from` when the caller knows the tree's
+/// nearest node to it, else from the nearest.
 fn extend<V: Validity>(
     p: &Problem<V>,
     range: f64,
     t: &mut Tree,
     target: &[f64],
+    from: Option<usize>,
     scratch: &mut Config,
 ) -> Step {
-    let n = t.nearest(target);
+    let n = from.unwrap_or_else(|| t.nearest(target));
     if !p.extend_into(t.node(n), target, range, scratch) {
         return Step::Trapped;
     }
@@ -48,10 +51,17 @@ fn connect<V: Validity>(
     iters: &mut u64,
     scratch: &mut Config,
 ) -> Option<usize> {
+    // After a step that advanced, the new node is the tree's nearest to the target: it lies
+    // `range` closer to it than the node it grew from, which was nearer than every other.
+    // So only the first step asks the k-d tree (the same nodes as asking every time; in a
+    // narrow passage a connection advances many steps, and those queries were most of a
+    // long run's time).
+    let mut from = None;
     loop {
-        match extend(p, range, t, target, scratch) {
+        match extend(p, range, t, target, from, scratch) {
             Step::Reached(i) => return Some(i),
-            Step::Advanced(_) => {
+            Step::Advanced(i) => {
+                from = Some(i);
                 *iters += 1;
                 if budget.expired() {
                     return None;
@@ -139,7 +149,7 @@ impl BiRrt {
             }
             iters += 1;
             sample_into(bounds, rng, qr);
-            let new = match extend(p, s.range, &mut self.ta, qr, scratch) {
+            let new = match extend(p, s.range, &mut self.ta, qr, None, scratch) {
                 Step::Trapped => None,
                 Step::Advanced(i) | Step::Reached(i) => Some(i),
             };
