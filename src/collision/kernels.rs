@@ -411,8 +411,10 @@ fn distance_and_feet<const FEET: bool>(a: &Core, b: &Core, cutoff: f32) -> (f32,
 }
 
 /// [`core_distance`] in f64, from the same (f32) cores: the exact distance between the
-/// shapes as placed, without the f32 kernels' rounding (box-box: the sign is exact, a
-/// positive value a lower bound).
+/// shapes as placed, without the f32 kernels' rounding. Box-box is the separating-axis
+/// gap, a lower bound: its guard against parallel edges (1e-6 on each axis cosine) can
+/// read a gap of under a micrometre per metre of box as contact, and the f32 axes are
+/// orthonormal only to about 1e-7.
 pub fn core_distance_f64(a: &Core, b: &Core) -> f64 {
     use glam::{DMat3, DVec3};
     let v = |p: &Vec3A| DVec3::new(p.x as f64, p.y as f64, p.z as f64);
