@@ -247,34 +247,23 @@ pub fn certificate_pays(a: &Placed, b: &Placed, lb: f32, rim: f32, horizon: f32)
 #[inline]
 pub fn decide(a: &Placed, b: &Placed) -> Option<bool> {
     // exact below twice the band, which is all the comparisons below need
-    let d = lower_bound_to(a, b, 2.0 * BAND)?;
+    let (d, rim) = lower_bound_rim(a, b, 2.0 * BAND)?;
     if d > BAND {
         return Some(false);
     }
-    let radii = a.radius + b.radius;
-    // within rounding of contact: the same cores in f64 settle it. parry would be asked
-    // here otherwise, and its GJK is less exact on rounded shapes than the closed forms
-    // (see `tests/fast_checker.rs`), and a hundred times slower
-    let in_f64 = || Some(core_distance_f64(&a.outer, &b.outer) - radii as f64 <= 0.0);
-    if a.exact && b.exact {
+    // No rim: two shapes that are their own cores, or a cylinder whose capsule's closest
+    // point is on the cylinder's side, where it is its capsule (`lower_bound_rim`): the
+    // capsule distance is its distance, and an overlap of the capsule, whose closest point
+    // on the axis is then inside it, is an overlap of the cylinder.
+    if rim == 0.0 {
         if d < -BAND {
             return Some(true);
         }
-        return in_f64();
-    }
-    // A cylinder whose capsule's closest point is on the cylinder's side is its capsule
-    // there (`lower_bound_rim`): the capsule distance is its distance, and an overlap of the
-    // capsule, whose closest point on the axis is then inside it, is an overlap of the
-    // cylinder.
-    let (core, beyond_a, beyond_b) = core_distance_feet(&a.outer, &b.outer, f32::INFINITY);
-    if (a.exact || beyond_a == 0.0) && (b.exact || beyond_b == 0.0) {
-        let d = core - radii;
-        if d < -BAND {
-            return Some(true);
-        }
-        if d <= BAND {
-            return in_f64();
-        }
+        // within rounding of contact: the same cores in f64 settle it. parry would be
+        // asked here otherwise, and its GJK is less exact on rounded shapes than the
+        // closed forms (see `tests/fast_checker.rs`), and a hundred times slower
+        let radii = (a.radius + b.radius) as f64;
+        return Some(core_distance_f64(&a.outer, &b.outer) - radii <= 0.0);
     }
     let (ia, ib) = (a.inner?, b.inner?);
     let d_in = core_distance(&ia, &ib) - a.radius - b.radius;
