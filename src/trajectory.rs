@@ -513,6 +513,11 @@ pub fn dense_check_until(
 /// normalised time tau in [0, 1]: coefficients c_0..c_5 of tau^0..tau^5.
 fn segment_poly(tr: &Trajectory, k: usize, out: &mut Vec<[f64; 6]>) {
     out.clear();
+    segment_poly_into(tr, k, out);
+}
+
+/// [`segment_poly`], appended to `out`.
+fn segment_poly_into(tr: &Trajectory, k: usize, out: &mut Vec<[f64; 6]>) {
     let (a, b) = (&tr.points[k], &tr.points[k + 1]);
     let dt = match &tr.times {
         Some(t) => t[k + 1] - t[k],
@@ -689,28 +694,178 @@ impl Findings {
     }
 }
 
-/// One segment of a trajectory's motion (the polynomial per joint between two points) as a
-/// sweep the certified check can prove free.
-struct PolySweep<'a> {
-    a: &'a [f64],
-    b: &'a [f64],
+/// Segments that [`certified_check_motion`] first tries to prove as one sweep. TOPP-RA's
+/// grid splits a path into about 200 segments of nearly equal joint-space length, far
+/// shorter than what one certified sweep proves in open space: checked one by one, each
+/// pays for its two ends' clearances (every inner state twice).
+const RUN: usize = 32;
+
+/// Consecutive segments of a trajectory as one sweep: segment `i` of `m` covers
+/// s in [i / m, (i + 1) / m], at its own polynomial's time tau = s m - i. One segment alone
+/// (m = 1) is that segment's polynomial over its time.
+struct RunSweep<'a> {
+    /// The run's m + 1 points.
+    points: &'a [Vec<f64>],
+    /// Each segment's polynomial per joint, segment by segment.
     polys: &'a [[f64; 6]],
+    /// Each segment's bound on |dq/dtau| per joint, segment by segment.
+    slopes: &'a [f64],
+    dof: usize,
 }
 
-impl Sweep for PolySweep<'_> {
+impl Sweep for RunSweep<'_> {
     fn start(&self) -> &[f64] {
-        self.a
+        &self.points[0]
     }
     fn end(&self) -> &[f64] {
-        self.b
+        &self.points[self.points.len() - 1]
     }
     fn at(&self, s: f64, q: &mut Vec<f64>) {
+        let m = self.points.len() - 1;
+        let x = s.clamp(0.0, 1.0) * m as f64;
+        let i = (x.floor() as usize).min(m - 1);
         q.clear();
-        q.extend(self.polys.iter().map(|c| poly_at(c, s)));
+        q.extend(
+            self.polys[i * self.dof..(i + 1) * self.dof]
+                .iter()
+                .map(|c| poly_at(c, x - i as f64)),
+        );
     }
+    /// dq/ds = m dq/dtau on every segment, so m times the largest segment's bound.
     fn speed_bounds(&self, out: &mut Vec<f64>) {
+        let m = (self.points.len() - 1) as f64;
         out.clear();
-        out.extend(self.polys.iter().map(tight_slope_bound));
+        out.resize(self.dof, 0.0);
+        for seg in self.slopes.chunks(self.dof) {
+            for (o, b) in out.iter_mut().zip(seg) {
+                *o = o.max(m * b);
+            }
+        }
+    }
+}
+
+/// What [`certified_check_motion`] carries through its runs of segments: every segment's
+/// polynomials, speed bounds and first exit from the joint range, computed once.
+struct RunCheck<'a> {
+    checker: &'a Checker,
+    tr: &'a Trajectory,
+    dof: usize,
+    /// Segment by segment, each joint's polynomial.
+    polys: Vec<[f64; 6]>,
+    /// Segment by segment, each joint's [`tight_slope_bound`].
+    slopes: Vec<f64>,
+    /// Per joint, its range (None for a continuous joint).
+    limits: Vec<Option<(f64, f64)>>,
+    /// Per segment once asked, where a joint's polynomial may first leave its range
+    /// ([`RunCheck::leaves`]).
+    leaves: Vec<Option<Option<f64>>>,
+    min_clearance: f64,
+    max_steps: usize,
+    on_invalid: OnInvalid,
+    found: &'a mut Findings,
+    q: Vec<f64>,
+}
+
+impl<'a> RunCheck<'a> {
+    fn new(
+        checker: &'a Checker,
+        tr: &'a Trajectory,
+        (min_clearance, max_steps): (f64, usize),
+        on_invalid: OnInvalid,
+        found: &'a mut Findings,
+    ) -> RunCheck<'a> {
+        let dof = tr.points[0].len();
+        // continuous joints have no range
+        let limits: Vec<Option<(f64, f64)>> = checker
+            .robot
+            .active
+            .iter()
+            .map(|&j| {
+                let joint = &checker.robot.joints[j];
+                (joint.kind != crate::robot::JointKind::Continuous).then_some(joint.limits)
+            })
+            .collect();
+        let segments = tr.points.len() - 1;
+        let mut polys = Vec::with_capacity(segments * dof);
+        for k in 0..segments {
+            segment_poly_into(tr, k, &mut polys);
+        }
+        let slopes = polys.iter().map(tight_slope_bound).collect();
+        RunCheck {
+            checker,
+            tr,
+            dof,
+            polys,
+            slopes,
+            limits,
+            leaves: vec![None; segments],
+            min_clearance,
+            max_steps,
+            on_invalid,
+            found,
+            q: Vec::with_capacity(dof),
+        }
+    }
+
+    /// Where segment `k`'s polynomials may first leave the joint range, if they may: asked
+    /// only of segments the check reaches (a bisection that can take long on absurd values,
+    /// which a check that stops at the first failure must not pay beyond it).
+    fn leaves(&mut self, k: usize) -> Option<f64> {
+        if let Some(at) = self.leaves[k] {
+            return at;
+        }
+        let d = self.dof;
+        let at = self.polys[k * d..(k + 1) * d]
+            .iter()
+            .zip(&self.limits)
+            .filter_map(|(c, l)| l.and_then(|(lo, hi)| leaves_range(c, lo, hi, 1e-12)))
+            .reduce(f64::min);
+        self.leaves[k] = Some(at);
+        at
+    }
+
+    /// Proves segments `k..end` free, or notes each one that is not. A run of several is
+    /// tried as one sweep first, and split in halves only where that does not prove it,
+    /// down to single segments, which are checked as [`certified_check_motion_in_runs`]
+    /// with a run of 1 checks them. The left half goes first, so under [`OnInvalid::Stop`]
+    /// the first failing segment is the one found, and the check breaks there.
+    fn check(&mut self, k: usize, end: usize) -> std::ops::ControlFlow<()> {
+        use std::ops::ControlFlow;
+        let d = self.dof;
+        // the joint limits along each polynomial first (arithmetic only), then collisions
+        let in_range = (k..end).all(|i| self.leaves(i).is_none());
+        let sweep = RunSweep {
+            points: &self.tr.points[k..=end],
+            polys: &self.polys[k * d..end * d],
+            slopes: &self.slopes[k * d..end * d],
+            dof: d,
+        };
+        if end - k == 1 {
+            let hit = self.leaves[k].flatten().or_else(|| {
+                self.checker
+                    .first_invalid_on_sweep(&sweep, self.min_clearance, self.max_steps)
+            });
+            if let Some(s) = hit {
+                sweep.at(s, &mut self.q);
+                let st = self.checker.check_state(&self.q);
+                self.found.note(k, s, &self.q, st);
+                if self.on_invalid == OnInvalid::Stop {
+                    return ControlFlow::Break(());
+                }
+            }
+            return ControlFlow::Continue(());
+        }
+        let proven = in_range
+            && self
+                .checker
+                .first_invalid_on_sweep(&sweep, self.min_clearance, self.max_steps)
+                .is_none();
+        if proven {
+            return ControlFlow::Continue(());
+        }
+        let mid = k + (end - k) / 2;
+        self.check(k, mid)?;
+        self.check(mid, end)
     }
 }
 
@@ -776,6 +931,22 @@ pub fn certified_check_motion(
     on_invalid: OnInvalid,
     deadline: Option<std::time::Instant>,
 ) -> Option<(CheckReport, Vec<usize>)> {
+    certified_check_motion_in_runs(checker, tr, on_invalid, deadline, RUN)
+}
+
+/// [`certified_check_motion`], trying `run` consecutive segments as one sweep before it
+/// splits them (1: every segment alone). Every segment it reports fails when checked alone,
+/// as each is then (see [`RunCheck::check`]); a run proven free as a whole has no state in
+/// collision, so a segment with one is always found. The two can differ only on a segment
+/// that passes within `min_clearance` of contact, which alone gives up and a run may prove.
+pub fn certified_check_motion_in_runs(
+    checker: &Checker,
+    tr: &Trajectory,
+    on_invalid: OnInvalid,
+    deadline: Option<std::time::Instant>,
+    run: usize,
+) -> Option<(CheckReport, Vec<usize>)> {
+    let run = run.max(1);
     let (min_clearance, max_steps) = match MotionCheck::CERTIFIED {
         MotionCheck::Certified {
             min_clearance,
@@ -796,41 +967,24 @@ pub fn certified_check_motion(
             return Some(found.done());
         }
     }
-    let limits: Vec<Option<(f64, f64)>> = checker
-        .robot
-        .active
-        .iter()
-        .map(|&j| {
-            let joint = &checker.robot.joints[j];
-            (joint.kind != crate::robot::JointKind::Continuous).then_some(joint.limits)
-        })
-        .collect();
-    let mut polys = Vec::new();
-    let mut q = Vec::with_capacity(first.len());
-    for k in 0..tr.points.len() - 1 {
+    if tr.points.len() < 2 {
+        found.report.states_checked = checker.counters().states - before;
+        return Some(found.done());
+    }
+    let mut ctx = RunCheck::new(
+        checker,
+        tr,
+        (min_clearance, max_steps),
+        on_invalid,
+        &mut found,
+    );
+    let segments = tr.points.len() - 1;
+    for k in (0..segments).step_by(run) {
         if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
             return None;
         }
-        segment_poly(tr, k, &mut polys);
-        let sweep = PolySweep {
-            a: &tr.points[k],
-            b: &tr.points[k + 1],
-            polys: &polys,
-        };
-        // the joint limits along the polynomial first (arithmetic only), then collisions
-        let out = polys
-            .iter()
-            .zip(&limits)
-            .filter_map(|(c, l)| l.and_then(|(lo, hi)| leaves_range(c, lo, hi, 1e-12)))
-            .reduce(f64::min);
-        let hit = out.or_else(|| checker.first_invalid_on_sweep(&sweep, min_clearance, max_steps));
-        if let Some(s) = hit {
-            sweep.at(s, &mut q);
-            let st = checker.check_state(&q);
-            found.note(k, s, &q, st);
-            if on_invalid == OnInvalid::Stop {
-                break;
-            }
+        if ctx.check(k, (k + run).min(segments)).is_break() {
+            break;
         }
     }
     found.report.states_checked = checker.counters().states - before;

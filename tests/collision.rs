@@ -324,3 +324,69 @@ fn the_certified_motion_check_follows_the_curve_between_samples() {
     // a straight edge between the same points stays within limits
     assert!(c.motion_valid(&[1.5], &[1.9], MotionCheck::CERTIFIED));
 }
+
+/// The certified re-check of a timed motion proves runs of segments as one sweep and splits
+/// only runs it cannot prove, and finds the same failing segments as checking each one
+/// alone. The cart oscillates, q(t) = 0.3 + 0.25 sin(2 pi t / 1.3) over 6 s in 300 quintic
+/// segments, so it enters the block (q > 0.5, at 0.55 at most) on five crests. Every segment
+/// whose motion reaches past 0.5 is reported, by both; the runs need fewer states.
+#[test]
+fn runs_of_segments_find_the_segments_that_fail_alone() {
+    use tapom::trajectory::{certified_check_motion_in_runs, OnInvalid, Trajectory};
+    let (_d, scene) = slider(1.0);
+    let c = scene.checker();
+    let n = 300;
+    let w = std::f64::consts::TAU / 1.3;
+    let t: Vec<f64> = (0..=n).map(|i| 6.0 * i as f64 / n as f64).collect();
+    let tr = Trajectory {
+        joint_names: vec!["slide".into()],
+        points: t.iter().map(|t| vec![0.3 + 0.25 * (w * t).sin()]).collect(),
+        times: Some(t.clone()),
+        velocities: Some(t.iter().map(|t| vec![0.25 * w * (w * t).cos()]).collect()),
+        accelerations: Some(
+            t.iter()
+                .map(|t| vec![-0.25 * w * w * (w * t).sin()])
+                .collect(),
+        ),
+    };
+    // by hand: a segment is in the block when the sine at some instant of it passes
+    // (0.5 - 0.3) / 0.25 = 0.8; sampled finely (the quintic is within 1e-7 of the sine)
+    let inside: Vec<usize> = (0..n)
+        .filter(|&k| {
+            (0..=200).any(|i| {
+                let tt = t[k] + (t[k + 1] - t[k]) * i as f64 / 200.0;
+                0.3 + 0.25 * (w * tt).sin() > 0.5 + 1e-6
+            })
+        })
+        .collect();
+    let crests = 1 + inside.windows(2).filter(|p| p[1] != p[0] + 1).count();
+    assert_eq!(crests, 5, "{inside:?}");
+    let states = |run| {
+        let before = c.counters().states;
+        let (rep, bad) =
+            certified_check_motion_in_runs(&c, &tr, OnInvalid::NextSegment, None, run).unwrap();
+        assert!(!rep.valid);
+        (bad, c.counters().states - before)
+    };
+    let (alone, alone_states) = states(1);
+    assert_eq!(alone, inside, "each segment alone");
+    for run in [4, 32, 300] {
+        let (bad, run_states) = states(run);
+        assert_eq!(bad, inside, "runs of {run}");
+        assert!(
+            run_states < alone_states,
+            "runs of {run}: {run_states} states, alone {alone_states}"
+        );
+    }
+    // stopping at the first: the same segment, the first crest's first
+    let first = |run| {
+        certified_check_motion_in_runs(&c, &tr, OnInvalid::Stop, None, run)
+            .unwrap()
+            .0
+            .first_invalid
+            .unwrap()
+            .segment
+    };
+    assert_eq!(first(1), inside[0]);
+    assert_eq!(first(32), inside[0]);
+}
