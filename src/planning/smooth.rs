@@ -35,7 +35,7 @@ pub fn shortcut<V: Validity, R: Rng>(
         if failed.contains(&(ids[i], ids[j])) {
             return false;
         }
-        let ok = p.edge_valid(&path[i], &path[j]);
+        let ok = !collides_inside(p, &path[i], &path[j]) && p.edge_valid(&path[i], &path[j]);
         if !ok {
             failed.insert((ids[i], ids[j]));
         }
@@ -72,6 +72,38 @@ pub fn shortcut<V: Validity, R: Rng>(
         }
     }
     path
+}
+
+/// Joint-space spacing of the states [`collides_inside`] tries on a shortcut.
+const PROBE_SPACING: f64 = 0.2;
+/// Most states [`collides_inside`] tries on one shortcut.
+const MAX_PROBES: usize = 15;
+
+/// Whether a state inside the straight edge a -> b is invalid, tried at a few evenly spaced
+/// states, coarsest first (1/2, then 1/4 and 3/4, ...). Most shortcuts that fail pass
+/// through an obstacle far from their ends, and one state check finds that where the
+/// certified edge check would bisect down to it, with clearances at every step. An invalid
+/// state inside the edge means that the edge check refuses it too, so the shortcut's result
+/// is the same.
+fn collides_inside<V: Validity>(p: &Problem<V>, a: &[f64], b: &[f64]) -> bool {
+    let n = ((distance(a, b) / PROBE_SPACING).ceil() as usize).clamp(1, MAX_PROBES + 1);
+    if n < 2 {
+        return false;
+    }
+    let levels = usize::BITS - (n - 1).leading_zeros();
+    let steps = 1usize << levels;
+    let mut q = vec![0.0; a.len()];
+    // bit-reversed order over `steps` equal pieces: the midpoint, then the quarters, ...
+    (1..steps)
+        .map(|i| i.reverse_bits() >> (usize::BITS - levels))
+        .take(n - 1)
+        .any(|k| {
+            let t = k as f64 / steps as f64;
+            for (o, (x, y)) in q.iter_mut().zip(a.iter().zip(b)) {
+                *o = x + (y - x) * t;
+            }
+            !p.validity.is_valid(&q)
+        })
 }
 
 /// Rest-to-rest timing per segment: each segment takes the longest of its joints' minimum
