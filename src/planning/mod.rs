@@ -511,7 +511,7 @@ pub fn plan(
             let old = smooth::time_parameterize(&final_path, &vmax, &vec![None; vmax.len()]);
             let mut how = serde_json::json!({
                 "rest_to_rest_velocity_only_s": old.last().copied().unwrap_or(0.0),
-                "rest_to_rest_s": timing::rest_to_rest(&final_path, &limits).map(|t| t.duration()).ok(),
+                "rest_to_rest_s": timing::rest_to_rest_duration(&final_path, &limits),
                 "velocity_limits": limits.velocity,
                 "acceleration_limits": limits.acceleration,
             });

@@ -555,6 +555,36 @@ pub fn rest_to_rest(points: &[Config], lim: &Limits) -> Result<Timed, TimingErro
     time(GeometricPath::Polyline { s, points }, lim, step)
 }
 
+/// The duration of [`rest_to_rest`]'s motion in closed form, without a grid: on a straight
+/// segment q = a + s (b - a), s in [0, 1], every joint's limits bound the path's speed by
+/// V = min_j v_j / |d_j| and its acceleration by A = min_j a_j / |d_j|, and the time-optimal
+/// rest-to-rest motion is bang-bang (2 sqrt(1 / A)) or, where V is reached, a trapezoid
+/// (1 / V + V / A). It is the optimum that TOPP-RA's grid approaches from above; the plan
+/// report gives it for comparison, where a second TOPP-RA run would cost as much as the
+/// timing itself.
+pub fn rest_to_rest_duration(points: &[Config], lim: &Limits) -> f64 {
+    distinct(points)
+        .windows(2)
+        .map(|w| {
+            let (mut v, mut a) = (f64::INFINITY, f64::INFINITY);
+            for (j, (x, y)) in w[0].iter().zip(&w[1]).enumerate() {
+                let d = (y - x).abs();
+                if d > 0.0 {
+                    v = v.min(lim.velocity[j] / d);
+                    a = a.min(lim.acceleration[j] / d);
+                }
+            }
+            if !(v.is_finite() && a.is_finite()) {
+                0.0
+            } else if v * v >= a {
+                2.0 / a.sqrt()
+            } else {
+                1.0 / v + v / a
+            }
+        })
+        .sum()
+}
+
 /// The knots of a smooth path: the waypoints and knots inserted on the polyline's segments.
 #[derive(Clone, Debug)]
 pub struct Knots {
@@ -827,16 +857,38 @@ mod tests {
     #[test]
     fn rest_to_rest_stops_at_every_waypoint() {
         let pts = vec![vec![0.0, 0.0], vec![1.0, 0.0], vec![1.0, 1.0]];
-        let timed = rest_to_rest(&pts, &lim(&[1.0, 1.0], &[2.0, 2.0])).unwrap();
+        let l = lim(&[1.0, 1.0], &[2.0, 2.0]);
+        let timed = rest_to_rest(&pts, &l).unwrap();
         assert!(
             (timed.duration() - 3.0).abs() < 0.01,
             "{}",
             timed.duration()
         );
+        assert!((rest_to_rest_duration(&pts, &l) - 3.0).abs() < 1e-12);
         let t1 = timed.time_at(1.0);
         assert!((t1 - 1.5).abs() < 0.005, "{t1}");
         let at_corner = timed.at(t1);
         assert!(at_corner.qd.iter().all(|v| v.abs() < 1e-9), "{at_corner:?}");
+    }
+
+    /// The closed form against TOPP-RA's grid on paths with diagonal segments, short ones
+    /// (bang-bang) and long ones (trapezoids): the grid is within 1 % above the optimum.
+    #[test]
+    fn rest_to_rest_duration_is_the_grids_optimum() {
+        let pts = vec![
+            vec![0.0, 0.0, 0.0],
+            vec![0.05, -0.02, 0.01],
+            vec![1.5, 0.7, -0.3],
+            vec![1.5, 0.7, 2.0],
+            vec![-1.0, 0.9, 2.2],
+        ];
+        let l = lim(&[1.0, 0.8, 1.5], &[2.0, 1.0, 3.0]);
+        let grid = rest_to_rest(&pts, &l).unwrap().duration();
+        let exact = rest_to_rest_duration(&pts, &l);
+        assert!(
+            grid >= exact - 1e-9 && grid <= 1.01 * exact,
+            "{grid} against {exact}"
+        );
     }
 
     /// Tightening puts a knot in the middle of the interval and its neighbours only.
