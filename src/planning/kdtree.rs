@@ -39,6 +39,11 @@ impl KdTree {
         self.dim
     }
 
+    /// Every point, `dim` values each, in insertion order.
+    pub fn data(&self) -> &[f64] {
+        &self.data
+    }
+
     /// Point `i`.
     #[inline]
     pub fn point(&self, i: usize) -> &[f64] {

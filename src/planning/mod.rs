@@ -4,6 +4,7 @@
 
 pub mod budget;
 pub mod est;
+pub mod forest;
 pub mod kdtree;
 pub mod prm;
 pub mod problem;

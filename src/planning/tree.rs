@@ -1,70 +1,19 @@
 //! A search tree in joint space: nodes stored in the k-d tree's flat buffer, parent links
 //! beside them. Nearest queries, the planners' hottest call after the checker, go to a
-//! linear scan while the tree is small, then to kiddo's k-d tree for 6- and 7-joint robots
-//! (three times faster than our own at a thousand nodes, `benches/nearest.rs`), which keeps
-//! its own copy of the points in its buckets; other dimensions use our k-d tree.
+//! linear scan while the tree is small, then to a forest of static k-d trees with boxed
+//! cells ([`super::forest`]) over the same buffer: on the crowded trees that planners grow
+//! in narrow passages it answers 4-5x faster than kiddo's incremental tree did
+//! (`benches/nearest.rs`). The incremental k-d tree still answers the k-nearest and radius
+//! queries of PRM and RRT*.
 
+use super::forest::Forest;
 use super::kdtree::{KdTree, SCAN_BELOW};
 use super::space::Config;
-use kiddo::{MutableKdTree, SquaredEuclidean};
-
-/// kiddo's tree for the dimensions robots have; node indices as items.
-enum Fast {
-    D6(Box<MutableKdTree<f64, 6>>),
-    D7(Box<MutableKdTree<f64, 7>>),
-}
-
-impl Fast {
-    fn new(dim: usize) -> Option<Fast> {
-        match dim {
-            6 => Some(Fast::D6(Box::default())),
-            7 => Some(Fast::D7(Box::default())),
-            _ => None,
-        }
-    }
-
-    /// Adds point `i`; false when kiddo refuses it (then the tree stops using kiddo).
-    fn add(&mut self, q: &[f64], i: usize) -> bool {
-        match self {
-            Fast::D6(t) => q
-                .try_into()
-                .is_ok_and(|p: &[f64; 6]| t.add(p, i as u32).is_ok()),
-            Fast::D7(t) => q
-                .try_into()
-                .is_ok_and(|p: &[f64; 7]| t.add(p, i as u32).is_ok()),
-        }
-    }
-
-    fn nearest(&self, q: &[f64]) -> Option<usize> {
-        Some(match self {
-            Fast::D6(t) => {
-                let p: &[f64; 6] = q.try_into().ok()?;
-                t.query(p)
-                    .nearest_one::<SquaredEuclidean<f64>>()
-                    .execute()
-                    .item as usize
-            }
-            Fast::D7(t) => {
-                let p: &[f64; 7] = q.try_into().ok()?;
-                t.query(p)
-                    .nearest_one::<SquaredEuclidean<f64>>()
-                    .execute()
-                    .item as usize
-            }
-        })
-    }
-}
-
-impl std::fmt::Debug for Fast {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("kiddo")
-    }
-}
 
 #[derive(Debug)]
 pub struct Tree {
     kd: KdTree,
-    fast: Option<Fast>,
+    forest: Forest,
     /// Parent of each node (`u32::MAX` for the root).
     parent: Vec<u32>,
 }
@@ -75,15 +24,11 @@ impl Tree {
     pub fn new(root: &[f64]) -> Tree {
         let mut kd = KdTree::new(root.len());
         kd.insert(root);
-        let mut fast = Fast::new(root.len());
-        if let Some(f) = &mut fast {
-            if !f.add(root, 0) {
-                fast = None;
-            }
-        }
+        let mut forest = Forest::new(root.len());
+        forest.grow(kd.data());
         Tree {
             kd,
-            fast,
+            forest,
             parent: vec![ROOT],
         }
     }
@@ -114,11 +59,7 @@ impl Tree {
 
     pub fn add(&mut self, q: &[f64], parent: usize) -> usize {
         let i = self.kd.insert(q);
-        if let Some(f) = &mut self.fast {
-            if !f.add(q, i) {
-                self.fast = None;
-            }
-        }
+        self.forest.grow(self.kd.data());
         self.parent.push(parent as u32);
         i
     }
@@ -126,10 +67,8 @@ impl Tree {
     pub fn nearest(&self, q: &[f64]) -> usize {
         let found = if self.len() < SCAN_BELOW {
             Some(self.kd.scan(q))
-        } else if let Some(f) = &self.fast {
-            f.nearest(q)
         } else {
-            self.kd.nearest_by_search(q)
+            self.forest.nearest(self.kd.data(), q)
         };
         found.unwrap_or(0)
     }
@@ -170,11 +109,10 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    /// The nearest node is the same through the scan, kiddo (6 and 7 joints) and our k-d
-    /// tree (other dimensions), at every size.
+    /// The nearest node is the scan's at every size, in the robots' dimensions and others.
     #[test]
     fn nearest_agrees_with_a_scan_in_every_dimension() {
-        for dim in [2, 6, 7] {
+        for dim in [2, 5, 6, 7] {
             let mut rng = rand_pcg::Pcg64::seed_from_u64(dim as u64);
             let mut pt = || -> Vec<f64> { (0..dim).map(|_| rng.random_range(-3.0..3.0)).collect() };
             let mut t = Tree::new(&pt());
@@ -184,7 +122,6 @@ mod tests {
                 assert_eq!(parent, t.kd.scan(&q), "dim {dim}, {n} nodes");
                 t.add(&q, parent);
             }
-            assert_eq!(t.fast.is_some(), dim >= 6);
         }
     }
 }
