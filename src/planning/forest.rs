@@ -105,12 +105,14 @@ impl Static {
         let mid = start + (end - start) / 2;
         ids[start..end]
             .select_nth_unstable_by(mid - start, |&x, &y| at(x, axis).total_cmp(&at(y, axis)));
+        // the median's value, read before the children reorder their halves
+        let split = at(ids[mid], axis);
         let left = self.split(dim, data, ids, start, mid);
         let right = self.split(dim, data, ids, mid, end);
         self.cells[c].left = left;
         self.cells[c].right = right;
         self.cells[c].axis = axis as u32;
-        self.cells[c].split = at(ids[mid], axis);
+        self.cells[c].split = split;
         c as u32
     }
 
@@ -148,13 +150,24 @@ impl Static {
             return;
         }
         // depth first, nearer child first; a balanced tree of u32-indexed points is at most
-        // 32 cells deep, and each level leaves at most one cell on the stack
+        // 32 cells deep, and each level leaves at most one cell on the stack. A cell is
+        // pushed with a cheap bound (its parent's box distance, and for the far child the
+        // split plane's distance too); its own box is measured only once it is popped and
+        // that bound has not pruned it, since the best may have improved in between.
         let mut stack = [(0.0f64, 0u32); 64];
         let mut top = 1;
         stack[0] = (d0, 0);
         while top > 0 {
             top -= 1;
-            let (d, c) = stack[top];
+            let (bound, c) = stack[top];
+            if bound >= best.0 {
+                continue;
+            }
+            let d = if c == 0 {
+                d0
+            } else {
+                self.box_d2::<D>(c as usize, q)
+            };
             if d >= best.0 {
                 continue;
             }
@@ -172,22 +185,21 @@ impl Static {
                 }
                 continue;
             }
-            // the child on the query's side of the split is searched first (pushed last),
-            // bounded by this cell's distance, which bounds it too; the other one by its box
-            let (near, far) = if q[cell.axis as usize] <= cell.split {
+            // the child on the query's side of the split is searched first (pushed last);
+            // the other lies beyond the split plane
+            let off = q[cell.axis as usize] - cell.split;
+            let (near, far) = if off <= 0.0 {
                 (cell.left, cell.right)
             } else {
                 (cell.right, cell.left)
             };
-            let (near, far) = ((d, near), (self.box_d2::<D>(far as usize, q), far));
-            if far.0 < best.0 {
-                stack[top] = far;
+            let far_bound = d.max(off * off);
+            if far_bound < best.0 {
+                stack[top] = (far_bound, far);
                 top += 1;
             }
-            if near.0 < best.0 {
-                stack[top] = near;
-                top += 1;
-            }
+            stack[top] = (d, near);
+            top += 1;
         }
     }
 }
@@ -320,7 +332,8 @@ mod tests {
         }
     }
 
-    /// Every cell's box holds its points, and a leaf has at most LEAF of them.
+    /// Every cell's box holds its points, a leaf has at most LEAF of them, and a cell's
+    /// split plane has its left child's points on one side and its right child's on the other.
     #[test]
     fn cells_hold_their_points() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
@@ -339,7 +352,17 @@ mod tests {
             }
             if cell.left == NONE {
                 assert!(cell.end - cell.start <= LEAF as u32);
+                continue;
             }
+            // the split plane separates the children: the search bounds the far one by it
+            let a = cell.axis as usize;
+            let coords = &t.coords;
+            let side = |child: u32| {
+                let ch = t.cells[child as usize];
+                (ch.start as usize..ch.end as usize).map(move |k| coords[k * dim + a])
+            };
+            assert!(side(cell.left).all(|x| x <= cell.split), "cell {c}");
+            assert!(side(cell.right).all(|x| x >= cell.split), "cell {c}");
         }
     }
 }

@@ -1,10 +1,11 @@
 //! A search tree in joint space: nodes stored in the k-d tree's flat buffer, parent links
 //! beside them. Nearest queries, the planners' hottest call after the checker, go to a
 //! linear scan while the tree is small, then to a forest of static k-d trees with boxed
-//! cells ([`super::forest`]) over the same buffer: on the crowded trees that planners grow
-//! in narrow passages it answers 4-5x faster than kiddo's incremental tree did
-//! (`benches/nearest.rs`). The incremental k-d tree still answers the k-nearest and radius
-//! queries of PRM and RRT*.
+//! cells ([`super::forest`]) over the same buffer. On the crowded trees that planners grow
+//! in front of narrow passages it answers 5x (`pd`'s long runs) to 45x faster than kiddo's
+//! incremental tree did; on nodes spread as uniformly as the queries it is 1.5-1.8x slower
+//! (`benches/nearest.rs`), where the queries cost little either way. The incremental k-d
+//! tree still answers the radius queries of EST and RRT*.
 
 use super::forest::Forest;
 use super::kdtree::{KdTree, SCAN_BELOW};
