@@ -3,7 +3,10 @@
 //! planning time, state checks per planning second, and the split per stage (high level,
 //! keyframes, local trees, connection or search, smoothing, re-check). Then RRT-Connect's
 //! search alone (what VAMP and OMPL time: no smoothing, no re-check) over 30 seeds per scene:
-//! median and p90. A plain `main`, not criterion: each run is a full planning query.
+//! median and p90. Last, RRT-Connect's whole `plan()` (search, shortcutting, re-check and
+//! the timed motion's re-check) on `window` and `slot_h30` over 100 seeds: the median per
+//! stage and in all, what a user waits for. `TAPOM_BENCH_PLAN_ONLY=1` runs only that table.
+//! A plain `main`, not criterion: each run is a full planning query.
 
 use rand::SeedableRng;
 use std::collections::BTreeMap;
@@ -43,8 +46,66 @@ fn quantile(v: &[f64], q: f64) -> f64 {
     v[i] + (v[(i + 1).min(v.len() - 1)] - v[i]) * f
 }
 
+/// RRT-Connect's whole `plan()` over `seeds` seeds: the median of each stage and of the
+/// whole, in milliseconds.
+fn plan_stages(scene: &Scene, seeds: u64) {
+    let checker = scene.checker();
+    let mut params = scene.params.clone();
+    params.time_limit = 60.0;
+    let mut stages: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut solved = 0;
+    for seed in 0..seeds {
+        let opts = PlanOptions {
+            planner: PlannerKind::RrtConnect,
+            seed,
+            motion: MotionCheck::CERTIFIED,
+            smooth: true,
+            recheck: tapom::planning::Recheck::Certified,
+            cancel: None,
+        };
+        let t = Instant::now();
+        let r = planning::plan(scene, &checker, &params, &opts, &mut NullObserver);
+        stages
+            .entry("total".into())
+            .or_default()
+            .push(t.elapsed().as_secs_f64() * 1e3);
+        solved += r.success as usize;
+        for (k, v) in r.stage_times {
+            stages.entry(k).or_default().push(v * 1e3);
+        }
+    }
+    let m = |k: &str| stages.get(k).map_or(f64::NAN, |v| quantile(v, 0.5));
+    println!(
+        "{:<14} {:>8.2} {:>8.2} {:>9.2} {:>8.2} {:>8.2} {:>5}/{:<3}",
+        scene.name,
+        m("total"),
+        m("search"),
+        m("smoothing"),
+        m("recheck"),
+        m("timing"),
+        solved,
+        seeds
+    );
+}
+
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let plan_table = || {
+        println!(
+            "{:<14} {:>8} {:>8} {:>9} {:>8} {:>8} {:>9}  (RRT-Connect's plan(), median ms, 100 seeds)",
+            "scene", "total", "search", "smoothing", "recheck", "timing", "solved"
+        );
+        for name in ["window", "slot_h30"] {
+            match Scene::load(root.join("scenes").join(format!("{name}.toml"))) {
+                Ok(scene) => plan_stages(&scene, 100),
+                Err(e) => println!("{name}: {e}"),
+            }
+        }
+    };
+    if std::env::var_os("TAPOM_BENCH_PLAN_ONLY").is_some() {
+        plan_table();
+        return;
+    }
     let paths = tapom::scene::scene_files(&root.join("scenes"));
     let seeds: Vec<u64> = (0..3).collect();
     let mut paths_for_search = Vec::new();
@@ -142,4 +203,6 @@ fn main() {
             f.len()
         );
     }
+    println!();
+    plan_table();
 }
