@@ -9,7 +9,7 @@
 //! visits a large share of the cells (`pd` RRT-Connect, seed 6: 85 % of a 5 s run went to
 //! kiddo's queries). A cell's bounding box measures that distance, and prunes those cells.
 //! Static trees can keep those boxes tight, and are balanced by construction; rebuilding
-//! the trees of 64, 128, 256 ... points as they fill costs O(log n) rebuilds per point.
+//! the trees of 256, 512, 1 024 ... points as they fill costs O(log n) rebuilds per point.
 
 /// Points held back from the trees and scanned linearly; the smallest tree has this many.
 const PENDING: usize = 256;
@@ -240,7 +240,8 @@ impl Forest {
         }
     }
 
-    /// The point of `data` nearest to `q`; None when `data` is empty. `data` must be what [`Forest::grow`] last saw.
+    /// The point of `data` nearest to `q`; None when `data` is empty. `data` must be what
+    /// [`Forest::grow`] last saw.
     pub fn nearest(&self, data: &[f64], q: &[f64]) -> Option<usize> {
         let dim = self.dim;
         let n = data.len() / dim.max(1);
