@@ -764,6 +764,9 @@ struct RunCheck<'a> {
     on_invalid: OnInvalid,
     found: &'a mut Findings,
     q: Vec<f64>,
+    deadline: Option<std::time::Instant>,
+    /// Set when the check stopped because `deadline` passed.
+    timed_out: bool,
 }
 
 impl<'a> RunCheck<'a> {
@@ -771,7 +774,7 @@ impl<'a> RunCheck<'a> {
         checker: &'a Checker,
         tr: &'a Trajectory,
         (min_clearance, max_steps): (f64, usize),
-        on_invalid: OnInvalid,
+        (on_invalid, deadline): (OnInvalid, Option<std::time::Instant>),
         found: &'a mut Findings,
     ) -> RunCheck<'a> {
         let dof = tr.points[0].len();
@@ -804,12 +807,15 @@ impl<'a> RunCheck<'a> {
             on_invalid,
             found,
             q: Vec::with_capacity(dof),
+            deadline,
+            timed_out: false,
         }
     }
 
-    /// Where segment `k`'s polynomials may first leave the joint range, if they may: asked
-    /// only of segments the check reaches (a bisection that can take long on absurd values,
-    /// which a check that stops at the first failure must not pay beyond it).
+    /// Where segment `k`'s polynomials may first leave the joint range, if they may; computed
+    /// once per segment, when a run holding it is first tried. It is a bisection that can
+    /// take long on absurd values, and a run's test stops at its first segment that may
+    /// leave, so beyond the first failing segment at most one such segment per run is paid.
     fn leaves(&mut self, k: usize) -> Option<f64> {
         if let Some(at) = self.leaves[k] {
             return at;
@@ -831,6 +837,13 @@ impl<'a> RunCheck<'a> {
     /// the first failing segment is the one found, and the check breaks there.
     fn check(&mut self, k: usize, end: usize) -> std::ops::ControlFlow<()> {
         use std::ops::ControlFlow;
+        if self
+            .deadline
+            .is_some_and(|d| std::time::Instant::now() >= d)
+        {
+            self.timed_out = true;
+            return ControlFlow::Break(());
+        }
         let d = self.dof;
         // the joint limits along each polynomial first (arithmetic only), then collisions
         let in_range = (k..end).all(|i| self.leaves(i).is_none());
@@ -975,17 +988,17 @@ pub fn certified_check_motion_in_runs(
         checker,
         tr,
         (min_clearance, max_steps),
-        on_invalid,
+        (on_invalid, deadline),
         &mut found,
     );
     let segments = tr.points.len() - 1;
     for k in (0..segments).step_by(run) {
-        if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
-            return None;
-        }
         if ctx.check(k, (k + run).min(segments)).is_break() {
             break;
         }
+    }
+    if ctx.timed_out {
+        return None;
     }
     found.report.states_checked = checker.counters().states - before;
     Some(found.done())

@@ -240,10 +240,12 @@ impl Forest {
         }
     }
 
-    /// The point of `data` nearest to `q`; None when `data` is empty. `data` must be what
-    /// [`Forest::grow`] last saw.
+    /// The point of `data` nearest to `q` (on exact ties, one of the nearest); None when
+    /// `data` is empty. `data` must be what [`Forest::grow`] last saw, and `q` has `dim`
+    /// values.
     pub fn nearest(&self, data: &[f64], q: &[f64]) -> Option<usize> {
         let dim = self.dim;
+        debug_assert_eq!(q.len(), dim, "a query of the forest's dimension");
         let n = data.len() / dim.max(1);
         if n == 0 {
             return None;
@@ -323,8 +325,8 @@ mod tests {
                     assert_eq!(got_d2, d2, "dim {dim}, {} points", n + 1);
                     assert_eq!(got, want, "dim {dim}, {} points", n + 1);
                 }
-                // the logarithmic method: trees of distinct sizes, 64 * 2^k, all but < 64
-                // points indexed
+                // the logarithmic method: trees of distinct sizes, PENDING * 2^k, all but
+                // fewer than PENDING points indexed
                 let sizes: Vec<usize> = f.trees.iter().map(|t| t.ids.len()).collect();
                 assert!(sizes.windows(2).all(|w| w[0] > w[1]), "{sizes:?}");
                 assert_eq!(sizes.iter().sum::<usize>(), f.indexed);

@@ -82,9 +82,10 @@ const MAX_PROBES: usize = 15;
 /// Whether a state inside the straight edge a -> b is invalid, tried at a few evenly spaced
 /// states, coarsest first (1/2, then 1/4 and 3/4, ...). Most shortcuts that fail pass
 /// through an obstacle far from their ends, and one state check finds that where the
-/// certified edge check would bisect down to it, with clearances at every step. An invalid
-/// state inside the edge means that the edge check refuses it too, so the shortcut's result
-/// is the same.
+/// certified edge check would bisect down to it, with clearances at every step. Under the
+/// certified edge check an invalid state inside the edge means that the check refuses it
+/// too, so the shortcut's result is the same. Under `--motion discrete` a probe may also
+/// find a collision between the check's samples, and refuse a shortcut the samples missed.
 fn collides_inside<V: Validity>(p: &Problem<V>, a: &[f64], b: &[f64]) -> bool {
     let n = ((distance(a, b) / PROBE_SPACING).ceil() as usize).clamp(1, MAX_PROBES + 1);
     if n < 2 {

@@ -574,12 +574,14 @@ pub fn rest_to_rest_duration(points: &[Config], lim: &Limits) -> f64 {
                     a = a.min(lim.acceleration[j] / d);
                 }
             }
-            if !(v.is_finite() && a.is_finite()) {
-                0.0
-            } else if v * v >= a {
-                2.0 / a.sqrt()
-            } else {
-                1.0 / v + v / a
+            // an infinite bound (a joint that does not move, or a limit that does not
+            // bind) leaves the other one
+            match (v.is_finite(), a.is_finite()) {
+                (false, false) => 0.0,
+                (true, false) => 1.0 / v,
+                (false, true) => 2.0 / a.sqrt(),
+                (true, true) if v * v >= a => 2.0 / a.sqrt(),
+                (true, true) => 1.0 / v + v / a,
             }
         })
         .sum()
@@ -888,6 +890,17 @@ mod tests {
         assert!(
             grid >= exact - 1e-9 && grid <= 1.01 * exact,
             "{grid} against {exact}"
+        );
+        // a bound that does not bind leaves the other: 2 rad at v 1 takes 2 s without an
+        // acceleration limit, and 2 sqrt(2 / 2) = 2 s at a 2 without a velocity limit
+        let one = [vec![0.0], vec![2.0]];
+        assert_eq!(
+            rest_to_rest_duration(&one, &lim(&[1.0], &[f64::INFINITY])),
+            2.0
+        );
+        assert_eq!(
+            rest_to_rest_duration(&one, &lim(&[f64::INFINITY], &[2.0])),
+            2.0
         );
     }
 
