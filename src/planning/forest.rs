@@ -252,11 +252,7 @@ impl Forest {
         }
         let mut best = (f64::INFINITY, NONE);
         for i in self.indexed..n {
-            let p = &data[i * dim..(i + 1) * dim];
-            let mut s = 0.0;
-            for (x, y) in p.iter().zip(q) {
-                s += (x - y) * (x - y);
-            }
+            let s = super::kdtree::KdTree::d2(&data[i * dim..(i + 1) * dim], q);
             if s < best.0 {
                 best = (s, i as u32);
             }

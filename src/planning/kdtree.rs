@@ -95,7 +95,8 @@ impl KdTree {
         }
     }
 
-    fn d2(a: &[f64], b: &[f64]) -> f64 {
+    /// Squared distance between two points.
+    pub(super) fn d2(a: &[f64], b: &[f64]) -> f64 {
         a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
     }
 
