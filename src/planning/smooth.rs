@@ -117,16 +117,8 @@ pub fn time_parameterize(path: &[Config], vmax: &[f64], amax: &[Option<f64>]) ->
         for j in 0..w[0].len() {
             let d = (w[1][j] - w[0][j]).abs();
             let v = if vmax[j] > 0.0 { vmax[j] } else { 1.0 };
-            let tj = match amax[j] {
-                Some(a) if a > 0.0 => {
-                    if d >= v * v / a {
-                        d / v + v / a
-                    } else {
-                        2.0 * (d / a).sqrt()
-                    }
-                }
-                _ => d / v,
-            };
+            let a = amax[j].filter(|&a| a > 0.0).unwrap_or(f64::INFINITY);
+            let tj = super::timing::rest_to_rest_time(d, v, a);
             seg = seg.max(tj);
         }
         let last = *t.last().unwrap_or(&0.0);

@@ -555,13 +555,25 @@ pub fn rest_to_rest(points: &[Config], lim: &Limits) -> Result<Timed, TimingErro
     time(GeometricPath::Polyline { s, points }, lim, step)
 }
 
+/// The least time to move `d` from rest to rest with speed at most `v` and acceleration at
+/// most `a`: bang-bang (2 sqrt(d / a)) or, where `v` is reached (d >= v^2 / a), a trapezoid
+/// (d / v + v / a). An infinite bound leaves the other one (both infinite: 0).
+pub fn rest_to_rest_time(d: f64, v: f64, a: f64) -> f64 {
+    match (v.is_finite(), a.is_finite()) {
+        (false, false) => 0.0,
+        (true, false) => d / v,
+        (false, true) => 2.0 * (d / a).sqrt(),
+        (true, true) if d >= v * v / a => d / v + v / a,
+        (true, true) => 2.0 * (d / a).sqrt(),
+    }
+}
+
 /// The duration of [`rest_to_rest`]'s motion in closed form, without a grid: on a straight
 /// segment q = a + s (b - a), s in [0, 1], every joint's limits bound the path's speed by
-/// V = min_j v_j / |d_j| and its acceleration by A = min_j a_j / |d_j|, and the time-optimal
-/// rest-to-rest motion is bang-bang (2 sqrt(1 / A)) or, where V is reached, a trapezoid
-/// (1 / V + V / A). It is the optimum that TOPP-RA's grid approaches from above; the plan
-/// report gives it for comparison, where a second TOPP-RA run would cost as much as the
-/// timing itself.
+/// V = min_j v_j / |d_j| and its acceleration by A = min_j a_j / |d_j| (infinite for a
+/// joint that does not move), and the segment takes [`rest_to_rest_time`] of 1 under V and
+/// A. It is the optimum that TOPP-RA's grid approaches from above; the plan report gives
+/// it for comparison, where a second TOPP-RA run would cost as much as the timing itself.
 pub fn rest_to_rest_duration(points: &[Config], lim: &Limits) -> f64 {
     distinct(points)
         .windows(2)
@@ -574,15 +586,7 @@ pub fn rest_to_rest_duration(points: &[Config], lim: &Limits) -> f64 {
                     a = a.min(lim.acceleration[j] / d);
                 }
             }
-            // an infinite bound (a joint that does not move, or a limit that does not
-            // bind) leaves the other one
-            match (v.is_finite(), a.is_finite()) {
-                (false, false) => 0.0,
-                (true, false) => 1.0 / v,
-                (false, true) => 2.0 / a.sqrt(),
-                (true, true) if v * v >= a => 2.0 / a.sqrt(),
-                (true, true) => 1.0 / v + v / a,
-            }
+            rest_to_rest_time(1.0, v, a)
         })
         .sum()
 }
