@@ -55,14 +55,7 @@ fn plan_stages(scene: &Scene, seeds: u64) {
     let mut stages: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut solved = 0;
     for seed in 0..seeds {
-        let opts = PlanOptions {
-            planner: PlannerKind::RrtConnect,
-            seed,
-            motion: MotionCheck::CERTIFIED,
-            smooth: true,
-            recheck: tapom::planning::Recheck::Certified,
-            cancel: None,
-        };
+        let opts = PlanOptions::new(PlannerKind::RrtConnect, seed);
         let t = Instant::now();
         let r = planning::plan(scene, &checker, &params, &opts, &mut NullObserver);
         stages
@@ -124,14 +117,7 @@ fn main() {
             let (mut solved, mut time, mut checks) = (0, 0.0, 0u64);
             let mut split: BTreeMap<String, f64> = BTreeMap::new();
             for &seed in &seeds {
-                let opts = PlanOptions {
-                    planner,
-                    seed,
-                    motion: MotionCheck::CERTIFIED,
-                    smooth: true,
-                    recheck: tapom::planning::Recheck::Certified,
-                    cancel: None,
-                };
+                let opts = PlanOptions::new(planner, seed);
                 let r = planning::plan(&scene, &checker, &params, &opts, &mut NullObserver);
                 solved += r.success as usize;
                 time += r.time_s;

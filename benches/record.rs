@@ -6,7 +6,6 @@
 
 use std::path::Path;
 use std::time::Instant;
-use tapom::collision::MotionCheck;
 use tapom::events::NullObserver;
 use tapom::planning::{self, PlanOptions, PlannerKind};
 use tapom::record::Recorder;
@@ -38,14 +37,7 @@ fn main() {
         params.time_limit = 120.0;
         params.b_min_iters = 300;
         for seed in 0..3u64 {
-            let opts = PlanOptions {
-                planner: PlannerKind::Tapom,
-                seed,
-                motion: MotionCheck::CERTIFIED,
-                smooth: true,
-                recheck: tapom::planning::Recheck::Certified,
-                cancel: None,
-            };
+            let opts = PlanOptions::new(PlannerKind::Tapom, seed);
             let t = Instant::now();
             let a = planning::plan(&scene, &checker, &params, &opts, &mut NullObserver);
             let plain = t.elapsed().as_secs_f64();

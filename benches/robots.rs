@@ -166,14 +166,7 @@ fn main() {
             );
             search.push(t.elapsed().as_secs_f64() * 1e3);
             search_ok += r.path.is_some() as usize;
-            let opts = PlanOptions {
-                planner: PlannerKind::RrtConnect,
-                seed,
-                motion: MotionCheck::CERTIFIED,
-                smooth: true,
-                recheck: tapom::planning::Recheck::Certified,
-                cancel: None,
-            };
+            let opts = PlanOptions::new(PlannerKind::RrtConnect, seed);
             let r = planning::plan(scene, &checker, &params, &opts, &mut NullObserver);
             full.push(r.time_s * 1e3);
             full_ok += r.success as usize;

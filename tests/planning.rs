@@ -13,14 +13,7 @@ use tapom::trajectory::dense_check;
 use tapom::Scene;
 
 fn opts(planner: PlannerKind, seed: u64) -> PlanOptions {
-    PlanOptions {
-        planner,
-        seed,
-        motion: MotionCheck::CERTIFIED,
-        smooth: true,
-        recheck: tapom::planning::Recheck::Certified,
-        cancel: None,
-    }
+    PlanOptions::new(planner, seed)
 }
 
 /// Iteration budgets so runs are reproducible; an overall limit these easy scenes never hit

@@ -4,7 +4,6 @@
 
 mod common;
 
-use tapom::collision::MotionCheck;
 use tapom::planning::{self, PlanOptions, PlannerKind};
 use tapom::record::{Contents, Recorder};
 use tapom::Scene;
@@ -21,14 +20,7 @@ fn a_planning_run_is_recorded_under_stable_paths() {
     // end this easy run before the high level)
     params.direct_probe_iters = 0;
     let (mut rec, storage) = Recorder::to_memory(&scene).unwrap();
-    let opts = PlanOptions {
-        planner: PlannerKind::Tapom,
-        seed: 2,
-        motion: MotionCheck::CERTIFIED,
-        smooth: true,
-        recheck: tapom::planning::Recheck::Certified,
-        cancel: None,
-    };
+    let opts = PlanOptions::new(PlannerKind::Tapom, 2);
     let report = planning::plan(&scene, &checker, &params, &opts, &mut rec);
     assert!(report.success);
     let traj = report.trajectory.as_ref().unwrap();

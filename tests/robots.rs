@@ -17,7 +17,7 @@ mod common;
 
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
-use tapom::collision::{Checker, MotionCheck, StateStatus};
+use tapom::collision::{Checker, StateStatus};
 use tapom::events::NullObserver;
 use tapom::math::pose_error;
 use tapom::planning::{self, PlanOptions, PlannerKind};
@@ -211,14 +211,7 @@ fn robot_scenes() -> Vec<PathBuf> {
 }
 
 fn plan_opts(planner: PlannerKind, seed: u64) -> PlanOptions {
-    PlanOptions {
-        planner,
-        seed,
-        motion: MotionCheck::CERTIFIED,
-        smooth: true,
-        recheck: tapom::planning::Recheck::Certified,
-        cancel: None,
-    }
+    PlanOptions::new(planner, seed)
 }
 
 #[test]

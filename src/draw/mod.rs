@@ -1260,14 +1260,7 @@ mod tests {
         use crate::planning::{self, PlanOptions, PlannerKind};
         let scene = window();
         let checker = scene.checker();
-        let opts = PlanOptions {
-            planner: PlannerKind::RrtConnect,
-            seed: 3,
-            motion: crate::collision::MotionCheck::CERTIFIED,
-            smooth: true,
-            recheck: crate::planning::Recheck::Certified,
-            cancel: None,
-        };
+        let opts = PlanOptions::new(PlannerKind::RrtConnect, 3);
         let params = scene.params.clone();
         let r = planning::plan(
             &scene,

@@ -110,6 +110,21 @@ pub struct PlanOptions {
     pub cancel: Option<budget::CancelToken>,
 }
 
+impl PlanOptions {
+    /// `tapom plan`'s defaults for `planner` and `seed`: certified edges, shortcutting, the
+    /// certified re-check, nothing to cancel it.
+    pub fn new(planner: PlannerKind, seed: u64) -> PlanOptions {
+        PlanOptions {
+            planner,
+            seed,
+            motion: MotionCheck::CERTIFIED,
+            smooth: true,
+            recheck: Recheck::Certified,
+            cancel: None,
+        }
+    }
+}
+
 /// How a run re-checks what it returns (the path edge by edge, then the timed motion the arm
 /// runs, segment by segment) before it reports success. Never skipped: the search's own
 /// edge checks may be discrete, and the timed motion is a spline, not the planner's edges.

@@ -245,7 +245,6 @@ impl Drop for Stepper {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::MotionCheck;
     use crate::planning::PlannerKind;
 
     fn window() -> Scene {
@@ -253,14 +252,7 @@ mod tests {
     }
 
     fn opts() -> PlanOptions {
-        PlanOptions {
-            planner: PlannerKind::Tapom,
-            seed: 0,
-            motion: MotionCheck::CERTIFIED,
-            smooth: true,
-            recheck: crate::planning::Recheck::Certified,
-            cancel: None,
-        }
+        PlanOptions::new(PlannerKind::Tapom, 0)
     }
 
     /// Generous: these are deadlines on conditions, never the proof of anything.
