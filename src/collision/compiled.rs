@@ -9,8 +9,8 @@
 //!
 //! The answer is exact for the model's shapes: the spheres contain their shapes, so they
 //! only decide what needs the exact test; the exact test is closed form (in f64 within
-//! `narrow::BAND` of contact), and parry's (behind a distance certificate) for cylinders
-//! near their rim and hulls the hull kernel cannot settle. It differs from the reference
+//! `narrow::BAND` of contact), an f32 GJK for cylinders near their rim and for hulls, and
+//! parry's (behind a distance certificate) for what the GJK leaves within the band. It differs from the reference
 //! checker only near contact, where parry's GJK is off.
 
 use super::hull::{self, Hull, Side};
@@ -213,6 +213,44 @@ impl Sweep for Straight<'_> {
         out.clear();
         out.extend(self.a.iter().zip(self.b).map(|(x, y)| (y - x).abs()));
     }
+}
+
+/// The centre of a kernel core (where the GJK's first direction points).
+#[inline]
+fn centre(c: &Core) -> Vec3A {
+    match *c {
+        Core::Point(p) => p,
+        Core::Segment(a, b) => 0.5 * (a + b),
+        Core::Box(o) => o.c,
+    }
+}
+
+/// A placed cylinder as a GJK side (its own support map, no radius apart); `None` for any
+/// other shape, or a cylinder too short to have an axis.
+#[inline]
+fn cylinder_side(p: &Placed) -> Option<Side<'static>> {
+    p.end_balls?;
+    let Core::Segment(a, b) = p.outer else {
+        return None;
+    };
+    let half = 0.5 * (b - a);
+    let h = half.length();
+    (h > 1e-9).then(|| Side::Cylinder {
+        c: 0.5 * (a + b),
+        u: half / h,
+        h,
+        r: p.radius,
+    })
+}
+
+/// A placed shape that is not a hull as a GJK side, with the radius that sweeps it: a
+/// cylinder, or a shape the kernels hold exactly (ball, capsule, box); `None` otherwise.
+#[inline]
+fn kernel_side(p: &Placed) -> Option<(Side<'static>, f32)> {
+    if p.exact && !p.opaque {
+        return Some((Side::Core(p.outer), p.radius));
+    }
+    cylinder_side(p).map(|c| (c, 0.0))
 }
 
 impl Compiled {
@@ -438,9 +476,9 @@ impl Compiled {
         }
     }
 
-    /// Runs `f` on the hull kernel's sides for shape `s` and `other` (placed at the posed
-    /// state), the direction from one to the other and the sum of their radii: `None` unless
-    /// one of them is a hull and the other a hull or a shape the kernels hold exactly (a
+    /// Runs `f` on the GJK's sides for shape `s` and `other` (placed at the posed state), the
+    /// direction from one to the other and the sum of their radii: `None` unless one of them
+    /// is a hull or a cylinder and the other one too, or a shape the kernels hold exactly (a
     /// ball, capsule or box).
     #[inline]
     fn with_sides<R>(
@@ -454,17 +492,15 @@ impl Compiled {
             Other::Shape(b) => self.hulls[b].as_ref(),
             Other::Obstacle(_) => None,
         };
+        let o_cylinder = match other {
+            Other::Shape(b) => matches!(self.shapes[b].kind, ShapeKind::Cylinder { .. }),
+            Other::Obstacle(o) => cylinder_side(&self.obstacles.parts[o].placed).is_some(),
+        };
         let s_hull = self.hulls[s].as_ref();
-        if s_hull.is_none() && o_hull.is_none() {
+        let s_cylinder = matches!(self.shapes[s].kind, ShapeKind::Cylinder { .. });
+        if s_hull.is_none() && o_hull.is_none() && !s_cylinder && !o_cylinder {
             return None;
         }
-        // the non-hull sides: exact kernel shapes only
-        let core = |p: &Placed| (p.exact && !p.opaque).then_some((p.outer, p.radius));
-        let centre = |c: &Core| match *c {
-            Core::Point(p) => p,
-            Core::Segment(a, b) => 0.5 * (a + b),
-            Core::Box(o) => o.c,
-        };
         self.frame(ws, s);
         let (mut ha, mut hb) = (ws.hint[s], 0u32);
         let mut radius = 0.0;
@@ -477,9 +513,9 @@ impl Compiled {
             },
             None => {
                 self.place(ws, s);
-                let (c, r) = core(placed_of(ws, s))?;
+                let (side, r) = kernel_side(placed_of(ws, s))?;
                 radius += r;
-                Side::Core(c)
+                side
             }
         };
         let (b_centre, b_side) = match other {
@@ -498,16 +534,18 @@ impl Compiled {
                     ),
                     None => {
                         self.place(ws, b);
-                        let (c, r) = core(placed_of(ws, b))?;
+                        let p = placed_of(ws, b);
+                        let (side, r) = kernel_side(p)?;
                         radius += r;
-                        (centre(&c), Side::Core(c))
+                        (centre(&p.outer), side)
                     }
                 }
             }
             Other::Obstacle(o) => {
-                let (c, r) = core(&self.obstacles.parts[o].placed)?;
+                let p = &self.obstacles.parts[o].placed;
+                let (side, r) = kernel_side(p)?;
                 radius += r;
-                (centre(&c), Side::Core(c))
+                (centre(&p.outer), side)
             }
         };
         let mut b = b_side;

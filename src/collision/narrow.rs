@@ -4,12 +4,13 @@
 //! the world as a [`Placed`]: a core (point, segment or box) swept by a radius. Balls,
 //! capsules and boxes are their own cores, so their distance is exact. A cylinder is held
 //! between two capsules, the one around it (a lower bound on its distance) and the one
-//! inside it (a proof of contact); hulls have no core and always go to parry.
+//! inside it (a proof of contact); hulls have no core.
 //!
 //! [`decide`] answers a pair where its f32 kernels are sure by more than [`BAND`]. Within
 //! that thin band, a pair of shapes that are their own cores is settled by the same kernels
-//! in f64; a cylinder between its two capsules, and hulls, go to parry's own intersection
-//! test. The fast checker and the parry reference therefore differ only near contact, where
+//! in f64. A cylinder between its two capsules, and hulls, go to the GJK of `hull.rs` (a
+//! cylinder there is its own support map, flat ends and all), and what it leaves within the
+//! band to parry's own intersection test. The fast checker and the parry reference therefore differ only near contact, where
 //! parry's GJK is the less exact of the two (`tests/fast_checker.rs` settles each such
 //! state independently).
 
@@ -230,7 +231,7 @@ fn bound<const RIM: bool>(a: &Placed, b: &Placed, horizon: f32) -> Option<(f32, 
     Some((d, rim))
 }
 
-/// Is a certificate from parry worth its cost for a pair whose kernels give `lb` (with
+/// Is a certificate (the GJK of `hull.rs`, or parry's where it cannot run) worth its cost for a pair whose kernels give `lb` (with
 /// `rim` from [`lower_bound_rim`]) when the caller needs no more than `horizon`? Only below
 /// the horizon and the kernels' slack, and only where the capsule may leave a cylinder short
 /// by more than a twentieth of the bound (a hundredth of a millimetre near contact). A
