@@ -231,11 +231,12 @@ fn bound<const RIM: bool>(a: &Placed, b: &Placed, horizon: f32) -> Option<(f32, 
     Some((d, rim))
 }
 
-/// Is a certificate (the GJK of `hull.rs`, or parry's where it cannot run) worth its cost for a pair whose kernels give `lb` (with
-/// `rim` from [`lower_bound_rim`]) when the caller needs no more than `horizon`? Only below
-/// the horizon and the kernels' slack, and only where the capsule may leave a cylinder short
-/// by more than a twentieth of the bound (a hundredth of a millimetre near contact). A
-/// trade of cost only: every bound used is a true one.
+/// Is a certificate (the GJK of `hull.rs`, or parry's where that cannot run) worth its
+/// cost for a pair whose kernels give `lb` (with `rim` from [`lower_bound_rim`]) when the
+/// caller needs no more than `horizon`? Only below the horizon and the kernels' slack, and
+/// only where the capsule may leave a cylinder short by more than a twentieth of the bound
+/// (a hundredth of a millimetre near contact). A trade of cost only: every bound used is a
+/// true one.
 #[inline]
 pub fn certificate_pays(a: &Placed, b: &Placed, lb: f32, rim: f32, horizon: f32) -> bool {
     lb < horizon && lb < slack(a, b) && rim > (0.05 * lb).max(1e-5)
