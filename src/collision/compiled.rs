@@ -19,8 +19,8 @@ use super::kinematics::{Chain, Frame};
 use super::model::CollisionModel;
 use super::motion_bounds;
 use super::narrow::{
-    certificate_pays, decide, fallback_intersects, lower_bound_rim, parry_lower_bound, Placed,
-    ShapeKind, BAND,
+    certificate_pays, decide, fallback_intersects, lower_bound_rim, lower_bound_to,
+    parry_lower_bound, Placed, ShapeKind, BAND,
 };
 use super::obstacles::ObstacleSet;
 use super::spheres::{enclosing_spheres, fit, Sphere};
@@ -214,6 +214,10 @@ impl Sweep for Straight<'_> {
         out.extend(self.a.iter().zip(self.b).map(|(x, y)| (y - x).abs()));
     }
 }
+
+/// Shapes with more spheres than this test each obstacle near them with one kernel bound
+/// before their spheres' distances (the certified check's clearances).
+const KERNEL_FIRST_SPHERES: usize = 4;
 
 /// The centre of a kernel core (where the GJK's first direction points).
 #[inline]
@@ -1086,8 +1090,24 @@ impl Compiled {
             last_shape = s;
             let sh = &self.shapes[s];
             let horizon = ws.shape_travel[s] * scale + 2.0 * m;
+            // the largest cap of its spheres' clearances: an obstacle at least that far
+            // from the whole shape lowers none of them
+            let mut sphere_cap = 0.0f32;
             for k in sh.spheres.clone() {
-                ws.clear_arena[base + k] = ws.sphere_travel[k] * scale + 2.0 * m;
+                let cap = ws.sphere_travel[k] * scale + 2.0 * m;
+                ws.clear_arena[base + k] = cap;
+                sphere_cap = sphere_cap.max(cap);
+            }
+            // a bar with many spheres (up to 32) tries one segment kernel per ball, capsule
+            // or cylinder before its spheres' distances; for a few spheres, or against a
+            // box (the costlier kernel), the spheres go first
+            let kernel_first = sh.spheres.len() > KERNEL_FIRST_SPHERES
+                && matches!(
+                    sh.kind,
+                    ShapeKind::Capsule { .. } | ShapeKind::Cylinder { .. }
+                );
+            if kernel_first {
+                self.place(ws, s);
             }
             self.frame(ws, s);
             let (c, r) = (ws.bound_c[s], sh.bound.r + horizon);
@@ -1104,6 +1124,13 @@ impl Compiled {
                 let mut d = [0.0f32; super::spheres::MAX_SPHERES];
                 for &o in &cands {
                     let ob = &self.obstacles.parts[o as usize];
+                    if kernel_first
+                        && !matches!(ob.placed.outer, Core::Box(_))
+                        && lower_bound_to(placed_of(ws, s), &ob.placed, sphere_cap)
+                            .is_some_and(|lb| lb >= sphere_cap)
+                    {
+                        continue;
+                    }
                     // the spheres first; the exact kernel only where a sphere comes within
                     // its travel of this obstacle (further away, it changes nothing)
                     let mut near = false;
