@@ -242,6 +242,13 @@ pub struct Gjk {
 /// soon as the lower bound exceeds `stop_above` or the upper bound falls below
 /// `stop_below` (the caller's decision is made), when the bounds meet within `tol`, or after
 /// a bounded number of iterations.
+///
+/// The run keeps its simplex in f32. Where it stalls undecided (the closest point of the
+/// simplex stops getting closer), it runs again with the simplex in f64: its points are
+/// differences of f32 support points, exact in f64. In f32, a thin triangle of points
+/// 0.4 m apart passing within 0.1 mm of the origin (two mesh links nearly touching) had its
+/// closest point off by about as much, and the next support point was a vertex the simplex
+/// already had: 7 % of the mesh robots' hull pairs near contact went on to parry that way.
 pub fn gjk(
     a: &mut Side,
     b: &mut Side,
@@ -255,226 +262,289 @@ pub fn gjk(
     } else {
         Vec3A::X
     };
-    let mut simplex = [Vec3A::ZERO; 4];
-    simplex[0] = a.support(dir) - b.support(-dir);
-    let mut n = 1;
-    let mut x = simplex[0];
-    let mut lower = f32::NEG_INFINITY;
-    for _ in 0..64 {
-        let len = x.length();
-        if len < stop_below {
-            return Gjk {
-                lower,
-                upper: len,
-                inside: None,
-            };
-        }
-        if len <= 1e-12 {
-            // the origin on the simplex: contact, but with no margin to prove it
-            return Gjk {
-                lower: lower.max(0.0),
-                upper: 0.0,
-                inside: Some(0.0),
-            };
-        }
-        let nrm = x / len;
-        // support of K = A - B towards the origin
-        let y = a.support(-nrm) - b.support(nrm);
-        let cert = y.dot(nrm);
-        lower = lower.max(cert);
-        if lower > stop_above || len - lower <= tol {
-            return Gjk {
-                lower,
-                upper: len,
-                inside: None,
-            };
-        }
-        simplex[n] = y;
-        n += 1;
-        match closest(&mut simplex, &mut n) {
-            // no progress (rounding near a face of the simplex): as close as it gets
-            Some(p) if p.length_squared() >= len * len => {
-                // one more certificate, along the direction it found
-                let pl = p.length();
-                if pl > 1e-12 {
-                    let nrm = p / pl;
-                    lower = lower.max((a.support(-nrm) - b.support(nrm)).dot(nrm));
+    match single::run(a, b, dir, stop_above, stop_below, tol) {
+        (g, false) => g,
+        (_, true) => double::run(a, b, dir, stop_above, stop_below, tol).0,
+    }
+}
+
+/// The GJK loop and its simplex in one precision: `V` the vector type, `S` its scalar,
+/// `FLAT` the thinness below which a tetrahedron counts as flat.
+macro_rules! gjk_in {
+    ($name:ident, $v:ty, $s:ty, $flat:expr, $widen:expr, $narrow:expr) => {
+        mod $name {
+            use super::{Gjk, Side};
+            use glam::Vec3A;
+
+            type V = $v;
+            type S = $s;
+            const FLAT: S = $flat;
+
+            #[inline(always)]
+            fn widen(v: Vec3A) -> V {
+                ($widen)(v)
+            }
+
+            #[inline(always)]
+            fn narrow(v: V) -> Vec3A {
+                ($narrow)(v)
+            }
+
+            /// One GJK run; true with it when it stalled short of a decision, or ran out of
+            /// iterations.
+            #[inline]
+            pub(super) fn run(
+                a: &mut Side,
+                b: &mut Side,
+                dir: Vec3A,
+                stop_above: f32,
+                stop_below: f32,
+                tol: f32,
+            ) -> (Gjk, bool) {
+                let mut simplex = [V::ZERO; 4];
+                simplex[0] = widen(a.support(dir) - b.support(-dir));
+                let mut n = 1;
+                let mut x = simplex[0];
+                let mut lower = f32::NEG_INFINITY;
+                // the certificate of support point y along the (f32) unit direction `nrm`
+                let cert = |y: Vec3A, nrm: Vec3A| -> f32 {
+                    let d = widen(nrm);
+                    (widen(y).dot(d) / d.length()) as f32
+                };
+                for _ in 0..64 {
+                    let len_s = x.length();
+                    let len = len_s as f32;
+                    if len < stop_below {
+                        let g = Gjk {
+                            lower,
+                            upper: len,
+                            inside: None,
+                        };
+                        return (g, false);
+                    }
+                    if len_s <= 1e-12 {
+                        // the origin on the simplex: contact, but with no margin to prove it
+                        let g = Gjk {
+                            lower: lower.max(0.0),
+                            upper: 0.0,
+                            inside: Some(0.0),
+                        };
+                        return (g, false);
+                    }
+                    let nrm = narrow(x / len_s);
+                    // support of K = A - B towards the origin
+                    let y = a.support(-nrm) - b.support(nrm);
+                    lower = lower.max(cert(y, nrm));
+                    if lower > stop_above || len - lower <= tol {
+                        let g = Gjk {
+                            lower,
+                            upper: len,
+                            inside: None,
+                        };
+                        return (g, false);
+                    }
+                    simplex[n] = widen(y);
+                    n += 1;
+                    match closest(&mut simplex, &mut n) {
+                        // no progress (rounding near a face of the simplex): as close as it
+                        // gets in this precision
+                        Some(p) if p.length_squared() >= len_s * len_s => {
+                            // one more certificate, along the direction it found
+                            let pl = p.length();
+                            if pl > 1e-12 {
+                                let nrm = narrow(p / pl);
+                                lower = lower.max(cert(a.support(-nrm) - b.support(nrm), nrm));
+                            }
+                            let g = Gjk {
+                                lower,
+                                upper: len,
+                                inside: None,
+                            };
+                            return (g, lower <= stop_above);
+                        }
+                        Some(p) => x = p,
+                        None => {
+                            let g = Gjk {
+                                lower: lower.max(0.0),
+                                upper: 0.0,
+                                inside: Some(tetra_margin(&simplex) as f32),
+                            };
+                            return (g, false);
+                        }
+                    }
                 }
-                return Gjk {
+                let g = Gjk {
                     lower,
-                    upper: len,
+                    upper: x.length() as f32,
                     inside: None,
                 };
+                (g, true)
             }
-            Some(p) => x = p,
-            None => {
-                let margin = tetra_margin(&simplex);
-                return Gjk {
-                    lower: lower.max(0.0),
-                    upper: 0.0,
-                    inside: Some(margin),
-                };
+
+            /// How far the origin is inside the tetrahedron (the least distance to a face plane; only
+            /// called when it is inside).
+            fn tetra_margin(s: &[V; 4]) -> S {
+                let mut m = S::INFINITY;
+                for (i, j, k, l) in [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)] {
+                    let nrm = (s[j] - s[i]).cross(s[k] - s[i]);
+                    let len = nrm.length();
+                    if len <= 1e-20 {
+                        return 0.0;
+                    }
+                    let nrm = nrm / len;
+                    // signed distance of the origin on the side of the fourth vertex
+                    let side = (s[l] - s[i]).dot(nrm);
+                    let o = -s[i].dot(nrm);
+                    let d = if side >= 0.0 { o } else { -o };
+                    m = m.min(d);
+                }
+                m.max(0.0)
             }
-        }
-    }
-    Gjk {
-        lower,
-        upper: x.length(),
-        inside: None,
-    }
-}
 
-/// How far the origin is inside the tetrahedron (the least distance to a face plane; only
-/// called when it is inside).
-fn tetra_margin(s: &[Vec3A; 4]) -> f32 {
-    let mut m = f32::INFINITY;
-    for (i, j, k, l) in [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)] {
-        let nrm = (s[j] - s[i]).cross(s[k] - s[i]);
-        let len = nrm.length();
-        if len <= 1e-20 {
-            return 0.0;
-        }
-        let nrm = nrm / len;
-        // signed distance of the origin on the side of the fourth vertex
-        let side = (s[l] - s[i]).dot(nrm);
-        let o = -s[i].dot(nrm);
-        let d = if side >= 0.0 { o } else { -o };
-        m = m.min(d);
-    }
-    m.max(0.0)
-}
+            /// The point of the simplex nearest the origin, and the simplex reduced to the smallest
+            /// face holding it; `None` when the origin is inside a tetrahedron.
+            #[inline]
+            fn closest(s: &mut [V; 4], n: &mut usize) -> Option<V> {
+                match *n {
+                    1 => Some(s[0]),
+                    2 => Some(closest_segment(s, n)),
+                    3 => Some(closest_triangle(s, n)),
+                    _ => closest_tetra(s, n),
+                }
+            }
 
-/// The point of the simplex nearest the origin, and the simplex reduced to the smallest
-/// face holding it; `None` when the origin is inside a tetrahedron.
-#[inline]
-fn closest(s: &mut [Vec3A; 4], n: &mut usize) -> Option<Vec3A> {
-    match *n {
-        1 => Some(s[0]),
-        2 => Some(closest_segment(s, n)),
-        3 => Some(closest_triangle(s, n)),
-        _ => closest_tetra(s, n),
-    }
-}
+            fn closest_segment(s: &mut [V; 4], n: &mut usize) -> V {
+                let (a, b) = (s[0], s[1]);
+                let ab = b - a;
+                let t = -a.dot(ab);
+                if t <= 0.0 {
+                    *n = 1;
+                    return a;
+                }
+                let den = ab.length_squared();
+                if t >= den {
+                    s[0] = b;
+                    *n = 1;
+                    return b;
+                }
+                a + ab * (t / den)
+            }
 
-fn closest_segment(s: &mut [Vec3A; 4], n: &mut usize) -> Vec3A {
-    let (a, b) = (s[0], s[1]);
-    let ab = b - a;
-    let t = -a.dot(ab);
-    if t <= 0.0 {
-        *n = 1;
-        return a;
-    }
-    let den = ab.length_squared();
-    if t >= den {
-        s[0] = b;
-        *n = 1;
-        return b;
-    }
-    a + ab * (t / den)
-}
+            /// Closest point of triangle s[0..3] to the origin (Ericson, Real-Time Collision Detection
+            /// 5.1.5), reducing the simplex to the feature holding it.
+            fn closest_triangle(s: &mut [V; 4], n: &mut usize) -> V {
+                let (a, b, c) = (s[0], s[1], s[2]);
+                let ab = b - a;
+                let ac = c - a;
+                let ap = -a;
+                let d1 = ab.dot(ap);
+                let d2 = ac.dot(ap);
+                if d1 <= 0.0 && d2 <= 0.0 {
+                    *n = 1;
+                    return a;
+                }
+                let bp = -b;
+                let d3 = ab.dot(bp);
+                let d4 = ac.dot(bp);
+                if d3 >= 0.0 && d4 <= d3 {
+                    s[0] = b;
+                    *n = 1;
+                    return b;
+                }
+                let vc = d1 * d4 - d3 * d2;
+                if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+                    let v = d1 / (d1 - d3);
+                    *n = 2;
+                    return a + ab * v;
+                }
+                let cp = -c;
+                let d5 = ab.dot(cp);
+                let d6 = ac.dot(cp);
+                if d6 >= 0.0 && d5 <= d6 {
+                    s[0] = c;
+                    *n = 1;
+                    return c;
+                }
+                let vb = d5 * d2 - d1 * d6;
+                if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+                    let w = d2 / (d2 - d6);
+                    s[1] = c;
+                    *n = 2;
+                    return a + ac * w;
+                }
+                let va = d3 * d6 - d5 * d4;
+                if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+                    let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+                    s[0] = b;
+                    s[1] = c;
+                    *n = 2;
+                    return b + (c - b) * w;
+                }
+                let den = 1.0 / (va + vb + vc);
+                if !den.is_finite() {
+                    // degenerate (collinear) triangle: the best of its edges
+                    let mut best = (S::INFINITY, [a, b]);
+                    for (p, q) in [(a, b), (a, c), (b, c)] {
+                        let mut e = [p, q, V::ZERO, V::ZERO];
+                        let mut m = 2;
+                        let x = closest_segment(&mut e, &mut m);
+                        if x.length_squared() < best.0 {
+                            best = (x.length_squared(), [e[0], e[1]]);
+                            *n = m;
+                        }
+                    }
+                    s[0] = best.1[0];
+                    s[1] = best.1[1];
+                    return closest(s, n).unwrap_or(V::ZERO);
+                }
+                let v = vb * den;
+                let w = vc * den;
+                a + ab * v + ac * w
+            }
 
-/// Closest point of triangle s[0..3] to the origin (Ericson, Real-Time Collision Detection
-/// 5.1.5), reducing the simplex to the feature holding it.
-fn closest_triangle(s: &mut [Vec3A; 4], n: &mut usize) -> Vec3A {
-    let (a, b, c) = (s[0], s[1], s[2]);
-    let ab = b - a;
-    let ac = c - a;
-    let ap = -a;
-    let d1 = ab.dot(ap);
-    let d2 = ac.dot(ap);
-    if d1 <= 0.0 && d2 <= 0.0 {
-        *n = 1;
-        return a;
-    }
-    let bp = -b;
-    let d3 = ab.dot(bp);
-    let d4 = ac.dot(bp);
-    if d3 >= 0.0 && d4 <= d3 {
-        s[0] = b;
-        *n = 1;
-        return b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        *n = 2;
-        return a + ab * v;
-    }
-    let cp = -c;
-    let d5 = ab.dot(cp);
-    let d6 = ac.dot(cp);
-    if d6 >= 0.0 && d5 <= d6 {
-        s[0] = c;
-        *n = 1;
-        return c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        s[1] = c;
-        *n = 2;
-        return a + ac * w;
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        s[0] = b;
-        s[1] = c;
-        *n = 2;
-        return b + (c - b) * w;
-    }
-    let den = 1.0 / (va + vb + vc);
-    if !den.is_finite() {
-        // degenerate (collinear) triangle: the best of its edges
-        let mut best = (f32::INFINITY, [a, b]);
-        for (p, q) in [(a, b), (a, c), (b, c)] {
-            let mut e = [p, q, Vec3A::ZERO, Vec3A::ZERO];
-            let mut m = 2;
-            let x = closest_segment(&mut e, &mut m);
-            if x.length_squared() < best.0 {
-                best = (x.length_squared(), [e[0], e[1]]);
+            /// Closest point of the tetrahedron s[0..4] to the origin: the nearest of the faces whose
+            /// plane separates the origin from the fourth vertex; `None` when no face does.
+            fn closest_tetra(s: &mut [V; 4], n: &mut usize) -> Option<V> {
+                let pts = *s;
+                let mut best: Option<(S, [V; 4], usize, V)> = None;
+                for (i, j, k, l) in [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)] {
+                    let (a, b, c, d) = (pts[i], pts[j], pts[k], pts[l]);
+                    let nrm = (b - a).cross(c - a);
+                    let sp = (-a).dot(nrm);
+                    let sd = (d - a).dot(nrm);
+                    // the origin outside this face, or the tetrahedron (nearly) flat: then every face
+                    // is tried. On round shapes (cylinders) GJK's points crowd near the closest point,
+                    // and in a tetrahedron `FLAT` times as thick as it is wide the signs of `sd` and
+                    // `sp` may be rounding: every face could seem to hold the origin in.
+                    let flat = sd.abs() <= FLAT * nrm.length() * (d - a).length();
+                    if flat || sp * sd < 0.0 {
+                        let mut f = [a, b, c, V::ZERO];
+                        let mut m = 3;
+                        let x = closest_triangle(&mut f, &mut m);
+                        let d2 = x.length_squared();
+                        if best.as_ref().is_none_or(|bst| d2 < bst.0) {
+                            best = Some((d2, f, m, x));
+                        }
+                    }
+                }
+                let (_, f, m, x) = best?;
+                *s = f;
                 *n = m;
+                Some(x)
             }
         }
-        s[0] = best.1[0];
-        s[1] = best.1[1];
-        return closest(s, n).unwrap_or(Vec3A::ZERO);
-    }
-    let v = vb * den;
-    let w = vc * den;
-    a + ab * v + ac * w
+    };
 }
 
-/// Closest point of the tetrahedron s[0..4] to the origin: the nearest of the faces whose
-/// plane separates the origin from the fourth vertex; `None` when no face does.
-fn closest_tetra(s: &mut [Vec3A; 4], n: &mut usize) -> Option<Vec3A> {
-    let pts = *s;
-    let mut best: Option<(f32, [Vec3A; 4], usize, Vec3A)> = None;
-    for (i, j, k, l) in [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)] {
-        let (a, b, c, d) = (pts[i], pts[j], pts[k], pts[l]);
-        let nrm = (b - a).cross(c - a);
-        let sp = (-a).dot(nrm);
-        let sd = (d - a).dot(nrm);
-        // the origin outside this face, or the tetrahedron (nearly) flat: then every face
-        // is tried. On round shapes (cylinders) GJK's points crowd near the closest point,
-        // and in a tetrahedron a ten-thousandth as thick as it is wide the signs of `sd`
-        // and `sp` are rounding: every face could seem to hold the origin in.
-        let flat = sd.abs() <= 1e-4 * nrm.length() * (d - a).length();
-        if flat || sp * sd < 0.0 {
-            let mut f = [a, b, c, Vec3A::ZERO];
-            let mut m = 3;
-            let x = closest_triangle(&mut f, &mut m);
-            let d2 = x.length_squared();
-            if best.as_ref().is_none_or(|bst| d2 < bst.0) {
-                best = Some((d2, f, m, x));
-            }
-        }
-    }
-    let (_, f, m, x) = best?;
-    *s = f;
-    *n = m;
-    Some(x)
-}
+gjk_in!(single, Vec3A, f32, 1e-4, |v: Vec3A| v, |v: Vec3A| v);
+gjk_in!(
+    double,
+    glam::DVec3,
+    f64,
+    1e-9,
+    |v: Vec3A| v.as_dvec3(),
+    |v: glam::DVec3| v.as_vec3a()
+);
 
 /// The decision for a pair of cores swept by `radius` (their two radii together): `Some`
 /// when the GJK is sure by more than the band, `None` when parry must decide.
@@ -666,7 +736,7 @@ mod tests {
             // millimetres above both, even on hulls: its GJK stops early)
             if !truth && dist > 1e-3 {
                 assert!(
-                    lb > 0.0 && upper - lb < 1e-4,
+                    lb > 0.0 && upper - lb < 1e-5,
                     "kind {kind}: {lb} to {upper}, parry {dist}"
                 );
                 far_off += (dist - upper > 1e-4) as usize;
@@ -827,8 +897,7 @@ mod tests {
                 "kind {kind}: lower bound {lb} > distance {dist}"
             );
             // tight: the run's upper bound is a pair of points of the shapes (parry's own
-            // distance can stop above both on round shapes). GJK converges slowly on round
-            // shapes: its 64 iterations leave up to a few hundredths of a millimetre
+            // distance can stop above both on round shapes)
             if !truth && dist > 1e-3 {
                 let g = gjk(
                     &mut a,
@@ -840,7 +909,7 @@ mod tests {
                 );
                 let upper = g.upper - radius;
                 assert!(
-                    lb > 0.0 && upper - lb < 1e-4,
+                    lb > 0.0 && upper - lb < 1e-5,
                     "kind {kind}: {lb} to {upper}, parry {dist}"
                 );
                 worst_gap = worst_gap.max(upper - lb);
