@@ -243,12 +243,8 @@ pub struct Gjk {
 /// `stop_below` (the caller's decision is made), when the bounds meet within `tol`, or after
 /// a bounded number of iterations.
 ///
-/// The run keeps its simplex in f32. Where it stalls undecided (the closest point of the
-/// simplex stops getting closer), it runs again with the simplex in f64: its points are
-/// differences of f32 support points, exact in f64. In f32, a thin triangle of points
-/// 0.4 m apart passing within 0.1 mm of the origin (two mesh links nearly touching) had its
-/// closest point off by about as much, and the next support point was a vertex the simplex
-/// already had: 7 % of the mesh robots' hull pairs near contact went on to parry that way.
+/// The run keeps its simplex in f32: see [`gjk_sure`] for the run that goes on in f64 where
+/// f32 stalls.
 pub fn gjk(
     a: &mut Side,
     b: &mut Side,
@@ -257,14 +253,39 @@ pub fn gjk(
     stop_below: f32,
     tol: f32,
 ) -> Gjk {
-    let dir = if dir.length_squared() > 1e-24 {
-        dir
-    } else {
-        Vec3A::X
-    };
+    single::run(a, b, start(dir), stop_above, stop_below, tol).0
+}
+
+/// [`gjk`], run again with the simplex in f64 where it stalls undecided (the closest point
+/// of the simplex stops getting closer) or runs out of iterations. The simplex's points are
+/// differences of f32 support points, exact in f64. In f32, a thin triangle of points 0.4 m
+/// apart passing within 0.1 mm of the origin (two mesh links nearly touching) had its
+/// closest point off by about as much, and the next support point was a vertex the simplex
+/// already had: 7 % of the mesh robots' hull pairs near contact went on to parry that way.
+/// For decisions only: a lower bound from a stalled run is still a true one, and the f64
+/// run's few micrometres more cost mesh robots' planning 2 %.
+pub fn gjk_sure(
+    a: &mut Side,
+    b: &mut Side,
+    dir: Vec3A,
+    stop_above: f32,
+    stop_below: f32,
+    tol: f32,
+) -> Gjk {
+    let dir = start(dir);
     match single::run(a, b, dir, stop_above, stop_below, tol) {
         (g, false) => g,
         (_, true) => double::run(a, b, dir, stop_above, stop_below, tol).0,
+    }
+}
+
+/// A run's first direction: `dir`, or any where it is (nearly) zero.
+#[inline]
+fn start(dir: Vec3A) -> Vec3A {
+    if dir.length_squared() > 1e-24 {
+        dir
+    } else {
+        Vec3A::X
     }
 }
 
@@ -307,10 +328,8 @@ macro_rules! gjk_in {
                 let mut x = simplex[0];
                 let mut lower = f32::NEG_INFINITY;
                 // the certificate of support point y along the (f32) unit direction `nrm`
-                let cert = |y: Vec3A, nrm: Vec3A| -> f32 {
-                    let d = widen(nrm);
-                    (widen(y).dot(d) / d.length()) as f32
-                };
+                // (unit to rounding: a few 1e-8 m at a metre, within the callers' allowance)
+                let cert = |y: Vec3A, nrm: Vec3A| -> f32 { widen(y).dot(widen(nrm)) as f32 };
                 for _ in 0..64 {
                     let len_s = x.length();
                     let len = len_s as f32;
@@ -505,26 +524,41 @@ macro_rules! gjk_in {
             /// Closest point of the tetrahedron s[0..4] to the origin: the nearest of the faces whose
             /// plane separates the origin from the fourth vertex; `None` when no face does.
             fn closest_tetra(s: &mut [V; 4], n: &mut usize) -> Option<V> {
+                const FACES: [(usize, usize, usize, usize); 4] =
+                    [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)];
                 let pts = *s;
                 let mut best: Option<(S, [V; 4], usize, V)> = None;
-                for (i, j, k, l) in [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)] {
-                    let (a, b, c, d) = (pts[i], pts[j], pts[k], pts[l]);
-                    let nrm = (b - a).cross(c - a);
-                    let sp = (-a).dot(nrm);
-                    let sd = (d - a).dot(nrm);
-                    // the origin outside this face, or the tetrahedron (nearly) flat: then every face
-                    // is tried. On round shapes (cylinders) GJK's points crowd near the closest point,
-                    // and in a tetrahedron `FLAT` times as thick as it is wide the signs of `sd` and
-                    // `sp` may be rounding: every face could seem to hold the origin in.
-                    let flat = sd.abs() <= FLAT * nrm.length() * (d - a).length();
-                    if flat || sp * sd < 0.0 {
-                        let mut f = [a, b, c, V::ZERO];
-                        let mut m = 3;
-                        let x = closest_triangle(&mut f, &mut m);
-                        let d2 = x.length_squared();
-                        if best.as_ref().is_none_or(|bst| d2 < bst.0) {
-                            best = Some((d2, f, m, x));
+                let mut flat = false;
+                for every in [false, true] {
+                    for (i, j, k, l) in FACES {
+                        let (a, b, c, d) = (pts[i], pts[j], pts[k], pts[l]);
+                        let nrm = (b - a).cross(c - a);
+                        let sp = (-a).dot(nrm);
+                        let sd = (d - a).dot(nrm);
+                        // (first pass, when no face separates the origin) the fourth vertex
+                        // within `FLAT` of this face's plane, for the distance to it
+                        if !every && best.is_none() {
+                            flat |= sd * sd
+                                <= FLAT * FLAT * nrm.length_squared() * (d - a).length_squared();
                         }
+                        // the origin outside this face (or, second pass, any face)
+                        if every || sp * sd < 0.0 || sd == 0.0 {
+                            let mut f = [a, b, c, V::ZERO];
+                            let mut m = 3;
+                            let x = closest_triangle(&mut f, &mut m);
+                            let d2 = x.length_squared();
+                            if best.as_ref().is_none_or(|bst| d2 < bst.0) {
+                                best = Some((d2, f, m, x));
+                            }
+                        }
+                    }
+                    // No face separates the origin: it is inside, unless the tetrahedron is
+                    // (nearly) flat. On round shapes GJK's points crowd near the closest
+                    // point, and in so thin a tetrahedron the signs of `sd` and `sp` may be
+                    // rounding, so that every face seems to hold the origin in. Then the
+                    // nearest of all its faces.
+                    if best.is_some() || !flat {
+                        break;
                     }
                 }
                 let (_, f, m, x) = best?;
@@ -550,7 +584,7 @@ gjk_in!(
 /// when the GJK is sure by more than the band, `None` when parry must decide.
 #[inline]
 pub fn decide(a: &mut Side, b: &mut Side, dir: Vec3A, radius: f32) -> Option<bool> {
-    let g = gjk(a, b, dir, radius + BAND, radius - BAND, 1e-6);
+    let g = gjk_sure(a, b, dir, radius + BAND, radius - BAND, 1e-6);
     if g.lower > radius + BAND {
         return Some(false);
     }
@@ -736,7 +770,7 @@ mod tests {
             // millimetres above both, even on hulls: its GJK stops early)
             if !truth && dist > 1e-3 {
                 assert!(
-                    lb > 0.0 && upper - lb < 1e-5,
+                    lb > 0.0 && upper - lb < 1e-4,
                     "kind {kind}: {lb} to {upper}, parry {dist}"
                 );
                 far_off += (dist - upper > 1e-4) as usize;
@@ -897,7 +931,8 @@ mod tests {
                 "kind {kind}: lower bound {lb} > distance {dist}"
             );
             // tight: the run's upper bound is a pair of points of the shapes (parry's own
-            // distance can stop above both on round shapes)
+            // distance can stop above both on round shapes). GJK converges slowly on round
+            // shapes: in f32 its 64 iterations leave up to a few hundredths of a millimetre
             if !truth && dist > 1e-3 {
                 let g = gjk(
                     &mut a,
@@ -909,7 +944,7 @@ mod tests {
                 );
                 let upper = g.upper - radius;
                 assert!(
-                    lb > 0.0 && upper - lb < 1e-5,
+                    lb > 0.0 && upper - lb < 1e-4,
                     "kind {kind}: {lb} to {upper}, parry {dist}"
                 );
                 worst_gap = worst_gap.max(upper - lb);
