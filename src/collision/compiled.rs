@@ -9,9 +9,9 @@
 //!
 //! The answer is exact for the model's shapes: the spheres contain their shapes, so they
 //! only decide what needs the exact test; the exact test is closed form (in f64 within
-//! `narrow::BAND` of contact), an f32 GJK for cylinders near their rim and for hulls, and
-//! parry's (behind a distance certificate) for what the GJK leaves within the band. It differs from the reference
-//! checker only near contact, where parry's GJK is off.
+//! `narrow::BAND` of contact), a GJK for cylinders near their rim and for hulls, and
+//! parry's (behind a distance certificate) for what the GJK leaves within the band. It
+//! differs from the reference checker only near contact, where parry's GJK is off.
 
 use super::hull::{self, Hull, Side};
 use super::kernels::Core;
@@ -498,7 +498,8 @@ impl Compiled {
         };
         let o_cylinder = match other {
             Other::Shape(b) => matches!(self.shapes[b].kind, ShapeKind::Cylinder { .. }),
-            Other::Obstacle(o) => cylinder_side(&self.obstacles.parts[o].placed).is_some(),
+            // only a cylinder's placed shape has end balls
+            Other::Obstacle(o) => self.obstacles.parts[o].placed.end_balls.is_some(),
         };
         let s_hull = self.hulls[s].as_ref();
         let s_cylinder = matches!(self.shapes[s].kind, ShapeKind::Cylinder { .. });
@@ -692,9 +693,9 @@ impl Compiled {
     }
 
     /// A lower bound on the distance from shape `s` to obstacle `o` at the posed state: the
-    /// kernels' bound, raised by a certificate from parry where that can matter (below
-    /// `horizon`, and within the kernels' slack: near a cylinder's end or a hull). Past
-    /// `horizon` the bound may stop short of the distance: callers need no more.
+    /// kernels' bound, raised by a certificate (the GJK's, else parry's) where that can
+    /// matter (below `horizon`, and within the kernels' slack: near a cylinder's end or a
+    /// hull). Past `horizon` the bound may stop short of the distance: callers need no more.
     fn obstacle_lower_bound(&self, ws: &mut Workspace, s: usize, o: usize, horizon: f32) -> f32 {
         let ob = &self.obstacles.parts[o];
         self.place(ws, s);

@@ -1,7 +1,7 @@
 //! The hull kernel of the fast checker: support points of a convex hull by hill climbing
 //! over its vertex graph, and a GJK (Gilbert, Johnson and Keerthi) run in f32 between a hull
 //! or a cylinder and another hull, a cylinder, a box, or a point or segment swept by a
-//! radius (ball, capsule).
+//! radius (ball, capsule). A decision whose f32 run stalls runs again in f64 ([`gjk_sure`]).
 //!
 //! parry's GJK scans every vertex of a `ConvexPolyhedron` for each support point. Here a
 //! support point starts from the vertex found last for that shape and climbs to a neighbour
@@ -214,9 +214,9 @@ impl Side<'_> {
                 // along it that the scaling to the rim would blow up.
                 let mut across = d - *u * along;
                 across -= *u * u.dot(across);
-                let len = across.length();
-                if len > 1e-7 * d.length() {
-                    end + across * (*r / len)
+                let len2 = across.length_squared();
+                if len2 > 1e-14 * d.length_squared() {
+                    end + across * (*r / len2.sqrt())
                 } else {
                     end
                 }
@@ -275,7 +275,12 @@ pub fn gjk_sure(
     let dir = start(dir);
     match single::run(a, b, dir, stop_above, stop_below, tol) {
         (g, false) => g,
-        (_, true) => double::run(a, b, dir, stop_above, stop_below, tol).0,
+        (g, true) => {
+            // both runs' lower bounds are true ones: keep the better
+            let mut g64 = double::run(a, b, dir, stop_above, stop_below, tol).0;
+            g64.lower = g64.lower.max(g.lower);
+            g64
+        }
     }
 }
 
@@ -300,6 +305,9 @@ macro_rules! gjk_in {
             type V = $v;
             type S = $s;
             const FLAT: S = $flat;
+            /// A tetrahedron's faces (three vertices) with the vertex opposite each.
+            const FACES: [(usize, usize, usize, usize); 4] =
+                [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)];
 
             #[inline(always)]
             fn widen(v: Vec3A) -> V {
@@ -323,13 +331,17 @@ macro_rules! gjk_in {
                 tol: f32,
             ) -> (Gjk, bool) {
                 let mut simplex = [V::ZERO; 4];
-                simplex[0] = widen(a.support(dir) - b.support(-dir));
+                simplex[0] = widen(a.support(dir)) - widen(b.support(-dir));
                 let mut n = 1;
                 let mut x = simplex[0];
                 let mut lower = f32::NEG_INFINITY;
-                // the certificate of support point y along the (f32) unit direction `nrm`
-                // (unit to rounding: a few 1e-8 m at a metre, within the callers' allowance)
-                let cert = |y: Vec3A, nrm: Vec3A| -> f32 { widen(y).dot(widen(nrm)) as f32 };
+                // the point of K = A - B lowest along the (f32) unit direction `nrm`, in this
+                // run's precision, and its certificate (`nrm` is unit to rounding: a few
+                // 1e-8 m at a metre, within the callers' allowance)
+                let mut support = |nrm: Vec3A| -> (V, f32) {
+                    let y = widen(a.support(-nrm)) - widen(b.support(nrm));
+                    (y, y.dot(widen(nrm)) as f32)
+                };
                 for _ in 0..64 {
                     let len_s = x.length();
                     let len = len_s as f32;
@@ -352,8 +364,8 @@ macro_rules! gjk_in {
                     }
                     let nrm = narrow(x / len_s);
                     // support of K = A - B towards the origin
-                    let y = a.support(-nrm) - b.support(nrm);
-                    lower = lower.max(cert(y, nrm));
+                    let (y, cert) = support(nrm);
+                    lower = lower.max(cert);
                     if lower > stop_above || len - lower <= tol {
                         let g = Gjk {
                             lower,
@@ -362,7 +374,7 @@ macro_rules! gjk_in {
                         };
                         return (g, false);
                     }
-                    simplex[n] = widen(y);
+                    simplex[n] = y;
                     n += 1;
                     match closest(&mut simplex, &mut n) {
                         // no progress (rounding near a face of the simplex): as close as it
@@ -372,7 +384,7 @@ macro_rules! gjk_in {
                             let pl = p.length();
                             if pl > 1e-12 {
                                 let nrm = narrow(p / pl);
-                                lower = lower.max(cert(a.support(-nrm) - b.support(nrm), nrm));
+                                lower = lower.max(support(nrm).1);
                             }
                             let g = Gjk {
                                 lower,
@@ -400,11 +412,11 @@ macro_rules! gjk_in {
                 (g, true)
             }
 
-            /// How far the origin is inside the tetrahedron (the least distance to a face plane; only
-            /// called when it is inside).
+            /// How far the origin is inside the tetrahedron (the least distance to a face
+            /// plane; only called when it is inside).
             fn tetra_margin(s: &[V; 4]) -> S {
                 let mut m = S::INFINITY;
-                for (i, j, k, l) in [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)] {
+                for (i, j, k, l) in FACES {
                     let nrm = (s[j] - s[i]).cross(s[k] - s[i]);
                     let len = nrm.length();
                     if len <= 1e-20 {
@@ -449,8 +461,8 @@ macro_rules! gjk_in {
                 a + ab * (t / den)
             }
 
-            /// Closest point of triangle s[0..3] to the origin (Ericson, Real-Time Collision Detection
-            /// 5.1.5), reducing the simplex to the feature holding it.
+            /// Closest point of triangle s[0..3] to the origin (Ericson, Real-Time Collision
+            /// Detection 5.1.5), reducing the simplex to the feature holding it.
             fn closest_triangle(s: &mut [V; 4], n: &mut usize) -> V {
                 let (a, b, c) = (s[0], s[1], s[2]);
                 let ab = b - a;
@@ -521,11 +533,10 @@ macro_rules! gjk_in {
                 a + ab * v + ac * w
             }
 
-            /// Closest point of the tetrahedron s[0..4] to the origin: the nearest of the faces whose
-            /// plane separates the origin from the fourth vertex; `None` when no face does.
+            /// Closest point of the tetrahedron s[0..4] to the origin: the nearest of the faces
+            /// whose plane separates the origin from the fourth vertex; `None` when no face
+            /// does (and the tetrahedron is not flat).
             fn closest_tetra(s: &mut [V; 4], n: &mut usize) -> Option<V> {
-                const FACES: [(usize, usize, usize, usize); 4] =
-                    [(0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0)];
                 let pts = *s;
                 let mut best: Option<(S, [V; 4], usize, V)> = None;
                 let mut flat = false;
@@ -776,7 +787,10 @@ mod tests {
                 far_off += (dist - upper > 1e-4) as usize;
             }
         }
-        println!("{total} pairs, {hits} touching, {decided} decided; parry's distance 0.1 mm or more above the GJK's pair of points on {far_off}");
+        println!(
+            "{total} pairs, {hits} touching, {decided} decided; parry's distance 0.1 mm or \
+             more above the GJK's pair of points on {far_off}"
+        );
         assert!(
             hits > total / 10 && hits < total * 9 / 10,
             "{hits} of {total}"

@@ -10,9 +10,9 @@
 //! that thin band, a pair of shapes that are their own cores is settled by the same kernels
 //! in f64. A cylinder between its two capsules, and hulls, go to the GJK of `hull.rs` (a
 //! cylinder there is its own support map, flat ends and all), and what it leaves within the
-//! band to parry's own intersection test. The fast checker and the parry reference therefore differ only near contact, where
-//! parry's GJK is the less exact of the two (`tests/fast_checker.rs` settles each such
-//! state independently).
+//! band to parry's own intersection test. The fast checker and the parry reference
+//! therefore differ only near contact, where parry's GJK is the less exact of the two
+//! (`tests/fast_checker.rs` settles each such state independently).
 
 use super::kernels::{
     core_distance, core_distance_f64, core_distance_feet, core_distance_to, Core, Obb,
@@ -244,8 +244,8 @@ pub fn certificate_pays(a: &Placed, b: &Placed, lb: f32, rim: f32, horizon: f32)
 
 /// Do the two shapes intersect? `Some` when the kernels are sure: by more than [`BAND`] in
 /// f32, or, for two shapes that are their own cores (balls, capsules, boxes, and a cylinder
-/// whose closest point is on its side), by the f64 kernels within the band; `None` when
-/// parry must decide (a cylinder near its rim).
+/// whose closest point is on its side), by the f64 kernels within the band; `None` for a
+/// cylinder near its rim, which the GJK of `hull.rs` (then parry) decides.
 #[inline]
 pub fn decide(a: &Placed, b: &Placed) -> Option<bool> {
     // exact below twice the band, which is all the comparisons below need
