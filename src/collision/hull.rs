@@ -781,7 +781,7 @@ mod tests {
             // millimetres above both, even on hulls: its GJK stops early)
             if !truth && dist > 1e-3 {
                 assert!(
-                    lb > 0.0 && upper - lb < 1e-4,
+                    lb > 0.0 && upper - lb < 1e-5,
                     "kind {kind}: {lb} to {upper}, parry {dist}"
                 );
                 far_off += (dist - upper > 1e-4) as usize;
