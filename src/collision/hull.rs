@@ -682,13 +682,92 @@ mod tests {
         }
     }
 
+    /// What the GJK tests against parry count over their random pairs.
+    #[derive(Default)]
+    struct Tally {
+        total: usize,
+        hits: usize,
+        decided: usize,
+        worst_gap: f32,
+        parry_above: usize,
+    }
+
+    impl Tally {
+        /// One pair, checked: the GJK's decision `ans` is parry's `truth` (where `compare`),
+        /// its lower bound `lb` is not above parry's distance `dist`, and on a pair more than
+        /// 1 mm apart the bound is positive and within `tight` of `upper()`, the distance of
+        /// a pair of points of the shapes.
+        #[allow(clippy::too_many_arguments)]
+        fn pair(
+            &mut self,
+            kind: usize,
+            ans: Option<bool>,
+            truth: bool,
+            compare: bool,
+            lb: f32,
+            dist: f32,
+            tight: f32,
+            upper: impl FnOnce() -> f32,
+        ) {
+            self.total += 1;
+            self.hits += truth as usize;
+            if let Some(ans) = ans {
+                self.decided += 1;
+                if compare {
+                    assert_eq!(
+                        ans, truth,
+                        "kind {kind}: gjk {ans}, parry {truth}, distance {dist}"
+                    );
+                }
+            }
+            assert!(
+                lb <= dist + 1e-5,
+                "kind {kind}: lower bound {lb} > distance {dist}"
+            );
+            if !truth && dist > 1e-3 {
+                let upper = upper();
+                assert!(
+                    lb > 0.0 && upper - lb < tight,
+                    "kind {kind}: {lb} to {upper}, parry {dist}"
+                );
+                self.worst_gap = self.worst_gap.max(upper - lb);
+                self.parry_above += (dist - upper > 1e-4) as usize;
+            }
+        }
+
+        /// Prints the counts; between a tenth and nine tenths of the pairs touch, and at
+        /// least 99.5 % are decided.
+        fn finish(&self) {
+            let Tally {
+                total,
+                hits,
+                decided,
+                worst_gap,
+                parry_above,
+            } = *self;
+            println!(
+                "{total} pairs, {hits} touching, {decided} decided; bounds apart by at most \
+                 {worst_gap}; parry's distance 0.1 mm or more above the GJK's pair of points \
+                 on {parry_above}"
+            );
+            assert!(
+                hits > total / 10 && hits < total * 9 / 10,
+                "{hits} of {total}"
+            );
+            assert!(
+                decided * 1000 >= total * 995,
+                "decided {decided} of {total}"
+            );
+        }
+    }
+
     /// Against parry's intersection test and distance: every decision matches, and the
     /// lower bound never exceeds parry's distance; hull-hull, hull-box, hull-ball and
     /// hull-capsule.
     #[test]
     fn gjk_agrees_with_parry() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
-        let (mut decided, mut total, mut hits, mut far_off) = (0, 0, 0, 0);
+        let mut tally = Tally::default();
         for _ in 0..6000 {
             let n = rng.random_range(4..64);
             let sa = random_hull(&mut rng, n);
@@ -764,41 +843,11 @@ mod tests {
                 );
                 (ans, lb, g.upper - radius)
             };
-            total += 1;
-            hits += truth as usize;
-            if let Some(ans) = ans {
-                decided += 1;
-                assert_eq!(
-                    ans, truth,
-                    "kind {kind}: gjk {ans}, parry {truth}, distance {dist}"
-                );
-            }
-            assert!(
-                lb <= dist + 1e-5,
-                "kind {kind}: lower bound {lb} > distance {dist}"
-            );
             // tight: the upper bound is a pair of points (parry's own distance can be a few
             // millimetres above both, even on hulls: its GJK stops early)
-            if !truth && dist > 1e-3 {
-                assert!(
-                    lb > 0.0 && upper - lb < 1e-5,
-                    "kind {kind}: {lb} to {upper}, parry {dist}"
-                );
-                far_off += (dist - upper > 1e-4) as usize;
-            }
+            tally.pair(kind, ans, truth, true, lb, dist, 1e-5, || upper);
         }
-        println!(
-            "{total} pairs, {hits} touching, {decided} decided; parry's distance 0.1 mm or \
-             more above the GJK's pair of points on {far_off}"
-        );
-        assert!(
-            hits > total / 10 && hits < total * 9 / 10,
-            "{hits} of {total}"
-        );
-        assert!(
-            decided * 1000 >= total * 995,
-            "decided {decided} of {total}"
-        );
+        tally.finish();
     }
 
     /// A random cylinder's GJK side and its parry shape at a random pose.
@@ -867,8 +916,7 @@ mod tests {
     #[test]
     fn gjk_with_cylinders_agrees_with_parry() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(22);
-        let (mut decided, mut total, mut hits) = (0, 0, 0);
-        let (mut worst_gap, mut parry_above) = (0.0f32, 0);
+        let mut tally = Tally::default();
         for _ in 0..6000 {
             let (sa, pa, c, u, h, r) = random_cylinder(&mut rng);
             let kind = rng.random_range(0..5);
@@ -929,25 +977,10 @@ mod tests {
             };
             let ans = decide(&mut a, &mut b, tb - c, radius);
             let lb = lower_bound(&mut a, &mut b, tb - c, radius, 1.0, f32::INFINITY);
-            total += 1;
-            hits += truth as usize;
-            if let Some(ans) = ans {
-                decided += 1;
-                if !near || dist > 1e-4 {
-                    assert_eq!(
-                        ans, truth,
-                        "kind {kind}: gjk {ans}, parry {truth}, distance {dist}"
-                    );
-                }
-            }
-            assert!(
-                lb <= dist + 1e-5,
-                "kind {kind}: lower bound {lb} > distance {dist}"
-            );
             // tight: the run's upper bound is a pair of points of the shapes (parry's own
             // distance can stop above both on round shapes). GJK converges slowly on round
             // shapes: in f32 its 64 iterations leave up to a few hundredths of a millimetre
-            if !truth && dist > 1e-3 {
+            let upper = || {
                 let g = gjk(
                     &mut a,
                     &mut b,
@@ -956,27 +989,19 @@ mod tests {
                     f32::NEG_INFINITY,
                     1e-6,
                 );
-                let upper = g.upper - radius;
-                assert!(
-                    lb > 0.0 && upper - lb < 1e-4,
-                    "kind {kind}: {lb} to {upper}, parry {dist}"
-                );
-                worst_gap = worst_gap.max(upper - lb);
-                parry_above += (dist - upper > 1e-4) as usize;
-            }
+                g.upper - radius
+            };
+            tally.pair(
+                kind,
+                ans,
+                truth,
+                !near || dist > 1e-4,
+                lb,
+                dist,
+                1e-4,
+                upper,
+            );
         }
-        println!(
-            "{total} pairs, {hits} touching, {decided} decided; bounds apart by at most \
-             {worst_gap}; parry's distance 0.1 mm or more above the GJK's pair of points on \
-             {parry_above}"
-        );
-        assert!(
-            hits > total / 10 && hits < total * 9 / 10,
-            "{hits} of {total}"
-        );
-        assert!(
-            decided * 1000 >= total * 995,
-            "decided {decided} of {total}"
-        );
+        tally.finish();
     }
 }
