@@ -95,6 +95,13 @@ pub struct Compiled {
     pub pair_groups: Vec<(usize, usize, std::ops::Range<usize>)>,
 }
 
+/// How far below the distance a clearance's GJK bound may stop, relative to the distance.
+/// A clearance only decides whether an interval of a certified edge is split, and GJK
+/// closes its last fraction of the gap slowly (a hull's face against a box's): stopping
+/// within a quarter of the distance measured 0.8x the Jaco's RRT-Connect time, for 1 %
+/// more states evaluated.
+const LOWER_REL: f32 = 0.25;
+
 /// The other shape of a hull kernel query.
 #[derive(Clone, Copy)]
 enum Other {
@@ -704,8 +711,9 @@ impl Compiled {
             lower_bound_rim(pl, &ob.placed, horizon).unwrap_or((f32::NEG_INFINITY, f32::INFINITY));
         if certificate_pays(pl, &ob.placed, lb, rim, horizon) {
             let scale = self.scale(ws, s, Other::Obstacle(o));
-            let gjk =
-                |a: &mut Side, b: &mut Side, d, r| hull::lower_bound(a, b, d, r, scale, horizon);
+            let gjk = |a: &mut Side, b: &mut Side, d, r| {
+                hull::lower_bound(a, b, d, r, scale, horizon, LOWER_REL)
+            };
             if let Some(h) = self.with_sides(ws, s, Other::Obstacle(o), gjk) {
                 return lb.max(h);
             }
@@ -740,8 +748,9 @@ impl Compiled {
         let lb = floor.max(lb);
         if certificate_pays(pa, pb, lb, rim, horizon) {
             let scale = self.scale(ws, a, Other::Shape(b));
-            let gjk =
-                |x: &mut Side, y: &mut Side, d, r| hull::lower_bound(x, y, d, r, scale, horizon);
+            let gjk = |x: &mut Side, y: &mut Side, d, r| {
+                hull::lower_bound(x, y, d, r, scale, horizon, LOWER_REL)
+            };
             if let Some(h) = self.with_sides(ws, a, Other::Shape(b), gjk) {
                 return lb.max(h);
             }

@@ -4,19 +4,22 @@
 //! radius (ball, capsule). A decision whose f32 run stalls runs again in f64 ([`gjk_sure`]).
 //!
 //! parry's GJK scans every vertex of a `ConvexPolyhedron` for each support point. Here a
-//! support point starts from the vertex found last for that shape and climbs to a neighbour
-//! while one is higher along the direction: on a convex polytope whose vertex graph is the
-//! edge graph of a triangulation of its surface, a vertex with no higher neighbour is the
-//! highest of all (the cone of its edges contains the polytope). Each hull's graph is
-//! checked against a full scan at load, over many directions; a hull that fails (or that
-//! has a vertex on no edge) is scanned linearly.
+//! support point starts from the highest vertex along the centre of the direction's cell in
+//! a cube map made at load (or from the vertex found last for that shape, where that is
+//! higher already) and climbs to a neighbour while one is higher along the direction: on a
+//! convex polytope whose vertex graph is the edge graph of a triangulation of its surface, a
+//! vertex with no higher neighbour is the highest of all (the cone of its edges contains
+//! the polytope). Each hull's graph is checked against a full scan at load, over many
+//! directions; a hull that fails (or that has a vertex on no edge) is scanned linearly.
 //!
 //! The GJK only decides where it is sure by more than `narrow::BAND`: apart when a support
 //! certificate (the support point y of the difference set K towards the origin along n
 //! gives min over K of k.n = y.n, a lower bound on the distance) exceeds the radii by the
 //! band; in contact when a point of K (the closest point of the current simplex) is within
 //! the radii minus the band, or when a tetrahedron of points of K holds the origin with
-//! every face more than the band away. Everything else goes on to parry, as before.
+//! every face more than the band away. Everything else goes on to parry, as before. The
+//! first support point, taken along the line from one shape's centre to the other's, is a
+//! certificate too: shapes well apart along that line are done with two support points.
 
 use super::kernels::Core;
 use super::narrow::BAND;
@@ -31,6 +34,46 @@ pub struct Hull {
     adj: Vec<u32>,
     /// Hill climbing on the graph is proven (at load) to give the scan's maximum.
     climb: bool,
+    /// Where to start climbing, per cell of a cube map of directions: the highest vertex
+    /// along the cell's centre direction ([`CELLS`] by [`CELLS`] cells on each face).
+    starts: Vec<u32>,
+}
+
+/// Cells along each edge of the cube map of climbing starts: 6 * 8 * 8 directions, each
+/// within about 7 degrees of any direction in its cell, so a climb from there takes a step
+/// or two where a stale hint (the last state's) took many.
+const CELLS: usize = 8;
+
+/// The cube map cell of direction `d`: its face (the largest component and its sign) and the
+/// other two components over the largest, each in [-1, 1], cut into [`CELLS`].
+#[inline]
+fn cell(d: Vec3A) -> usize {
+    let a = d.abs();
+    let (face, u, v, m) = if a.x >= a.y && a.x >= a.z {
+        (if d.x >= 0.0 { 0 } else { 1 }, d.y, d.z, a.x)
+    } else if a.y >= a.z {
+        (if d.y >= 0.0 { 2 } else { 3 }, d.x, d.z, a.y)
+    } else {
+        (if d.z >= 0.0 { 4 } else { 5 }, d.x, d.y, a.z)
+    };
+    if m.is_nan() || m <= 0.0 {
+        return 0; // zero or NaN: any start
+    }
+    let at = |t: f32| (((t / m + 1.0) * 0.5 * CELLS as f32) as usize).min(CELLS - 1);
+    (face * CELLS + at(u)) * CELLS + at(v)
+}
+
+/// The centre direction of cube map cell `c` (the inverse of [`cell`] at cell centres).
+fn cell_direction(c: usize) -> Vec3A {
+    let (face, rest) = (c / (CELLS * CELLS), c % (CELLS * CELLS));
+    let mid = |i: usize| (i as f32 + 0.5) / CELLS as f32 * 2.0 - 1.0;
+    let (u, v) = (mid(rest / CELLS), mid(rest % CELLS));
+    let s = if face % 2 == 0 { 1.0 } else { -1.0 };
+    match face / 2 {
+        0 => Vec3A::new(s, u, v),
+        1 => Vec3A::new(u, s, v),
+        _ => Vec3A::new(u, v, s),
+    }
 }
 
 impl Hull {
@@ -63,11 +106,15 @@ impl Hull {
             adj.extend_from_slice(n);
         }
         adj_start.push(adj.len() as u32);
+        let starts = (0..6 * CELLS * CELLS)
+            .map(|c| scan(&pts, cell_direction(c)))
+            .collect();
         let mut hull = Hull {
             pts,
             adj_start,
             adj,
             climb: nb.iter().all(|n| !n.is_empty()),
+            starts,
         };
         hull.climb = hull.climb && hull.climbing_matches_scan();
         Some(hull)
@@ -134,25 +181,33 @@ impl Hull {
     #[inline]
     pub fn support_index(&self, d: Vec3A, hint: &mut u32) -> u32 {
         let v = if self.climb {
-            let start = if (*hint as usize) < self.pts.len() {
-                *hint
-            } else {
-                0
-            };
+            // the cube map's start, or the hint where that is higher already (a GJK run's
+            // directions settle, and its last support point is then the nearer start)
+            let mut start = self.starts[cell(d)];
+            if (*hint as usize) < self.pts.len()
+                && self.pts[*hint as usize].dot(d) > self.pts[start as usize].dot(d)
+            {
+                start = *hint;
+            }
             self.climb_from(d, start)
         } else {
-            let mut best = (f32::MIN, 0u32);
-            for (i, p) in self.pts.iter().enumerate() {
-                let x = p.dot(d);
-                if x > best.0 {
-                    best = (x, i as u32);
-                }
-            }
-            best.1
+            scan(&self.pts, d)
         };
         *hint = v;
         v
     }
+}
+
+/// The vertex of `pts` highest along `d`, by a scan.
+fn scan(pts: &[Vec3A], d: Vec3A) -> u32 {
+    let mut best = (f32::MIN, 0u32);
+    for (i, p) in pts.iter().enumerate() {
+        let x = p.dot(d);
+        if x > best.0 {
+            best = (x, i as u32);
+        }
+    }
+    best.1
 }
 
 /// One side of a GJK query, placed in the world.
@@ -240,8 +295,9 @@ pub struct Gjk {
 
 /// GJK between `a` and `b`, starting along `dir` (roughly from `a` towards `b`). Stops as
 /// soon as the lower bound exceeds `stop_above` or the upper bound falls below
-/// `stop_below` (the caller's decision is made), when the bounds meet within `tol`, or after
-/// a bounded number of iterations.
+/// `stop_below` (the caller's decision is made), when the bounds meet within `tol` plus
+/// `rel.0` of the upper bound less `rel.1` (a relative tolerance on the distance of the
+/// shapes, whose cores are `rel.1` farther apart), or after a bounded number of iterations.
 ///
 /// The run keeps its simplex in f32: see [`gjk_sure`] for the run that goes on in f64 where
 /// f32 stalls.
@@ -252,8 +308,9 @@ pub fn gjk(
     stop_above: f32,
     stop_below: f32,
     tol: f32,
+    rel: (f32, f32),
 ) -> Gjk {
-    single::run(a, b, start(dir), stop_above, stop_below, tol).0
+    single::run(a, b, start(dir), stop_above, stop_below, tol, rel).0
 }
 
 /// [`gjk`], run again with the simplex in f64 where it stalls undecided (the closest point
@@ -273,11 +330,11 @@ pub fn gjk_sure(
     tol: f32,
 ) -> Gjk {
     let dir = start(dir);
-    match single::run(a, b, dir, stop_above, stop_below, tol) {
+    match single::run(a, b, dir, stop_above, stop_below, tol, (0.0, 0.0)) {
         (g, false) => g,
         (g, true) => {
             // both runs' lower bounds are true ones: keep the better
-            let mut g64 = double::run(a, b, dir, stop_above, stop_below, tol).0;
+            let mut g64 = double::run(a, b, dir, stop_above, stop_below, tol, (0.0, 0.0)).0;
             g64.lower = g64.lower.max(g.lower);
             g64
         }
@@ -329,12 +386,26 @@ macro_rules! gjk_in {
                 stop_above: f32,
                 stop_below: f32,
                 tol: f32,
+                rel: (f32, f32),
             ) -> (Gjk, bool) {
                 let mut simplex = [V::ZERO; 4];
                 simplex[0] = widen(a.support(dir)) - widen(b.support(-dir));
                 let mut n = 1;
                 let mut x = simplex[0];
-                let mut lower = f32::NEG_INFINITY;
+                // that point is K's highest along `dir`, so -x.dir is a certificate along
+                // -dir (K = A - B lies that way when `dir` points from A towards B): shapes
+                // well apart along the line of their centres are done with two supports
+                let back = narrow(widen(dir).normalize());
+                let mut lower = -(x.dot(widen(back)) as f32);
+                let len0 = x.length() as f32;
+                if lower > stop_above || len0 - lower <= tol + rel.0 * (len0 - rel.1).max(0.0) {
+                    let g = Gjk {
+                        lower,
+                        upper: len0,
+                        inside: None,
+                    };
+                    return (g, false);
+                }
                 // the point of K = A - B lowest along the (f32) unit direction `nrm`, in this
                 // run's precision, and its certificate (`nrm` is unit to rounding: a few
                 // 1e-8 m at a metre, within the callers' allowance)
@@ -366,7 +437,7 @@ macro_rules! gjk_in {
                     // support of K = A - B towards the origin
                     let (y, cert) = support(nrm);
                     lower = lower.max(cert);
-                    if lower > stop_above || len - lower <= tol {
+                    if lower > stop_above || len - lower <= tol + rel.0 * (len - rel.1).max(0.0) {
                         let g = Gjk {
                             lower,
                             upper: len,
@@ -613,7 +684,8 @@ pub fn decide(a: &mut Side, b: &mut Side, dir: Vec3A, radius: f32) -> Option<boo
 /// A proven lower bound on the distance between the shapes (cores swept by `radius`),
 /// rounding of the support points at `scale` metres from the origin allowed for; 0 or less
 /// when they may touch. Once it exceeds `enough` the run stops there: a caller that only
-/// needs the clearance up to a horizon (the certified check) pays for no more.
+/// needs the clearance up to a horizon (the certified check) pays for no more. Below it, the
+/// run stops once the bound is within `rel` of the distance (`rel` 0: to a micrometre).
 #[inline]
 pub fn lower_bound(
     a: &mut Side,
@@ -622,6 +694,7 @@ pub fn lower_bound(
     radius: f32,
     scale: f32,
     enough: f32,
+    rel: f32,
 ) -> f32 {
     let rounding = 1e-6 * (1.0 + scale);
     let g = gjk(
@@ -631,6 +704,7 @@ pub fn lower_bound(
         enough + radius + rounding,
         f32::NEG_INFINITY,
         1e-6,
+        (rel, radius),
     );
     if g.inside.is_some() {
         return 0.0;
@@ -680,6 +754,35 @@ mod tests {
                 assert!(got >= best - 1e-6, "{got} < {best}");
             }
         }
+    }
+
+    /// Every cube map cell's centre direction falls in that cell, every cell is some
+    /// direction's, and a direction is within the cell's angular size of its centre: the
+    /// cells tile the sphere of directions, so a climb starts near the top.
+    #[test]
+    fn cube_map_cells_tile_the_directions() {
+        for c in 0..6 * CELLS * CELLS {
+            assert_eq!(cell(cell_direction(c)), c, "cell {c}");
+        }
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
+        let mut seen = vec![false; 6 * CELLS * CELLS];
+        for _ in 0..200_000 {
+            let d = Vec3A::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let c = cell(d);
+            assert!(c < seen.len());
+            seen[c] = true;
+            // the cell's centre direction is within its angular size of d (8 cells: at most
+            // about 20 degrees at a face's corner)
+            let e = cell_direction(c).normalize();
+            assert!(e.dot(d.normalize()) > 0.93, "{d} in cell {c} of centre {e}");
+        }
+        assert!(seen.iter().all(|&s| s), "every cell is some direction's");
+        assert_eq!(cell(Vec3A::ZERO), 0);
+        assert_eq!(cell(Vec3A::splat(f32::NAN)), 0);
     }
 
     /// What the GJK tests against parry count over their random pairs.
@@ -824,10 +927,10 @@ mod tests {
                     None => Side::Core(placed.outer),
                 };
                 let ans = decide(&mut a, &mut b, tb - ta, radius);
-                let lb = lower_bound(&mut a, &mut b, tb - ta, radius, 1.0, f32::INFINITY);
+                let lb = lower_bound(&mut a, &mut b, tb - ta, radius, 1.0, f32::INFINITY, 0.0);
                 // stopped once past 1 cm: never above the full run, and at least 1 cm or
                 // the full run's bound (the same iterates up to where it stops)
-                let cut = lower_bound(&mut a, &mut b, tb - ta, radius, 1.0, 0.01);
+                let cut = lower_bound(&mut a, &mut b, tb - ta, radius, 1.0, 0.01, 0.0);
                 assert!(
                     cut <= lb + 1e-5 && cut >= lb.min(0.01) - 1e-5,
                     "{cut} vs {lb}"
@@ -840,7 +943,20 @@ mod tests {
                     f32::INFINITY,
                     f32::NEG_INFINITY,
                     1e-6,
+                    (0.0, 0.0),
                 );
+                // stopped within a quarter of the distance (the certified check's
+                // clearances): still a bound, never above the full run's, and at least
+                // three quarters of the distance between two points of the shapes
+                let loose = lower_bound(&mut a, &mut b, tb - ta, radius, 1.0, f32::INFINITY, 0.25);
+                assert!(loose <= lb + 1e-6, "{loose} above the full run's {lb}");
+                if !truth && dist > 1e-3 {
+                    let upper = g.upper - radius;
+                    assert!(
+                        loose >= 0.75 * upper - 2e-5,
+                        "{loose} short of 3/4 of {upper}"
+                    );
+                }
                 (ans, lb, g.upper - radius)
             };
             // tight: the upper bound is a pair of points (parry's own distance can be a few
@@ -976,7 +1092,7 @@ mod tests {
                 (None, _) => (Side::Core(placed.outer), placed.radius),
             };
             let ans = decide(&mut a, &mut b, tb - c, radius);
-            let lb = lower_bound(&mut a, &mut b, tb - c, radius, 1.0, f32::INFINITY);
+            let lb = lower_bound(&mut a, &mut b, tb - c, radius, 1.0, f32::INFINITY, 0.0);
             // tight: the run's upper bound is a pair of points of the shapes (parry's own
             // distance can stop above both on round shapes). GJK converges slowly on round
             // shapes: in f32 its 64 iterations leave up to a few hundredths of a millimetre
@@ -988,6 +1104,7 @@ mod tests {
                     f32::INFINITY,
                     f32::NEG_INFINITY,
                     1e-6,
+                    (0.0, 0.0),
                 );
                 g.upper - radius
             };
