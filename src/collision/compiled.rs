@@ -226,13 +226,23 @@ impl Sweep for Straight<'_> {
 /// before their spheres' distances (the certified check's clearances).
 const KERNEL_FIRST_SPHERES: usize = 4;
 
-/// The centre of a kernel core (where the GJK's first direction points).
+/// The point of a kernel core nearest to `p`, where the GJK's first direction from a shape
+/// centred at `p` points: towards a long bar's or a wall's nearest point rather than its
+/// centre, so the first support points' certificate is nearly the distance.
 #[inline]
-fn centre(c: &Core) -> Vec3A {
+fn nearest(c: &Core, p: Vec3A) -> Vec3A {
     match *c {
-        Core::Point(p) => p,
-        Core::Segment(a, b) => 0.5 * (a + b),
-        Core::Box(o) => o.c,
+        Core::Point(q) => q,
+        Core::Segment(a, b) => {
+            let ab = b - a;
+            let len2 = ab.length_squared();
+            if len2 > 0.0 {
+                a + ab * ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+            } else {
+                a
+            }
+        }
+        Core::Box(o) => o.c + o.axes * o.to_local(p).clamp(-o.half, o.half),
     }
 }
 
@@ -549,7 +559,7 @@ impl Compiled {
                         let p = placed_of(ws, b);
                         let (side, r) = kernel_side(p)?;
                         radius += r;
-                        (centre(&p.outer), side)
+                        (nearest(&p.outer, ws.bound_c[s]), side)
                     }
                 }
             }
@@ -557,7 +567,7 @@ impl Compiled {
                 let p = &self.obstacles.parts[o].placed;
                 let (side, r) = kernel_side(p)?;
                 radius += r;
-                (centre(&p.outer), side)
+                (nearest(&p.outer, ws.bound_c[s]), side)
             }
         };
         let mut b = b_side;
