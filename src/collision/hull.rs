@@ -398,7 +398,11 @@ macro_rules! gjk_in {
                 let back = narrow(widen(dir).normalize());
                 let mut lower = -(x.dot(widen(back)) as f32);
                 let len0 = x.length() as f32;
-                if lower > stop_above || len0 - lower <= tol + rel.0 * (len0 - rel.1).max(0.0) {
+                // the caller's decision is made, or the bounds have met
+                let done = |lower: f32, len: f32| {
+                    lower > stop_above || len - lower <= tol + rel.0 * (len - rel.1).max(0.0)
+                };
+                if done(lower, len0) {
                     let g = Gjk {
                         lower,
                         upper: len0,
@@ -437,7 +441,7 @@ macro_rules! gjk_in {
                     // support of K = A - B towards the origin
                     let (y, cert) = support(nrm);
                     lower = lower.max(cert);
-                    if lower > stop_above || len - lower <= tol + rel.0 * (len - rel.1).max(0.0) {
+                    if done(lower, len) {
                         let g = Gjk {
                             lower,
                             upper: len,
