@@ -14,7 +14,7 @@
 //! differs from the reference checker only near contact, where parry's GJK is off.
 
 use super::hull::{self, Hull, Side};
-use super::kernels::Core;
+use super::kernels::{point_segment_t, Core};
 use super::kinematics::{Chain, Frame};
 use super::model::CollisionModel;
 use super::motion_bounds;
@@ -233,15 +233,7 @@ const KERNEL_FIRST_SPHERES: usize = 4;
 fn nearest(c: &Core, p: Vec3A) -> Vec3A {
     match *c {
         Core::Point(q) => q,
-        Core::Segment(a, b) => {
-            let ab = b - a;
-            let len2 = ab.length_squared();
-            if len2 > 0.0 {
-                a + ab * ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-            } else {
-                a
-            }
-        }
+        Core::Segment(a, b) => a + (b - a) * point_segment_t(p, a, b).1,
         Core::Box(o) => o.c + o.axes * o.to_local(p).clamp(-o.half, o.half),
     }
 }

@@ -40,8 +40,8 @@ pub struct Hull {
 }
 
 /// Cells along each edge of the cube map of climbing starts: 6 * 8 * 8 directions, each
-/// within about 7 degrees of any direction in its cell, so a climb from there takes a step
-/// or two where a stale hint (the last state's) took many.
+/// within about 20 degrees of any direction in its cell (the test holds them to that), so a
+/// climb from there takes a step or two where a stale hint (the last state's) took many.
 const CELLS: usize = 8;
 
 /// The cube map cell of direction `d`: its face (the largest component and its sign) and the
