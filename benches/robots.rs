@@ -11,7 +11,8 @@
 //! A scene that does not load (package missing) is listed as skipped. With
 //! `TAPOM_BENCH_STATES_ONLY` set, only the state check rates run; with
 //! `TAPOM_BENCH_NO_REFERENCE`, only the fast checker's, repeated (for a profile); with
-//! `TAPOM_BENCH_SCENE=name`, only the scenes whose name holds it. A plain `main`, not
+//! `TAPOM_BENCH_SCENE=name`, only the scenes whose name holds it; with
+//! `TAPOM_BENCH_PLAN_ONLY`, only the RRT-Connect table (for a profile of planning). A plain `main`, not
 //! criterion: the inputs are fixed per scene and timed whole.
 
 use rand::{Rng, SeedableRng};
@@ -75,7 +76,8 @@ fn main() {
         let only = only.to_string_lossy().into_owned();
         scenes.retain(|s| s.name.contains(&only));
     }
-    for scene in &scenes {
+    let plan_only = std::env::var_os("TAPOM_BENCH_PLAN_ONLY").is_some();
+    for scene in scenes.iter().filter(|_| !plan_only) {
         let c = scene.checker();
         let r = c.reference();
         let random = random_states(&c, 20_000, 1);

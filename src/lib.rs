@@ -18,6 +18,7 @@
 //! ```
 
 pub mod bench;
+pub mod cache;
 pub mod collision;
 pub mod draw;
 pub mod error;
@@ -37,6 +38,7 @@ pub mod trace;
 pub mod trajectory;
 #[cfg(feature = "viewer")]
 pub mod viewer;
+pub mod xml;
 
 pub use error::{Error, Result};
 pub use scene::Scene;

@@ -312,6 +312,18 @@ fn bad_ignore_file_and_srdf() {
         )],
         &["r.srdf", "disable_collisions[0].link2", "wrist_7_link"],
     );
+    // 100 000 nested elements: refused with the line, where roxmltree's recursion would
+    // overflow the stack and abort without a message
+    let deep = format!(
+        "<robot name=\"x\">\n{}{}</robot>",
+        "<g>".repeat(100_000),
+        "</g>".repeat(100_000)
+    );
+    assert_error_with(
+        &scene("srdf = \"r.srdf\""),
+        &[("r.srdf", &deep)],
+        &["r.srdf", "nested deeper than 256 levels (line 2)"],
+    );
 }
 
 #[test]

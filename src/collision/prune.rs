@@ -10,10 +10,11 @@
 //! usually kept before the search starts, and a revolute joint is searched over one turn.
 //!
 //! The answer depends only on the robot and the object, not on the obstacles, so it is
-//! cached per robot and object (the app rebuilds its checker on every obstacle edit).
+//! cached per robot and object: in memory (the app rebuilds its checker on every obstacle
+//! edit), and where the proof is slow, in the user's cache folder ([`crate::cache`]).
 
 use super::compiled::{Compiled, Workspace};
-use super::narrow::BAND;
+use super::narrow::{ShapeKind, BAND};
 use crate::robot::{JointKind, Robot};
 use rand::{Rng, SeedableRng};
 use std::collections::HashMap;
@@ -27,9 +28,22 @@ pub const BUDGET: usize = 20_000;
 /// spending the proof's whole budget on finding that out.
 pub const SAMPLES: usize = 500;
 
+/// Box evaluations (summed over the pairs) from which a proof is kept in the user's cache
+/// folder: a robot whose proofs cost less than this (the bundled primitive ones) is proven
+/// again on each load rather than leave files behind.
+pub const PERSIST_FROM: usize = 20_000;
+
 /// Proves each self pair of `c` free over the joint limits, or not. `true`: never collides.
+///
+/// The pairs are proven in parallel. Results are cached in memory (the app rebuilds its
+/// checker on every obstacle edit) and, for robots whose proof is slow (hull meshes: about
+/// a third of the Jaco's load time), in the user's cache folder ([`crate::cache`]), under
+/// a key that holds every input of the proof and a fingerprint of the code that proves it.
 pub fn prove_pairs(c: &Compiled, robot: &Robot) -> Vec<bool> {
     static CACHE: Mutex<Option<HashMap<String, Vec<bool>>>> = Mutex::new(None);
+    if !describable(c) {
+        return prove_uncached(c, robot).0;
+    }
     let key = cache_key(c, robot);
     if let Some(hit) = CACHE
         .lock()
@@ -38,7 +52,61 @@ pub fn prove_pairs(c: &Compiled, robot: &Robot) -> Vec<bool> {
     {
         return hit;
     }
-    let mut ws = Workspace::default();
+    let root = crate::cache::root();
+    let (out, _) = prove_through(c, robot, &key, root.as_deref(), PERSIST_FROM);
+    if let Ok(mut m) = CACHE.lock() {
+        m.get_or_insert_with(HashMap::new).insert(key, out.clone());
+    }
+    out
+}
+
+/// The proof through the cache folder `root` (none: no folder): the stored answer under
+/// `key` when there is one, else the proof, stored when it spent at least `persist_from`
+/// box evaluations. Also says whether the answer was read.
+fn prove_through(
+    c: &Compiled,
+    robot: &Robot,
+    key: &str,
+    root: Option<&std::path::Path>,
+    persist_from: usize,
+) -> (Vec<bool>, bool) {
+    if let Some(hit) = root
+        .and_then(|r| crate::cache::read_in(r, CACHE_FOLDER, key))
+        .and_then(|v| decode(&v, c))
+    {
+        return (hit, true);
+    }
+    let (out, evals) = prove_uncached(c, robot);
+    if let Some(r) = root.filter(|_| evals >= persist_from) {
+        crate::cache::write_in(r, CACHE_FOLDER, key, &encode(&out));
+    }
+    (out, false)
+}
+
+/// The cache's folder for proofs.
+const CACHE_FOLDER: &str = "pair-proofs";
+
+/// One character per pair: `1` never collides, `0` kept.
+fn encode(v: &[bool]) -> String {
+    v.iter().map(|&b| if b { '1' } else { '0' }).collect()
+}
+
+/// The stored answer, when it has one valid character per pair of `c`.
+fn decode(s: &str, c: &Compiled) -> Option<Vec<bool>> {
+    let v: Option<Vec<bool>> = s
+        .chars()
+        .map(|ch| match ch {
+            '1' => Some(true),
+            '0' => Some(false),
+            _ => None,
+        })
+        .collect();
+    v.filter(|v| v.len() == c.pairs.len())
+}
+
+/// The proof itself, without the caches: the answer per pair and the box evaluations spent.
+pub fn prove_uncached(c: &Compiled, robot: &Robot) -> (Vec<bool>, usize) {
+    use rayon::prelude::*;
     let limits = robot.limits();
     let revolute: Vec<bool> = robot
         .active
@@ -50,16 +118,38 @@ pub fn prove_pairs(c: &Compiled, robot: &Robot) -> Vec<bool> {
             )
         })
         .collect();
-    let out: Vec<bool> = (0..c.pairs.len())
-        .map(|i| never_collide(c, &mut ws, &limits, &revolute, i))
+    let per_pair: Vec<(bool, usize)> = (0..c.pairs.len())
+        .into_par_iter()
+        .map_init(Workspace::default, |ws, i| {
+            never_collide(c, ws, &limits, &revolute, i)
+        })
         .collect();
-    if let Ok(mut m) = CACHE.lock() {
-        m.get_or_insert_with(HashMap::new).insert(key, out.clone());
-    }
-    out
+    (
+        per_pair.iter().map(|p| p.0).collect(),
+        per_pair.iter().map(|p| p.1).sum(),
+    )
 }
 
-/// Everything the proof depends on: the robot's chain and limits, and the moving shapes.
+/// The source of everything the proof's answer depends on (the proof, the shapes' poses
+/// and kernels): a changed line in any of them changes the key, so an answer cached by an
+/// older build is never read by a newer one.
+fn code_fingerprint() -> u64 {
+    let sources = [
+        include_str!("prune.rs"),
+        include_str!("compiled.rs"),
+        include_str!("hull.rs"),
+        include_str!("kernels.rs"),
+        include_str!("kinematics.rs"),
+        include_str!("motion_bounds.rs"),
+        include_str!("narrow.rs"),
+        include_str!("spheres.rs"),
+    ];
+    crate::cache::fnv64(sources.concat().as_bytes())
+}
+
+/// Everything the proof depends on: the robot's chain and limits, the moving shapes (a
+/// hull's every vertex), the pairs, the budgets and the code. Floats print exactly (Rust's
+/// shortest round-trip form), so equal keys mean equal inputs.
 fn cache_key(c: &Compiled, robot: &Robot) -> String {
     let joints: Vec<String> = robot
         .joints
@@ -69,10 +159,35 @@ fn cache_key(c: &Compiled, robot: &Robot) -> String {
     let shapes: Vec<String> = c
         .shapes
         .iter()
-        .map(|s| format!("{}{:?}{:?}{:?}", s.body, s.local, s.kind, s.bound))
+        .zip(&c.hulls)
+        .map(|(s, h)| {
+            format!(
+                "{}{:?}{:?}{:?}{:?}",
+                s.body,
+                s.local,
+                s.kind,
+                s.bound,
+                h.as_ref().map(|h| &h.pts)
+            )
+        })
         .collect();
     let pairs: Vec<(usize, usize)> = c.pairs.iter().map(|p| (p.a, p.b)).collect();
-    format!("{joints:?}|{shapes:?}|{pairs:?}|{:?}", c.body_link)
+    format!(
+        "tapom {} code {:016x} budget {BUDGET} samples {SAMPLES}|{:?}|{joints:?}|{shapes:?}|{pairs:?}|{:?}",
+        env!("CARGO_PKG_VERSION"),
+        code_fingerprint(),
+        robot.active,
+        c.body_link
+    )
+}
+
+/// Whether the key describes every shape: a shape that is neither a primitive nor a hull
+/// (parry alone knows its geometry) would be missing from it, so its proofs are not cached.
+fn describable(c: &Compiled) -> bool {
+    c.shapes
+        .iter()
+        .zip(&c.hulls)
+        .all(|(s, h)| !matches!(s.kind, ShapeKind::Other) || h.is_some())
 }
 
 fn never_collide(
@@ -81,11 +196,11 @@ fn never_collide(
     limits: &[(f64, f64)],
     revolute: &[bool],
     i: usize,
-) -> bool {
+) -> (bool, usize) {
     let pair = &c.pairs[i];
     let moving: Vec<usize> = (0..limits.len()).filter(|&j| pair.rates[j] > 0.0).collect();
     if moving.is_empty() {
-        return false; // rigidly together: the pair is whatever it is at load; keep it
+        return (false, 0); // rigidly together: the pair is whatever it is at load; keep it
     }
     // joints that do not move the pair apart sit at their middle
     let centre: Vec<f64> = limits.iter().map(|&(lo, hi)| 0.5 * (lo + hi)).collect();
@@ -98,7 +213,7 @@ fn never_collide(
         }
         c.pose(ws, &q);
         if c.shapes_touch(ws, pair.a, pair.b) {
-            return false; // a colliding configuration exists
+            return (false, 0); // a colliding configuration exists
         }
     }
     // a revolute joint's pose repeats every turn, so one turn of its range covers all of it
@@ -117,7 +232,7 @@ fn never_collide(
     while let Some(bx) = stack.pop() {
         evals += 1;
         if evals > BUDGET {
-            return false;
+            return (false, evals);
         }
         for (k, &j) in moving.iter().enumerate() {
             q[j] = 0.5 * (bx[k].0 + bx[k].1);
@@ -125,7 +240,7 @@ fn never_collide(
         c.pose(ws, &q);
         let lb = c.pair_lower_bound(ws, pair.a, pair.b, f32::NEG_INFINITY, f32::INFINITY);
         if lb <= BAND && c.shapes_touch(ws, pair.a, pair.b) {
-            return false; // a colliding configuration exists
+            return (false, evals); // a colliding configuration exists
         }
         let travel: Vec<f64> = moving
             .iter()
@@ -149,5 +264,76 @@ fn never_collide(
         stack.push(lo);
         stack.push(hi);
     }
-    true
+    (true, evals)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    /// The look fixture's arm with its OBJ mesh as the arm's collision geometry (one hull),
+    /// written to a temporary folder.
+    fn hull_scene(dir: &std::path::Path) -> Scene {
+        let fixture = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/look");
+        let urdf = std::fs::read_to_string(format!("{fixture}/look.urdf"))
+            .unwrap()
+            .replacen(
+                r#"<geometry><box size="0.12 0.12 0.27"/></geometry>"#,
+                &format!(
+                    r#"<geometry><mesh filename="file://{fixture}/meshes/arm.obj"/></geometry>"#
+                ),
+                1,
+            );
+        std::fs::write(dir.join("look.urdf"), urdf).unwrap();
+        std::fs::copy(format!("{fixture}/look.toml"), dir.join("look.toml")).unwrap();
+        Scene::load(dir.join("look.toml")).unwrap()
+    }
+
+    /// A proof stored in the cache folder is read back as the same answer; an entry of the
+    /// wrong length is proven again; and the key changes with any vertex of a hull and any
+    /// joint limit, so another robot never reads this one's answer.
+    #[test]
+    fn stored_proofs_are_the_proofs_and_keyed_by_every_input() {
+        let dir = tempfile::tempdir().unwrap();
+        let scene = hull_scene(dir.path());
+        let checker = scene.checker();
+        let c = &checker.compiled;
+        assert!(c.hulls.iter().any(Option::is_some), "the arm is a hull");
+        assert!(describable(c));
+        let robot = &scene.robot;
+        let key = cache_key(c, robot);
+        let root = dir.path().join("cache");
+        let (proven, read) = prove_through(c, robot, &key, Some(&root), 0);
+        assert!(!read);
+        assert_eq!(proven, prove_uncached(c, robot).0);
+        let (again, read) = prove_through(c, robot, &key, Some(&root), 0);
+        assert!(read, "the second proof is read from the folder");
+        assert_eq!(again, proven);
+        // a damaged entry (one character short) is not used
+        let file = std::fs::read_dir(root.join(CACHE_FOLDER))
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap()
+            .path();
+        let text = std::fs::read_to_string(&file).unwrap();
+        std::fs::write(&file, &text[1..]).unwrap();
+        let (third, read) = prove_through(c, robot, &key, Some(&root), 0);
+        assert!(!read);
+        assert_eq!(third, proven);
+        // below the persistence threshold nothing is written
+        let other = dir.path().join("cache2");
+        prove_through(c, robot, &key, Some(&other), usize::MAX);
+        assert!(!other.exists());
+        // every input is in the key
+        let mut moved = c.clone();
+        let h = moved.hulls.iter_mut().flatten().next().unwrap();
+        h.pts[0].x += 1e-6;
+        assert_ne!(cache_key(&moved, robot), key);
+        let mut limited = robot.clone();
+        let j = limited.active[0];
+        limited.joints[j].limits.1 -= 1e-9;
+        assert_ne!(cache_key(c, &limited), key);
+    }
 }

@@ -4,7 +4,8 @@
 //! - **Decomposition on request.** A single concave mesh (a link with a hollow, a gripper's
 //!   fork) as one hull fills its concavity, so things that fit in it "collide". VHACD (parry's)
 //!   cuts it into convex pieces; it takes seconds on a real link mesh, so the pieces are
-//!   cached next to the mesh (or under `~/.cache/tapom/hulls` when that folder is read-only) in
+//!   cached next to the mesh (or, when that folder is read-only, under `hulls` in the user
+//!   cache folder, `~/.cache/tapom` by default: [`crate::cache`]) in
 //!   an OBJ named by a hash of the mesh's bytes and the parameters: an edited mesh gets a new
 //!   decomposition, an unchanged one is read back.
 //! - **Bounded hulls.** Scanned or CAD meshes give hulls of hundreds of vertices, and every
@@ -202,14 +203,9 @@ fn plane_polytope(vs: &[[f64; 3]], tris: &[[u32; 3]], k: usize) -> Option<Vec<[f
 
 /// FNV-1a over the mesh bytes and the decomposition settings: the cache key.
 fn cache_key(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let params =
         format!("v{CACHE_VERSION} r{VHACD_RESOLUTION} n{VHACD_MAX_HULLS} c{VHACD_CONCAVITY}");
-    for b in bytes.iter().chain(params.as_bytes()) {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
+    crate::cache::fnv64(&[bytes, params.as_bytes()].concat())
 }
 
 /// Where the decomposition of `mesh` is cached: beside it, and the user cache folder.
@@ -220,13 +216,9 @@ pub fn cache_paths(mesh: &Path) -> Result<[PathBuf; 2], String> {
         mesh.file_name().unwrap_or_default().to_string_lossy(),
         cache_key(&bytes)
     );
-    let home = std::env::var_os("XDG_CACHE_HOME")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
-        .unwrap_or_else(std::env::temp_dir);
     Ok([
         mesh.with_file_name(&name),
-        home.join("tapom").join("hulls").join(name),
+        crate::cache::folder().join("hulls").join(name),
     ])
 }
 

@@ -82,7 +82,7 @@ pub fn read_ignore_file(p: &Path) -> Result<Vec<DisabledPair>> {
 /// business and is skipped).
 pub fn read_srdf(p: &Path) -> Result<Vec<DisabledPair>> {
     let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read SRDF", e))?;
-    let doc = roxmltree::Document::parse(&text).map_err(|e| Error::Syntax {
+    let doc = crate::xml::parse(&text).map_err(|e| Error::Syntax {
         path: p.to_path_buf(),
         message: format!("not valid XML: {e}"),
     })?;
