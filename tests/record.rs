@@ -257,16 +257,27 @@ fn connect_streams_a_run_to_a_live_viewer() {
         );
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
-    // SAFETY: kill sends a signal to the child we spawned; no memory is involved
-    unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
+    // Ctrl-C, repeated every 20 s: on a loaded machine (CI's first run, while the other
+    // tests record every scene) rerun once took more than 30 s to act on the first one
+    let pid = server.id() as i32;
+    let interrupt = move || {
+        // SAFETY: kill sends a signal to the child we spawned; no memory is involved
+        unsafe { libc::kill(pid, libc::SIGINT) };
+    };
+    interrupt();
     let t0 = std::time::Instant::now();
+    let mut sent = 1;
     let exited = loop {
         if let Some(status) = server.try_wait().unwrap() {
             break status;
         }
-        if t0.elapsed().as_secs() > 30 {
+        if t0.elapsed().as_secs() > 120 {
             let _ = server.kill();
-            panic!("rerun --save did not exit within 30 s of SIGINT");
+            panic!("rerun --save did not exit within 120 s of {sent} SIGINTs");
+        }
+        if t0.elapsed().as_secs() >= 20 * sent {
+            interrupt();
+            sent += 1;
         }
         std::thread::sleep(std::time::Duration::from_millis(100));
     };
