@@ -216,14 +216,25 @@ fn connect_streams_a_run_to_a_live_viewer() {
         .local_addr()
         .unwrap()
         .port();
-    let mut server = std::process::Command::new(&cli)
+    let mut server = std::process::Command::new(&cli);
+    server
         .arg("--save")
         .arg(&file)
         .args(["--port", &port.to_string()])
         .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+        .stderr(std::process::Stdio::null());
+    // A job started in the background by a shell without job control (`bash .ci/run &`)
+    // inherits SIGINT ignored, and Python (the `rerun` wrapper) then keeps it ignored, so
+    // the Ctrl-C below would never end it. The server gets the default action back.
+    // SAFETY: between fork and exec, only the async-signal-safe signal() is called
+    unsafe {
+        use std::os::unix::process::CommandExt;
+        server.pre_exec(|| {
+            libc::signal(libc::SIGINT, libc::SIG_DFL);
+            Ok(())
+        });
+    }
+    let mut server = server.spawn().unwrap();
     let t0 = std::time::Instant::now();
     while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
         assert!(t0.elapsed().as_secs() < 60, "rerun --save never listened");
@@ -257,27 +268,16 @@ fn connect_streams_a_run_to_a_live_viewer() {
         );
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
-    // Ctrl-C, repeated every 20 s: on a loaded machine (CI's first run, while the other
-    // tests record every scene) rerun once took more than 30 s to act on the first one
-    let pid = server.id() as i32;
-    let interrupt = move || {
-        // SAFETY: kill sends a signal to the child we spawned; no memory is involved
-        unsafe { libc::kill(pid, libc::SIGINT) };
-    };
-    interrupt();
+    // SAFETY: kill sends a signal to the child we spawned; no memory is involved
+    unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
     let t0 = std::time::Instant::now();
-    let mut sent = 1;
     let exited = loop {
         if let Some(status) = server.try_wait().unwrap() {
             break status;
         }
-        if t0.elapsed().as_secs() > 120 {
+        if t0.elapsed().as_secs() > 30 {
             let _ = server.kill();
-            panic!("rerun --save did not exit within 120 s of {sent} SIGINTs");
-        }
-        if t0.elapsed().as_secs() >= 20 * sent {
-            interrupt();
-            sent += 1;
+            panic!("rerun --save did not exit within 30 s of SIGINT");
         }
         std::thread::sleep(std::time::Duration::from_millis(100));
     };

@@ -103,9 +103,17 @@ pub fn bounded_hull(points: &[[f64; 3]], max_vertices: usize) -> Option<Vec<[f64
         return Some(vs);
     }
     // V <= 2F - 4 for a polytope with F faces (equality when every vertex has degree 3)
-    let mut planes = (max_vertices + 4) / 2;
+    let most = (max_vertices + 4) / 2;
+    // the greedy choice of planes is the same whatever the count: choose the most once,
+    // and try ever shorter prefixes of them
+    let (dirs, no_faces) = plane_directions(&vs, &tris, most);
+    let mut planes = most;
     while planes >= 6 {
-        if let Some(out) = plane_polytope(&vs, &tris, planes) {
+        let usable = !(no_faces && planes > 6 && dirs.len() < planes);
+        if let Some(out) = usable
+            .then(|| plane_polytope(&vs, &dirs[..planes.min(dirs.len())]))
+            .flatten()
+        {
             if out.len() <= max_vertices {
                 return Some(out);
             }
@@ -115,9 +123,15 @@ pub fn bounded_hull(points: &[[f64; 3]], max_vertices: usize) -> Option<Vec<[f64
     Some(vs) // cannot happen for max_vertices >= 8 (the axis box has 8); keep the exact hull
 }
 
-/// The intersection of `k` supporting planes of the hull (`vs`, `tris`): the six axis planes,
-/// then face normals picked by area times the angle to the nearest plane already taken.
-fn plane_polytope(vs: &[[f64; 3]], tris: &[[u32; 3]], k: usize) -> Option<Vec<[f64; 3]>> {
+/// Up to `k` plane normals for the hull (`vs`, `tris`): the six axis directions, then face
+/// normals picked by area times the angle to the nearest direction already taken. Also says
+/// whether the hull had no face to pick from. Each face's nearest direction is kept up to
+/// date as directions are added (a 22 000-vertex hand mesh has thousands of faces).
+fn plane_directions(
+    vs: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    k: usize,
+) -> (Vec<nalgebra::Vector3<f64>>, bool) {
     use nalgebra::Vector3;
     let p = |i: u32| Vector3::from(vs[i as usize]);
     let mut cand: Vec<(Vector3<f64>, f64)> = tris
@@ -145,19 +159,35 @@ fn plane_polytope(vs: &[[f64; 3]], tris: &[[u32; 3]], k: usize) -> Option<Vec<[f
         Vector3::z(),
         -Vector3::z(),
     ];
+    let mut near: Vec<f64> = faces
+        .iter()
+        .map(|(n, _)| dirs.iter().map(|d| d.dot(n)).fold(-1.0f64, f64::max))
+        .collect();
     while dirs.len() < k {
-        let best = faces
+        let Some((i, score)) = faces
             .iter()
-            .map(|(n, a)| {
-                let near = dirs.iter().map(|d| d.dot(n)).fold(-1.0f64, f64::max);
-                (n, a * (1.0 - near.min(1.0)).max(0.0))
-            })
-            .max_by(|x, y| x.1.total_cmp(&y.1))?;
-        if best.1 <= 1e-12 {
+            .zip(&near)
+            .map(|((_, a), near)| a * (1.0 - near.min(1.0)).max(0.0))
+            .enumerate()
+            .max_by(|x, y| x.1.total_cmp(&y.1))
+        else {
+            break;
+        };
+        if score <= 1e-12 {
             break; // every face is already covered
         }
-        dirs.push(*best.0);
+        let d = faces[i].0;
+        for ((n, _), near) in faces.iter().zip(near.iter_mut()) {
+            *near = near.max(d.dot(n));
+        }
+        dirs.push(d);
     }
+    (dirs, faces.is_empty())
+}
+
+/// The intersection of the hull's (`vs`) supporting planes with normals `dirs`.
+fn plane_polytope(vs: &[[f64; 3]], dirs: &[nalgebra::Vector3<f64>]) -> Option<Vec<[f64; 3]>> {
+    use nalgebra::Vector3;
     // supporting plane per direction, then the dual: the centroid at the origin, plane
     // n.x <= d becomes the point n / (d - n.c); each dual facet is a primal vertex
     let c = vs.iter().map(|v| Vector3::from(*v)).sum::<Vector3<f64>>() / vs.len() as f64;
