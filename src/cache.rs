@@ -1,6 +1,6 @@
 //! The user's cache folder, for results that are slow to derive and depend only on their
 //! inputs: a concave mesh's convex decomposition (`robot::hulls`), and the self-collision
-//! pairs proven never to collide (`collision::prune`, a third of a mesh robot's load time).
+//! pairs proven never to collide (`collision::prune`, over half of the Jaco's load time).
 //!
 //! The folder is `$TAPOM_CACHE`, else `$XDG_CACHE_HOME/tapom`, else `~/.cache/tapom`.
 //! `TAPOM_CACHE=off` turns the proof cache off (a run then derives everything itself).

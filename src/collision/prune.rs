@@ -29,15 +29,15 @@ pub const BUDGET: usize = 20_000;
 pub const SAMPLES: usize = 500;
 
 /// Box evaluations (summed over the pairs) from which a proof is kept in the user's cache
-/// folder: a robot whose proofs cost less than this (the bundled primitive ones) is proven
-/// again on each load rather than leave files behind.
+/// folder: a robot whose proofs cost less than this (every bundled scene's but `pd`'s) is
+/// proven again on each load rather than leave files behind.
 pub const PERSIST_FROM: usize = 20_000;
 
 /// Proves each self pair of `c` free over the joint limits, or not. `true`: never collides.
 ///
 /// The pairs are proven in parallel. Results are cached in memory (the app rebuilds its
-/// checker on every obstacle edit) and, for robots whose proof is slow (hull meshes: about
-/// a third of the Jaco's load time), in the user's cache folder ([`crate::cache`]), under
+/// checker on every obstacle edit) and, for robots whose proof is slow (hull meshes: over
+/// half of the Jaco's load time), in the user's cache folder ([`crate::cache`]), under
 /// a key that holds every input of the proof and a fingerprint of the code that proves it.
 pub fn prove_pairs(c: &Compiled, robot: &Robot) -> Vec<bool> {
     static CACHE: Mutex<Option<HashMap<String, Vec<bool>>>> = Mutex::new(None);
