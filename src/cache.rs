@@ -37,10 +37,11 @@ pub fn folder() -> PathBuf {
     }
 }
 
-/// FNV-1a, 64 bits: names entries (the key itself decides a hit).
-pub fn fnv64(bytes: &[u8]) -> u64 {
+/// FNV-1a, 64 bits, over `parts` one after the other (the hash of their concatenation,
+/// without copying them into one): names entries (the key itself decides a hit).
+pub fn fnv64(parts: &[&[u8]]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
+    for b in parts.iter().flat_map(|p| p.iter()) {
         h ^= *b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
@@ -49,30 +50,18 @@ pub fn fnv64(bytes: &[u8]) -> u64 {
 
 fn entry_path(root: &Path, folder: &str, key: &str) -> PathBuf {
     root.join(folder)
-        .join(format!("{:016x}.txt", fnv64(key.as_bytes())))
+        .join(format!("{:016x}.txt", fnv64(&[key.as_bytes()])))
 }
 
-/// The value stored under exactly `key` in `folder` of the user's cache, if any.
-pub fn read(folder: &str, key: &str) -> Option<String> {
-    read_in(&root()?, folder, key)
-}
-
-/// Stores `value` (one line) under `key` in `folder` of the user's cache. Best effort: a
-/// folder that cannot be written leaves the run as it is, only slower next time.
-pub fn write(folder: &str, key: &str, value: &str) {
-    if let Some(root) = root() {
-        write_in(&root, folder, key, value);
-    }
-}
-
-/// [`read`] under the cache root `root`.
+/// The value stored under exactly `key` in `folder` of the cache root `root`, if any.
 pub fn read_in(root: &Path, folder: &str, key: &str) -> Option<String> {
     let text = std::fs::read_to_string(entry_path(root, folder, key)).ok()?;
     let (value, stored) = text.split_once('\n')?;
     (stored == key).then(|| value.to_string())
 }
 
-/// [`write`] under the cache root `root`.
+/// Stores `value` (one line) under `key` in `folder` of the cache root `root`. Best effort:
+/// a folder that cannot be written leaves the run as it is, only slower next time.
 pub fn write_in(root: &Path, folder: &str, key: &str, value: &str) {
     debug_assert!(!value.contains('\n'), "a cache value is one line");
     let path = entry_path(root, folder, key);

@@ -134,17 +134,19 @@ pub fn prove_uncached(c: &Compiled, robot: &Robot) -> (Vec<bool>, usize) {
 /// and kernels): a changed line in any of them changes the key, so an answer cached by an
 /// older build is never read by a newer one.
 fn code_fingerprint() -> u64 {
-    let sources = [
-        include_str!("prune.rs"),
-        include_str!("compiled.rs"),
-        include_str!("hull.rs"),
-        include_str!("kernels.rs"),
-        include_str!("kinematics.rs"),
-        include_str!("motion_bounds.rs"),
-        include_str!("narrow.rs"),
-        include_str!("spheres.rs"),
-    ];
-    crate::cache::fnv64(sources.concat().as_bytes())
+    static HASH: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *HASH.get_or_init(|| {
+        crate::cache::fnv64(&[
+            include_str!("prune.rs").as_bytes(),
+            include_str!("compiled.rs").as_bytes(),
+            include_str!("hull.rs").as_bytes(),
+            include_str!("kernels.rs").as_bytes(),
+            include_str!("kinematics.rs").as_bytes(),
+            include_str!("motion_bounds.rs").as_bytes(),
+            include_str!("narrow.rs").as_bytes(),
+            include_str!("spheres.rs").as_bytes(),
+        ])
+    })
 }
 
 /// Everything the proof depends on: the robot's chain and limits, the moving shapes (a

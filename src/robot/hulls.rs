@@ -235,7 +235,7 @@ fn plane_polytope(vs: &[[f64; 3]], dirs: &[nalgebra::Vector3<f64>]) -> Option<Ve
 fn cache_key(bytes: &[u8]) -> u64 {
     let params =
         format!("v{CACHE_VERSION} r{VHACD_RESOLUTION} n{VHACD_MAX_HULLS} c{VHACD_CONCAVITY}");
-    crate::cache::fnv64(&[bytes, params.as_bytes()].concat())
+    crate::cache::fnv64(&[bytes, params.as_bytes()])
 }
 
 /// Where the decomposition of `mesh` is cached: beside it, and the user cache folder.
