@@ -401,6 +401,7 @@ pub fn dense_check(checker: &Checker, points: &[Vec<f64>], resolution: f64) -> C
 /// dense re-check would not finish in time. Reports the first invalid edge (`s` = 0: the
 /// certified check names the edge, not the state).
 pub fn certified_check(checker: &Checker, points: &[Vec<f64>]) -> CheckReport {
+    crate::collision::compiled::forget_kept();
     let fail = |segment: usize, q: &[f64], st: StateStatus| CheckReport {
         valid: false,
         states_checked: segment as u64 + 1,
@@ -960,6 +961,7 @@ pub fn certified_check_motion_in_runs(
     run: usize,
 ) -> Option<(CheckReport, Vec<usize>)> {
     let run = run.max(1);
+    crate::collision::compiled::forget_kept();
     let (min_clearance, max_steps) = match MotionCheck::CERTIFIED {
         MotionCheck::Certified {
             min_clearance,

@@ -253,3 +253,84 @@ fn pruned_self_pairs_never_collide() {
         }
     }
 }
+
+/// Walks of short certified edges, each from the last accepted end (as RRT-Connect's
+/// connect steps are), where the certified check reuses the clearances it kept for that
+/// end: they accept and refuse exactly the edges that fresh checks do (the kept values are
+/// lower bounds of the start's clearances), evaluate fewer states, and every accepted edge
+/// passes the dense re-check at 1e-4 rad.
+#[test]
+fn edges_from_kept_ends_decide_as_fresh_checks_and_pass_the_dense_recheck() {
+    use rand::{Rng, SeedableRng};
+    use tapom::collision::compiled::forget_kept;
+    for scene in bundled() {
+        let c = scene.checker();
+        let reference = c.reference();
+        let limits = c.robot.limits();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let mut walks = Vec::new();
+        for start in near_contact_states(&c, 40, 5)
+            .into_iter()
+            .filter(|q| reference.is_valid(q))
+            .take(6)
+        {
+            let mut steps = Vec::new();
+            for _ in 0..12 {
+                let step: Vec<f64> = limits.iter().map(|_| rng.random_range(-0.1..0.1)).collect();
+                steps.push(step);
+            }
+            walks.push((start, steps));
+        }
+        // each walk twice: keeping ends, then forgetting them before every edge
+        let run = |fresh: bool| {
+            forget_kept();
+            let before = c.counters().states;
+            let mut decided = Vec::new();
+            for (start, steps) in &walks {
+                let mut q = start.clone();
+                for step in steps {
+                    let next: Vec<f64> = q
+                        .iter()
+                        .zip(step)
+                        .zip(&limits)
+                        .map(|((v, d), &(lo, hi))| (v + d).clamp(lo, hi))
+                        .collect();
+                    if fresh {
+                        forget_kept();
+                    }
+                    let ok = c.motion_valid(&q, &next, MotionCheck::CERTIFIED);
+                    decided.push((q.clone(), next.clone(), ok));
+                    if ok {
+                        q = next;
+                    }
+                }
+            }
+            (decided, c.counters().states - before)
+        };
+        let (kept, kept_states) = run(false);
+        let (fresh, fresh_states) = run(true);
+        let accepted = kept.iter().filter(|e| e.2).count();
+        assert_eq!(kept, fresh, "{}: the same decisions", scene.name);
+        assert!(accepted > 0, "{}", scene.name);
+        assert!(
+            kept_states < fresh_states,
+            "{}: {kept_states} states with kept ends, {fresh_states} without",
+            scene.name
+        );
+        for (a, b, ok) in &kept {
+            if *ok {
+                let r = dense_check(&c, &[a.clone(), b.clone()], 1e-4);
+                assert!(
+                    r.valid,
+                    "{}: {a:?} -> {b:?} at {:?}",
+                    scene.name, r.first_invalid
+                );
+            }
+        }
+        println!(
+            "{}: {accepted} of {} edges accepted, {kept_states} states with kept ends against {fresh_states}",
+            scene.name,
+            kept.len()
+        );
+    }
+}

@@ -29,6 +29,11 @@ use glam::{Mat3A, Vec3A};
 use parry3d::shape::SharedShape;
 use std::cell::RefCell;
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Numbers the compiled models of a process, so that a thread's workspace (shared by every
+/// model the thread checks on) knows whose clearances it holds.
+static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
 /// One shape of a body, with its spheres (in the shape's frame) and motion bounds.
 #[derive(Clone)]
@@ -93,6 +98,8 @@ pub struct Compiled {
     pub body_bound: Vec<Option<Sphere>>,
     /// Runs of [`Compiled::pairs`] that join the same two bodies: (body a, body b, range).
     pub pair_groups: Vec<(usize, usize, std::ops::Range<usize>)>,
+    /// This model's number (a clone is the same model and keeps it).
+    id: u64,
 }
 
 /// How far below the distance a clearance's GJK bound may stop, relative to the distance.
@@ -155,6 +162,9 @@ pub struct Workspace {
     items: Vec<u32>,
     queue: VecDeque<(usize, usize, std::ops::Range<usize>)>,
     cands: Vec<u32>,
+    /// Clearance blocks of states proven free (the ends of proven sweeps), per model: a
+    /// planner's next edge often starts at one (`kept.rs`).
+    kept: super::kept::Kept,
 }
 
 /// The largest travel of a shape or self pair over the sweep (as last computed in `ws`).
@@ -184,6 +194,12 @@ pub fn with_workspace<T>(f: impl FnOnce(&mut Workspace) -> T) -> T {
         // re-entered (a check from inside a check): a fresh one, rare and correct
         Err(_) => f(&mut Workspace::default()),
     })
+}
+
+/// Forgets the clearances this thread kept for proven states (`kept.rs`), so that what
+/// follows evaluates the states a fresh thread would.
+pub fn forget_kept() {
+    with_workspace(|ws| ws.kept.forget());
 }
 
 /// A motion through joint space, parameterised by s in [0, 1], that the certified check can
@@ -406,6 +422,7 @@ impl Compiled {
             chain,
             dof,
             pruned: Vec::new(),
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
         };
         // self pairs that can never collide within the joint limits go (proven, prune.rs)
         let never = super::prune::prove_pairs(&c, robot);
@@ -879,24 +896,37 @@ impl Compiled {
             return (Some(1.0), 1);
         }
         ws.evals.push(1.0);
-        self.pose(ws, a);
-        if self.clearances(ws, m, 1.0, all.clone()).is_err() {
-            return (Some(f64::MIN_POSITIVE), 2);
+        let block = self.spheres.len() + self.pairs.len();
+        // the start's clearances: those kept when it was a proven end (the state's, whatever
+        // edge they were capped for), else computed
+        let reused = self.reuse_start(ws, a, block, all.clone());
+        if !reused {
+            self.pose(ws, a);
+            if self.clearances(ws, m, 1.0, all.clone()).is_err() {
+                return (Some(f64::MIN_POSITIVE), 2);
+            }
         }
         ws.evals.push(0.0);
-        let block = self.spheres.len() + self.pairs.len();
+        let mut steps = if reused { 1 } else { 2 };
         // proven by its two ends alone: done; else the travel is tightened with both ends'
         // distances to the joint axes before any split
         let whole = self.interval_failing(ws, block, 0, 1.0, m, all.clone());
         if whole.is_empty() {
-            return (None, 2);
+            self.keep_end(ws, b, block);
+            return (None, steps);
         }
         ws.items.truncate(all.end);
-        // both ends' axis distances, the end posed again (only edges that need a split
-        // pay for this)
-        self.axis_distances(ws, 1);
-        self.pose(ws, b);
-        self.axis_distances(ws, 0);
+        // both ends' axis distances (only edges that need a split pay for this): the posed
+        // one first, then the other
+        if reused {
+            self.axis_distances(ws, 0);
+            self.pose(ws, a);
+            self.axis_distances(ws, 1);
+        } else {
+            self.axis_distances(ws, 1);
+            self.pose(ws, b);
+            self.axis_distances(ws, 0);
+        }
         // the give-up test below uses the tightened travel too: an interval that still
         // fails when its (tightened) travel is under 2 * min_clearance has both ends within
         // 4 * min_clearance of contact, which is what min_clearance refuses. (With the
@@ -906,7 +936,6 @@ impl Compiled {
         let mut queue = std::mem::take(&mut ws.queue);
         queue.clear();
         queue.push_back((1, 0, all));
-        let mut steps = 2u64;
         let mut result = None;
         while let Some((e0, e1, items)) = queue.pop_front() {
             let (s0, s1) = (ws.evals[e0], ws.evals[e1]);
@@ -938,7 +967,41 @@ impl Compiled {
             queue.push_back((em, e1, failing));
         }
         ws.queue = queue;
+        if result.is_none() {
+            self.keep_end(ws, b, block);
+        }
         (result, steps)
+    }
+
+    /// Appends the clearance block kept for state `a` (`keep_end`) as its block, when there
+    /// is one with a value for every item of this sweep (an item that did not move on the
+    /// edge it was kept from has none). The values are lower bounds of `a`'s clearances,
+    /// capped for another edge: where that cap was lower than this edge's, an interval may
+    /// split once more than it would have.
+    fn reuse_start(
+        &self,
+        ws: &mut Workspace,
+        a: &[f64],
+        block: usize,
+        items: std::ops::Range<usize>,
+    ) -> bool {
+        let Some(kept) = ws.kept.get(self.id, a, block) else {
+            return false;
+        };
+        if !ws.items[items]
+            .iter()
+            .all(|&it| kept[it as usize].is_finite())
+        {
+            return false;
+        }
+        ws.clear_arena.extend_from_slice(kept);
+        true
+    }
+
+    /// Keeps the end state of a sweep proven free with its clearance block (the arena's
+    /// first), for the sweeps that start there.
+    fn keep_end(&self, ws: &mut Workspace, b: &[f64], block: usize) {
+        ws.kept.keep(self.id, b, &ws.clear_arena[..block]);
     }
 
     /// The travel of every sphere, shape and self pair over the whole sweep from the

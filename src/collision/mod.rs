@@ -3,6 +3,7 @@
 pub mod checker;
 pub mod compiled;
 pub mod hull;
+pub mod kept;
 pub mod kernels;
 pub mod kinematics;
 pub mod matrix;

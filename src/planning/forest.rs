@@ -251,8 +251,8 @@ impl Forest {
             return None;
         }
         let mut best = (f64::INFINITY, NONE);
-        for i in self.indexed..n {
-            let s = super::kdtree::KdTree::d2(&data[i * dim..(i + 1) * dim], q);
+        if self.indexed < n {
+            let (s, i) = super::kdtree::scan(data, dim, q, self.indexed..n);
             if s < best.0 {
                 best = (s, i as u32);
             }

@@ -95,7 +95,7 @@ impl KdTree {
         }
     }
 
-    /// Squared distance between two points.
+    /// Squared distance between two points (the sum in coordinate order, as [`scan`]'s).
     pub(super) fn d2(a: &[f64], b: &[f64]) -> f64 {
         a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
     }
@@ -124,15 +124,7 @@ impl KdTree {
 
     /// The nearest point by a scan of every point (the lowest index on ties).
     pub fn scan(&self, q: &[f64]) -> usize {
-        let (mut best, mut best_d) = (0usize, f64::INFINITY);
-        for (i, p) in self.data.chunks_exact(self.dim).enumerate() {
-            let d = Self::d2(q, p);
-            if d < best_d {
-                best = i;
-                best_d = d;
-            }
-        }
-        best
+        scan(&self.data, self.dim, q, 0..self.len()).1
     }
 
     fn search(&self, node: usize, depth: usize, q: &[f64], best: &mut (usize, f64)) {
@@ -202,6 +194,50 @@ impl KdTree {
             self.search_r(far as usize, depth + 1, q, r2, out);
         }
     }
+}
+
+/// The squared distance and index of the nearest of points `range` of `data` (`dim` values
+/// each) to `q`: the lowest index on ties, the range's first when every distance is NaN.
+/// Written once for a constant dimension, so that the loop unrolls for the robots' 6 and 7
+/// joints and the toy worlds' 2 and 3 (the planners' scans of small trees and of the
+/// forest's newest points: a sixth of the Jaco's RRT-Connect time went to nearest
+/// neighbours). The sums run in coordinate order, as [`KdTree::d2`]'s.
+pub(super) fn scan(
+    data: &[f64],
+    dim: usize,
+    q: &[f64],
+    range: std::ops::Range<usize>,
+) -> (f64, usize) {
+    match dim {
+        6 => scan_in::<6>(data, dim, q, range),
+        7 => scan_in::<7>(data, dim, q, range),
+        2 => scan_in::<2>(data, dim, q, range),
+        3 => scan_in::<3>(data, dim, q, range),
+        _ => scan_in::<0>(data, dim, q, range),
+    }
+}
+
+#[inline(always)]
+fn scan_in<const D: usize>(
+    data: &[f64],
+    dim: usize,
+    q: &[f64],
+    range: std::ops::Range<usize>,
+) -> (f64, usize) {
+    let dim = if D == 0 { dim } else { D };
+    let q = &q[..dim];
+    let mut best = (f64::INFINITY, range.start);
+    let points = &data[range.start * dim..range.end * dim];
+    for (k, p) in points.chunks_exact(dim).enumerate() {
+        let mut s = 0.0;
+        for d in 0..dim {
+            s += (p[d] - q[d]) * (p[d] - q[d]);
+        }
+        if s < best.0 {
+            best = (s, range.start + k);
+        }
+    }
+    best
 }
 
 #[cfg(test)]

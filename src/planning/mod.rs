@@ -290,6 +290,8 @@ pub fn plan(
 ) -> PlanReport {
     let t0 = Instant::now();
     checker.reset_counters();
+    // what the thread's earlier checks kept would change this run's counts, not its answers
+    crate::collision::compiled::forget_kept();
     // The limit holds for the whole run: the search (high level and IK included) stops at
     // SEARCH_SHARE of it, smoothing at SMOOTH_SHARE, and the re-check takes the rest (dense
     // when it fits, certified per edge when it would not).
