@@ -256,68 +256,71 @@ fn pruned_self_pairs_never_collide() {
 
 /// Walks of short certified edges, each from the last accepted end (as RRT-Connect's
 /// connect steps are), where the certified check reuses the clearances it kept for that
-/// end: they accept and refuse exactly the edges that fresh checks do (the kept values are
-/// lower bounds of the start's clearances), evaluate fewer states, and every accepted edge
-/// passes the dense re-check at 1e-4 rad.
+/// end: every edge it accepts passes the dense re-check at 1e-4 rad (the kept values are
+/// lower bounds of the start's clearances, whatever edge they were capped for), and it
+/// evaluates fewer states than fresh checks of the same edges.
+///
+/// A fresh check may decide an edge differently only where one of the two gives up near
+/// contact and the other does not: a kept value capped for another edge splits the
+/// intervals differently, and the bisection stops after `max_steps` states or within
+/// `min_clearance` of contact. That is rare (none of these 1 368 edges when this was
+/// written); more than one in a hundred would mean kept values much weaker than fresh
+/// ones.
 #[test]
-fn edges_from_kept_ends_decide_as_fresh_checks_and_pass_the_dense_recheck() {
+fn edges_from_kept_ends_pass_the_dense_recheck_with_fewer_states() {
     use rand::{Rng, SeedableRng};
     use tapom::collision::compiled::forget_kept;
+    let (mut edges, mut differ) = (0, 0);
     for scene in bundled() {
         let c = scene.checker();
         let reference = c.reference();
         let limits = c.robot.limits();
         let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
-        let mut walks = Vec::new();
-        for start in near_contact_states(&c, 40, 5)
+        // six walks of twelve steps from free states near contact, each step from the last
+        // accepted end
+        let starts: Vec<Vec<f64>> = near_contact_states(&c, 40, 5)
             .into_iter()
             .filter(|q| reference.is_valid(q))
             .take(6)
-        {
-            let mut steps = Vec::new();
+            .collect();
+        forget_kept();
+        let before = c.counters().states;
+        let mut walked = Vec::new();
+        for start in starts {
+            let mut q = start;
             for _ in 0..12 {
-                let step: Vec<f64> = limits.iter().map(|_| rng.random_range(-0.1..0.1)).collect();
-                steps.push(step);
-            }
-            walks.push((start, steps));
-        }
-        // each walk twice: keeping ends, then forgetting them before every edge
-        let run = |fresh: bool| {
-            forget_kept();
-            let before = c.counters().states;
-            let mut decided = Vec::new();
-            for (start, steps) in &walks {
-                let mut q = start.clone();
-                for step in steps {
-                    let next: Vec<f64> = q
-                        .iter()
-                        .zip(step)
-                        .zip(&limits)
-                        .map(|((v, d), &(lo, hi))| (v + d).clamp(lo, hi))
-                        .collect();
-                    if fresh {
-                        forget_kept();
-                    }
-                    let ok = c.motion_valid(&q, &next, MotionCheck::CERTIFIED);
-                    decided.push((q.clone(), next.clone(), ok));
-                    if ok {
-                        q = next;
-                    }
+                let next: Vec<f64> = q
+                    .iter()
+                    .zip(&limits)
+                    .map(|(v, &(lo, hi))| (v + rng.random_range(-0.1..0.1)).clamp(lo, hi))
+                    .collect();
+                let ok = c.motion_valid(&q, &next, MotionCheck::CERTIFIED);
+                walked.push((q.clone(), next.clone(), ok));
+                if ok {
+                    q = next;
                 }
             }
-            (decided, c.counters().states - before)
-        };
-        let (kept, kept_states) = run(false);
-        let (fresh, fresh_states) = run(true);
-        let accepted = kept.iter().filter(|e| e.2).count();
-        assert_eq!(kept, fresh, "{}: the same decisions", scene.name);
+        }
+        let kept_states = c.counters().states - before;
+        // the same edges again, each checked fresh
+        let before = c.counters().states;
+        for (a, b, ok) in &walked {
+            forget_kept();
+            if c.motion_valid(a, b, MotionCheck::CERTIFIED) != *ok {
+                differ += 1;
+                println!("{}: {a:?} -> {b:?} decided differently", scene.name);
+            }
+        }
+        let fresh_states = c.counters().states - before;
+        edges += walked.len();
+        let accepted = walked.iter().filter(|e| e.2).count();
         assert!(accepted > 0, "{}", scene.name);
         assert!(
             kept_states < fresh_states,
             "{}: {kept_states} states with kept ends, {fresh_states} without",
             scene.name
         );
-        for (a, b, ok) in &kept {
+        for (a, b, ok) in &walked {
             if *ok {
                 let r = dense_check(&c, &[a.clone(), b.clone()], 1e-4);
                 assert!(
@@ -330,7 +333,11 @@ fn edges_from_kept_ends_decide_as_fresh_checks_and_pass_the_dense_recheck() {
         println!(
             "{}: {accepted} of {} edges accepted, {kept_states} states with kept ends against {fresh_states}",
             scene.name,
-            kept.len()
+            walked.len()
         );
     }
+    assert!(
+        differ * 100 <= edges,
+        "{differ} of {edges} edges decided differently"
+    );
 }

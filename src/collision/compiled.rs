@@ -98,8 +98,27 @@ pub struct Compiled {
     pub body_bound: Vec<Option<Sphere>>,
     /// Runs of [`Compiled::pairs`] that join the same two bodies: (body a, body b, range).
     pub pair_groups: Vec<(usize, usize, std::ops::Range<usize>)>,
-    /// This model's number (a clone is the same model and keeps it).
-    id: u64,
+    /// This model's number, which keys the thread's kept clearances (`kept.rs`). Edit a
+    /// clone, never a model that has been checked on: a clone takes a new number.
+    id: ModelId,
+}
+
+/// A compiled model's number in this process. A clone takes a new one, so that a clone
+/// whose public fields are then edited (a test's hulls) never reads blocks kept for the
+/// model it came from.
+#[derive(Debug, PartialEq, Eq)]
+struct ModelId(u64);
+
+impl ModelId {
+    fn new() -> ModelId {
+        ModelId(NEXT_ID.fetch_add(1, Ordering::Relaxed))
+    }
+}
+
+impl Clone for ModelId {
+    fn clone(&self) -> ModelId {
+        ModelId::new()
+    }
 }
 
 /// How far below the distance a clearance's GJK bound may stop, relative to the distance.
@@ -422,7 +441,7 @@ impl Compiled {
             chain,
             dof,
             pruned: Vec::new(),
-            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            id: ModelId::new(),
         };
         // self pairs that can never collide within the joint limits go (proven, prune.rs)
         let never = super::prune::prove_pairs(&c, robot);
@@ -974,10 +993,11 @@ impl Compiled {
     }
 
     /// Appends the clearance block kept for state `a` (`keep_end`) as its block, when there
-    /// is one with a value for every item of this sweep (an item that did not move on the
-    /// edge it was kept from has none). The values are lower bounds of `a`'s clearances,
-    /// capped for another edge: where that cap was lower than this edge's, an interval may
-    /// split once more than it would have.
+    /// is one with a value for every item of this sweep (a self pair that did not move on
+    /// the edge it was kept from, or a sphere of a shape that did not, has none). The
+    /// values are lower bounds of `a`'s clearances, capped for another edge: where that cap
+    /// was lower than this edge's, an interval may split once more than it would have, and
+    /// where it was higher, once less.
     fn reuse_start(
         &self,
         ws: &mut Workspace,
@@ -985,7 +1005,7 @@ impl Compiled {
         block: usize,
         items: std::ops::Range<usize>,
     ) -> bool {
-        let Some(kept) = ws.kept.get(self.id, a, block) else {
+        let Some(kept) = ws.kept.get(self.id.0, a, block) else {
             return false;
         };
         if !ws.items[items]
@@ -1001,7 +1021,7 @@ impl Compiled {
     /// Keeps the end state of a sweep proven free with its clearance block (the arena's
     /// first), for the sweeps that start there.
     fn keep_end(&self, ws: &mut Workspace, b: &[f64], block: usize) {
-        ws.kept.keep(self.id, b, &ws.clear_arena[..block]);
+        ws.kept.keep(self.id.0, b, &ws.clear_arena[..block]);
     }
 
     /// The travel of every sphere, shape and self pair over the whole sweep from the
@@ -1269,6 +1289,35 @@ mod tests {
     /// The travel bounds tightened with the ends' axis distances still bound how far every
     /// sphere moves between any two points of the edge, on long and short edges of both
     /// robots (sampled at 64 points; the sphere's centre moves no more than its points).
+    /// A proven end's clearances are read by the next sweep from it on the same model, and
+    /// never by a clone (which may be edited) or after they are forgotten: the start's
+    /// clearances are then computed, one state more.
+    #[test]
+    fn kept_ends_serve_their_own_model_only() {
+        let path = format!("{}/scenes/window.toml", env!("CARGO_MANIFEST_DIR"));
+        let scene = Scene::load(path).unwrap();
+        let c = &scene.checker().compiled;
+        let copy = c.clone();
+        assert_ne!(c.id, copy.id);
+        let a = scene.start.clone();
+        let b: Vec<f64> = a.iter().map(|v| v + 0.05).collect();
+        let d: Vec<f64> = a.iter().map(|v| v + 0.1).collect();
+        let mut ws = Workspace::default();
+        let sweep = |m: &Compiled, ws: &mut Workspace, x: &[f64], y: &[f64]| {
+            m.certified_sweep(ws, &Straight { a: x, b: y }, 1e-5, 20_000)
+        };
+        let (first, _) = sweep(c, &mut ws, &a, &b);
+        assert_eq!(first, None, "a free edge from the start");
+        // from the kept end on the clone: computed; on the model: read
+        let (on_copy, copy_steps) = sweep(&copy, &mut ws, &b, &d);
+        let (on_model, model_steps) = sweep(c, &mut ws, &b, &d);
+        assert_eq!((on_copy, on_model), (None, None));
+        assert_eq!(model_steps + 1, copy_steps);
+        ws.kept.forget();
+        let (_, forgotten_steps) = sweep(c, &mut ws, &b, &d);
+        assert_eq!(forgotten_steps, copy_steps);
+    }
+
     #[test]
     fn tightened_travel_bounds_every_spheres_motion() {
         for name in ["window", "bt"] {
