@@ -181,6 +181,10 @@ pub struct Workspace {
     items: Vec<u32>,
     queue: VecDeque<(usize, usize, std::ops::Range<usize>)>,
     cands: Vec<u32>,
+    /// The shapes whose travel a sweep tightens (those of the items that fail it whole),
+    /// and a mark per shape while they are listed.
+    tight: Vec<u32>,
+    tight_mark: Vec<bool>,
     /// Clearance blocks of states proven free (the ends of proven sweeps), per model: a
     /// planner's next edge often starts at one (`kept.rs`).
     kept: super::kept::Kept,
@@ -934,24 +938,42 @@ impl Compiled {
             self.keep_end(ws, b, block);
             return (None, steps);
         }
+        // the shapes of the items that fail the whole edge: only they get tightened travel
+        // (the others are clear on all of it, and every later interval tests a subset)
+        let mut tight = std::mem::take(&mut ws.tight);
+        tight.clear();
+        ws.tight_mark.clear();
+        ws.tight_mark.resize(self.shapes.len(), false);
+        let n = self.spheres.len();
+        for idx in whole {
+            let it = ws.items[idx] as usize;
+            let (x, y) = if it < n {
+                let s = self.sphere_shape[it] as usize;
+                (s, s)
+            } else {
+                (self.pairs[it - n].a, self.pairs[it - n].b)
+            };
+            for s in [x, y] {
+                if !ws.tight_mark[s] {
+                    ws.tight_mark[s] = true;
+                    tight.push(s as u32);
+                }
+            }
+        }
         ws.items.truncate(all.end);
         // both ends' axis distances (only edges that need a split pay for this): the posed
         // one first, then the other
         if reused {
-            self.axis_distances(ws, 0);
+            self.axis_distances(ws, 0, &tight);
             self.pose(ws, a);
-            self.axis_distances(ws, 1);
+            self.axis_distances(ws, 1, &tight);
         } else {
-            self.axis_distances(ws, 1);
+            self.axis_distances(ws, 1, &tight);
             self.pose(ws, b);
-            self.axis_distances(ws, 0);
+            self.axis_distances(ws, 0, &tight);
         }
-        // the give-up test below uses the tightened travel too: an interval that still
-        // fails when its (tightened) travel is under 2 * min_clearance has both ends within
-        // 4 * min_clearance of contact, which is what min_clearance refuses. (With the
-        // load-time travel there, it splits on to where that one gives up: 20 to 35 % more
-        // states per edge, to prove 1 more edge in 2 000.)
-        let max_travel = self.tighten_travel(ws).min(max_travel);
+        self.tighten_travel(ws, &tight);
+        ws.tight = tight;
         let mut queue = std::mem::take(&mut ws.queue);
         queue.clear();
         queue.push_back((1, 0, all));
@@ -965,7 +987,12 @@ impl Compiled {
                 continue;
             }
             let sm = 0.5 * (s0 + s1);
-            if max_travel * (s1 - s0) <= 2.0 * min_clearance || steps as usize >= max_steps {
+            // the give-up test on the failing items' tightened travel: an interval that still
+            // fails when their travel over it is under 2 * min_clearance has both ends within
+            // 4 * min_clearance of contact (for each of them), which is what min_clearance
+            // refuses
+            let travel = self.largest_travel(ws, failing.clone()) as f64;
+            if travel * (s1 - s0) <= 2.0 * min_clearance || steps as usize >= max_steps {
                 // too close to contact to prove anything finer, or out of steps
                 result = Some(sm);
                 break;
@@ -1053,14 +1080,15 @@ impl Compiled {
         }
     }
 
-    /// Writes block `block` of the axis distances: for every sphere of a moving shape and
-    /// every revolute joint that moves it, the distance of the sphere's farthest point from
-    /// the joint's axis at the posed state.
-    fn axis_distances(&self, ws: &mut Workspace, block: usize) {
+    /// Writes block `block` of the axis distances: for every sphere of the moving shapes in
+    /// `shapes` and every revolute joint that moves it, the distance of the sphere's
+    /// farthest point from the joint's axis at the posed state.
+    fn axis_distances(&self, ws: &mut Workspace, block: usize, shapes: &[u32]) {
         let (n, dof) = (self.spheres.len(), self.dof);
         ws.axis_d.resize(2 * n * dof, f32::INFINITY);
         self.chain.revolute_axes(&ws.frames, &mut ws.axes);
-        for (s, sh) in self.shapes.iter().enumerate() {
+        for &s in shapes {
+            let (s, sh) = (s as usize, &self.shapes[s as usize]);
             if !sh.moves {
                 continue;
             }
@@ -1076,8 +1104,9 @@ impl Compiled {
         }
     }
 
-    /// Tightens the sweep's travel bounds with the axis distances at its two ends, and
-    /// returns the largest.
+    /// Tightens the travel bounds of the shapes in `shapes` (and of their spheres) with the
+    /// axis distances at the sweep's two ends (written for those shapes), and every self
+    /// pair's with its shapes'.
     ///
     /// A point's speed per unit of revolute joint j is its distance from j's axis. That
     /// distance changes only through the joints after j on the point's chain (the ones
@@ -1087,9 +1116,10 @@ impl Compiled {
     /// the ends. The load-time rate (the largest over every configuration) stays the bound
     /// where that is smaller. A sphere's travel is the sum over its joints; a shape's, the
     /// largest of its spheres'; a pair's, at most the sum of its two shapes'.
-    fn tighten_travel(&self, ws: &mut Workspace) -> f64 {
+    fn tighten_travel(&self, ws: &mut Workspace, shapes: &[u32]) {
         let (n, dof) = (self.spheres.len(), self.dof);
-        for (s, sh) in self.shapes.iter().enumerate() {
+        for &s in shapes {
+            let (s, sh) = (s as usize, &self.shapes[s as usize]);
             if !sh.moves {
                 continue;
             }
@@ -1123,7 +1153,23 @@ impl Compiled {
             let t = ws.shape_travel[p.a] + ws.shape_travel[p.b];
             ws.pair_travel[i] = ws.pair_travel[i].min(t);
         }
-        max_travel(ws)
+    }
+
+    /// The largest travel of the items in `items` (spheres, then self pairs).
+    #[inline]
+    fn largest_travel(&self, ws: &Workspace, items: std::ops::Range<usize>) -> f32 {
+        let n = self.spheres.len();
+        ws.items[items]
+            .iter()
+            .map(|&it| {
+                let it = it as usize;
+                if it < n {
+                    ws.sphere_travel[it]
+                } else {
+                    ws.pair_travel[it - n]
+                }
+            })
+            .fold(0.0, f32::max)
     }
 
     /// The items (spheres, then self pairs) of `items` that the interval between the
@@ -1344,11 +1390,12 @@ mod tests {
                 edge.speed_bounds(&mut ws.delta);
                 c.load_time_travel(&mut ws);
                 let loose = ws.sphere_travel.clone();
+                let every: Vec<u32> = (0..c.shapes.len() as u32).collect();
                 c.pose(&mut ws, &b);
-                c.axis_distances(&mut ws, 0);
+                c.axis_distances(&mut ws, 0, &every);
                 c.pose(&mut ws, &a);
-                c.axis_distances(&mut ws, 1);
-                let _ = c.tighten_travel(&mut ws);
+                c.axis_distances(&mut ws, 1, &every);
+                c.tighten_travel(&mut ws, &every);
                 // the centres along the edge
                 let mut centres = Vec::new();
                 let mut q = Vec::new();
