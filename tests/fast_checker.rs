@@ -94,6 +94,17 @@ fn fast_and_reference_agree_on_every_state() {
     }
 }
 
+/// Asserts that the dense re-check at 1e-4 rad finds no invalid state on the certified edge
+/// a -> b.
+fn assert_dense_free(scene: &Scene, c: &tapom::collision::Checker, a: &[f64], b: &[f64]) {
+    let r = dense_check(c, &[a.to_vec(), b.to_vec()], 1e-4);
+    assert!(
+        r.valid,
+        "{}: certified edge {a:?} -> {b:?} fails at {:?}",
+        scene.name, r.first_invalid
+    );
+}
+
 #[test]
 fn certified_edges_pass_the_dense_recheck() {
     for scene in bundled() {
@@ -103,12 +114,7 @@ fn certified_edges_pass_the_dense_recheck() {
         for (a, b) in &edges {
             if c.motion_valid(a, b, MotionCheck::CERTIFIED) {
                 accepted += 1;
-                let r = dense_check(&c, &[a.clone(), b.clone()], 1e-4);
-                assert!(
-                    r.valid,
-                    "{}: certified edge {a:?} -> {b:?} fails at {:?}",
-                    scene.name, r.first_invalid
-                );
+                assert_dense_free(&scene, &c, a, b);
             }
         }
         println!(
@@ -320,15 +326,8 @@ fn edges_from_kept_ends_pass_the_dense_recheck_with_fewer_states() {
             "{}: {kept_states} states with kept ends, {fresh_states} without",
             scene.name
         );
-        for (a, b, ok) in &walked {
-            if *ok {
-                let r = dense_check(&c, &[a.clone(), b.clone()], 1e-4);
-                assert!(
-                    r.valid,
-                    "{}: {a:?} -> {b:?} at {:?}",
-                    scene.name, r.first_invalid
-                );
-            }
+        for (a, b, _) in walked.iter().filter(|e| e.2) {
+            assert_dense_free(&scene, &c, a, b);
         }
         println!(
             "{}: {accepted} of {} edges accepted, {kept_states} states with kept ends against {fresh_states}",

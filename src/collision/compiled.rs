@@ -1332,9 +1332,6 @@ mod tests {
     use crate::scene::Scene;
     use rand::{Rng, SeedableRng};
 
-    /// The travel bounds tightened with the ends' axis distances still bound how far every
-    /// sphere moves between any two points of the edge, on long and short edges of both
-    /// robots (sampled at 64 points; the sphere's centre moves no more than its points).
     /// A proven end's clearances are read by the next sweep from it on the same model, and
     /// never by a clone (which may be edited) or after they are forgotten: the start's
     /// clearances are then computed, one state more.
@@ -1364,6 +1361,9 @@ mod tests {
         assert_eq!(forgotten_steps, copy_steps);
     }
 
+    /// The travel bounds tightened with the ends' axis distances still bound how far every
+    /// sphere moves between any two points of the edge, on long and short edges of both
+    /// robots (sampled at 64 points; the sphere's centre moves no more than its points).
     #[test]
     fn tightened_travel_bounds_every_spheres_motion() {
         for name in ["window", "bt"] {
