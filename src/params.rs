@@ -70,6 +70,12 @@ pub struct PlannerParams {
     pub direct_share: f64,
     /// High-level paths tried, best first, before giving up (P* and its fallbacks).
     pub max_hl_paths: usize,
+    /// A route through c channels gives each of its BiRRT segments route_decay^(c - 1) of
+    /// the pass's budget (1: every route's segments alike, as in the paper). A route
+    /// through more channels has more segments per pass, and on `pd` the three-channel
+    /// route took most of the passes' iterations while one through a single channel won
+    /// (BENCHMARKS.md, "Budgets by the route's channels").
+    pub route_decay: f64,
     // --- sampling-based planners (TAPOM's trees and the baselines) ---
     /// Largest joint-space step (rad, Euclidean) of a tree extension.
     pub range: f64,
@@ -117,6 +123,7 @@ impl Default for PlannerParams {
             direct_probe_iters: 4000,
             direct_share: 1.0,
             max_hl_paths: 3,
+            route_decay: 0.5,
             range: 0.2,
             goal_bias: 0.05,
             prm_k: 10,
@@ -187,6 +194,9 @@ impl PlannerParams {
         if !(self.goal_bias.is_finite() && (0.0..=1.0).contains(&self.goal_bias)) {
             return Err(("goal_bias", self.goal_bias, "must be in [0, 1]"));
         }
+        if !(self.route_decay.is_finite() && self.route_decay > 0.0 && self.route_decay <= 1.0) {
+            return Err(("route_decay", self.route_decay, "must be in (0, 1]"));
+        }
         if !self.kappa.is_finite() || self.kappa < 1.0 {
             return Err(("kappa", self.kappa, "must be >= 1 (the paper's kappa >= 1)"));
         }
@@ -214,5 +224,30 @@ impl PlannerParams {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The defaults pass, and a `route_decay` outside (0, 1] is refused by name and value.
+    #[test]
+    fn route_decay_must_be_in_zero_one() {
+        assert_eq!(PlannerParams::default().validate(), Ok(()));
+        for bad in [0.0, -0.5, 1.5, f64::NAN] {
+            let p = PlannerParams {
+                route_decay: bad,
+                ..Default::default()
+            };
+            let (field, value, why) = p.validate().unwrap_err();
+            assert_eq!((field, why), ("route_decay", "must be in (0, 1]"));
+            assert!(value.is_nan() == bad.is_nan() && (bad.is_nan() || value == bad));
+        }
+        let one = PlannerParams {
+            route_decay: 1.0,
+            ..Default::default()
+        };
+        assert_eq!(one.validate(), Ok(()));
     }
 }

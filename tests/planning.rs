@@ -119,13 +119,16 @@ fn tapom_and_rrt_connect_solve_the_basic_scenes() {
 #[test]
 fn tapom_solves_every_paper_scene_through_its_keyframes() {
     // (scene, seed, channels on the route at that seed): rescue's channel graph has no edge from its one
-    // channel to the goal (the goal holds the rod in the opening), so its P* is start -> goal
+    // channel to the goal (the goal holds the rod in the opening), so its P* is start -> goal.
+    // ra's seed 4 took its two-channel P* while every route's segments had the same budget;
+    // with half of it per segment there (`route_decay`), a route through one channel (9)
+    // connects first
     for (name, seed, channels) in [
         ("bt.toml", 0, 1),
         ("pd.toml", 4, 1),
         ("ci.toml", 5, 1),
         ("rescue.toml", 1, 0),
-        ("ra.toml", 4, 2),
+        ("ra.toml", 4, 1),
         ("real_shelf.toml", 3, 1),
         ("slot_h30.toml", 0, 1),
         ("slot_h20.toml", 1, 1),

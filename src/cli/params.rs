@@ -28,6 +28,6 @@ overrides! {
     reach_samples: usize, edge_samples: usize, pose_tilt: f64, loop_steps: usize, max_paths: usize,
     n_key: usize, n_select: usize, local_pad: f64, local_iters: usize, kappa: f64, b_min: f64,
     time_limit: f64, motion_resolution: f64, b_min_iters: usize, direct_probe_iters: usize, direct_share: f64,
-    max_hl_paths: usize,
+    max_hl_paths: usize, route_decay: f64,
     range: f64, goal_bias: f64, prm_k: usize, shortcut_iters: usize, joint_acceleration: f64,
 }

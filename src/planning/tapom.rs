@@ -554,6 +554,18 @@ type Stop<'a> = (Option<(usize, usize)>, &'a [Config]);
 /// so a label like `c0k1` only names the same configuration within one path.
 type SegmentCache = HashMap<(usize, String, String), SegmentState>;
 
+/// The share of a pass's segment budget that each segment of `route` gets:
+/// `route_decay`^(c - 1) for a route through c channels.
+fn route_share(params: &PlannerParams, route: &[NodeId]) -> f64 {
+    let channels = route
+        .iter()
+        .filter(|n| matches!(n, NodeId::Channel(_)))
+        .count();
+    params
+        .route_decay
+        .powi(channels.saturating_sub(1).min(i32::MAX as usize) as i32)
+}
+
 /// One pass of BiRRT connection over the sequences of a prepared path; budgets start at
 /// `base` units (iterations or milliseconds) and grow by kappa per connected segment.
 #[allow(clippy::too_many_arguments)]
@@ -589,7 +601,7 @@ fn connect_pass<R: Rng>(
         for w in stops.windows(2) {
             let (from, to) = (label(w[0].0, "start"), label(w[1].0, "goal"));
             let (a, b) = (&w[0].1[w[0].1.len() - 1], &w[1].1[0]);
-            let units = (base * params.kappa.powi(level)).round() as u64;
+            let units = ((base * params.kappa.powi(level)).round() as u64).max(1);
             let (budget, text) = if params.b_min_iters > 0 {
                 (
                     Budget::iterations(units).within(overall),
@@ -956,7 +968,7 @@ pub fn plan<R: Rng>(
                     prep,
                     p,
                     params,
-                    base * params.kappa.powi(round),
+                    base * params.kappa.powi(round) * route_share(params, &routes[rank]),
                     overall,
                     &mut cache,
                     &mut iterations,
@@ -1041,5 +1053,31 @@ pub fn plan<R: Rng>(
         iterations,
         failed_stage: Some("connection".into()),
         info,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A route through c channels gets route_decay^(c - 1) of the segment budget; a route
+    /// through none (start -> goal) or one gets all of it.
+    #[test]
+    fn route_share_halves_per_channel_past_the_first() {
+        let params = PlannerParams::default();
+        assert_eq!(params.route_decay, 0.5);
+        let route = |c: usize| {
+            let mut r = vec![NodeId::Start];
+            r.extend((0..c).map(NodeId::Channel));
+            r.push(NodeId::Goal);
+            r
+        };
+        let got: Vec<f64> = (0..4).map(|c| route_share(&params, &route(c))).collect();
+        assert_eq!(got, vec![1.0, 1.0, 0.5, 0.25]);
+        let paper = PlannerParams {
+            route_decay: 1.0,
+            ..Default::default()
+        };
+        assert_eq!(route_share(&paper, &route(3)), 1.0);
     }
 }
