@@ -200,6 +200,19 @@ fn max_travel(ws: &Workspace) -> f64 {
         .fold(0.0f32, f32::max) as f64
 }
 
+/// The kernels' lower bound and rim ([`lower_bound_rim`]) for a clearance, or none
+/// (-inf, inf) where a shape has no kernel, or only a hull's box: the hull's GJK, which
+/// follows, is done with its first support points where the box is clear by the horizon,
+/// and where it is not the box's bound is wasted (measured: the mesh robots' plans were
+/// 1-3 % slower with it). The state check uses the box ([`Compiled::shapes_touch`]).
+#[inline]
+fn kernel_bound(a: &Placed, b: &Placed, horizon: f32) -> (f32, f32) {
+    if a.loose || b.loose {
+        return (f32::NEG_INFINITY, f32::INFINITY);
+    }
+    lower_bound_rim(a, b, horizon).unwrap_or((f32::NEG_INFINITY, f32::INFINITY))
+}
+
 /// Shape `s` as placed by [`Compiled::place`] for the posed state.
 #[inline]
 fn placed_of(ws: &Workspace, s: usize) -> &Placed {
@@ -673,7 +686,11 @@ impl Compiled {
             return;
         }
         self.frame(ws, s);
-        ws.placed[s] = Some(Placed::at(&self.shapes[s].kind, ws.rot[s], ws.pos[s]));
+        let (m, t) = (ws.rot[s], ws.pos[s]);
+        ws.placed[s] = Some(match &self.hulls[s] {
+            Some(h) => Placed::around(h.bx.0, h.bx.1, m, t),
+            None => Placed::at(&self.shapes[s].kind, m, t),
+        });
         ws.placed_at[s] = ws.epoch;
     }
 
@@ -749,8 +766,7 @@ impl Compiled {
         let ob = &self.obstacles.parts[o];
         self.place(ws, s);
         let pl = placed_of(ws, s);
-        let (lb, rim) =
-            lower_bound_rim(pl, &ob.placed, horizon).unwrap_or((f32::NEG_INFINITY, f32::INFINITY));
+        let (lb, rim) = kernel_bound(pl, &ob.placed, horizon);
         if certificate_pays(pl, &ob.placed, lb, rim, horizon) {
             let scale = self.scale(ws, s, Other::Obstacle(o));
             let gjk = |a: &mut Side, b: &mut Side, d, r| {
@@ -785,8 +801,7 @@ impl Compiled {
         self.place(ws, a);
         self.place(ws, b);
         let (pa, pb) = (placed_of(ws, a), placed_of(ws, b));
-        let (lb, rim) =
-            lower_bound_rim(pa, pb, horizon).unwrap_or((f32::NEG_INFINITY, f32::INFINITY));
+        let (lb, rim) = kernel_bound(pa, pb, horizon);
         let lb = floor.max(lb);
         if certificate_pays(pa, pb, lb, rim, horizon) {
             let scale = self.scale(ws, a, Other::Shape(b));

@@ -37,6 +37,10 @@ pub struct Hull {
     /// Where to start climbing, per cell of a cube map of directions: the highest vertex
     /// along the cell's centre direction ([`CELLS`] by [`CELLS`] cells on each face).
     starts: Vec<u32>,
+    /// The box around the vertices in the shape's frame (centre, half extents): the
+    /// closed-form kernels bound the hull's distance by the box's, which rules out most
+    /// pairs whose spheres overlap before any GJK (`narrow::Placed::around`).
+    pub bx: (Vec3A, Vec3A),
 }
 
 /// Cells along each edge of the cube map of climbing starts: 6 * 8 * 8 directions, each
@@ -109,12 +113,23 @@ impl Hull {
         let starts = (0..6 * CELLS * CELLS)
             .map(|c| scan(&pts, cell_direction(c)))
             .collect();
+        let (lo, hi) = pts.iter().fold(
+            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        );
+        // half extents rounded up, so that the f32 box holds every vertex
+        let half = (hi - lo) * 0.5;
+        let bx = (
+            (lo + hi) * 0.5,
+            half + (half.abs() + (lo.abs() + hi.abs())) * 1e-6,
+        );
         let mut hull = Hull {
             pts,
             adj_start,
             adj,
             climb: nb.iter().all(|n| !n.is_empty()),
             starts,
+            bx,
         };
         hull.climb = hull.climb && hull.climbing_matches_scan();
         Some(hull)
@@ -866,6 +881,69 @@ mod tests {
                 "decided {decided} of {total}"
             );
         }
+    }
+
+    /// A hull's box holds every vertex, and the kernels' bound through it
+    /// (`Placed::around`) never exceeds parry's distance: against another hull's box, a
+    /// box, a ball and a capsule, at random poses. Where it says "apart" (the state
+    /// check's fast exit) parry finds them apart too; it says so for a good share.
+    #[test]
+    fn a_hulls_box_bounds_its_distance() {
+        use crate::collision::narrow::{decide as kernels_decide, lower_bound, Placed, ShapeKind};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let mut apart = 0;
+        for _ in 0..3000 {
+            let n = rng.random_range(4..64);
+            let sa = random_hull(&mut rng, n);
+            let ha = Hull::of(&sa).unwrap();
+            let (c, half) = ha.bx;
+            for p in &ha.pts {
+                let l = (*p - c).abs();
+                assert!(l.cmple(half).all(), "{p} outside the box {c} +- {half}");
+            }
+            let sb = match rng.random_range(0..4) {
+                0 => random_hull(&mut rng, 40),
+                1 => SharedShape::cuboid(0.05, 0.02, 0.1),
+                2 => SharedShape::ball(0.04),
+                _ => SharedShape::capsule(
+                    glam::Vec3::new(0.0, -0.1, 0.0),
+                    glam::Vec3::new(0.0, 0.1, 0.0),
+                    0.03,
+                ),
+            };
+            let (pa, pb) = (
+                crate::collision::random_pose(&mut rng, 0.3),
+                crate::collision::random_pose(&mut rng, 0.3),
+            );
+            let (ma, ta) = (Mat3A::from_quat(pa.rotation), Vec3A::from(pa.translation));
+            let (mb, tb) = (Mat3A::from_quat(pb.rotation), Vec3A::from(pb.translation));
+            let a = Placed::around(c, half, ma, ta);
+            let b = match Hull::of(&sb) {
+                Some(hb) => Placed::around(hb.bx.0, hb.bx.1, mb, tb),
+                None => Placed::at(&ShapeKind::of(&sb), mb, tb),
+            };
+            let dist = parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
+                .unwrap()
+                .distance;
+            let lb = lower_bound(&a, &b).unwrap();
+            assert!(
+                lb <= dist + 1e-6,
+                "box bound {lb} above parry's distance {dist}"
+            );
+            match kernels_decide(&a, &b) {
+                Some(false) => {
+                    assert!(
+                        dist > 0.0,
+                        "the boxes say apart, parry's distance is {dist}"
+                    );
+                    apart += 1;
+                }
+                Some(true) => panic!("a box never proves contact"),
+                None => {}
+            }
+        }
+        // measured: 2 619 (the poses are spread over 0.6 m)
+        assert!(apart > 2000, "{apart} of 3000 settled by the boxes");
     }
 
     /// Against parry's intersection test and distance: every decision matches, and the

@@ -85,8 +85,12 @@ pub struct Placed {
     pub radius: f32,
     /// The outer shape is the shape itself, so a negative distance proves contact.
     pub exact: bool,
-    /// No kernel at all (hulls).
+    /// No kernel at all (a shape parry alone knows).
     pub opaque: bool,
+    /// `outer` only bounds the shape from outside, by a margin nobody knows (a hull's box):
+    /// its distance is a lower bound to be raised by a certificate, never a decision of
+    /// contact.
+    pub loose: bool,
     /// For a cylinder: two more balls around it, each centred on one end of its axis and
     /// reaching the rim of the other end. Beyond a flat face the enclosing capsule is a
     /// radius too long; the ball centred on the far end is within r^2 / 4h of the face.
@@ -111,6 +115,7 @@ impl Placed {
             radius,
             exact: true,
             opaque: false,
+            loose: false,
             end_balls: None,
         };
         match *kind {
@@ -138,6 +143,7 @@ impl Placed {
                     radius: r,
                     exact: false,
                     opaque: false,
+                    loose: false,
                     end_balls: Some([
                         (t - axis * half_height, reach),
                         (t + axis * half_height, reach),
@@ -150,8 +156,30 @@ impl Placed {
                 radius: 0.0,
                 exact: false,
                 opaque: true,
+                loose: false,
                 end_balls: None,
             },
+        }
+    }
+
+    /// A shape inside the box of centre `c` and half extents `half` in its frame (a hull:
+    /// [`crate::collision::hull::Hull::bx`]), with that frame at rotation `m` and position
+    /// `t`. The kernels rule it out wherever the box is clear; elsewhere it is left to the
+    /// hull kernel (the GJK), as an opaque shape is.
+    #[inline]
+    pub fn around(c: Vec3A, half: Vec3A, m: Mat3A, t: Vec3A) -> Placed {
+        Placed {
+            outer: Core::Box(Obb {
+                c: t + m * c,
+                axes: m,
+                half,
+            }),
+            inner: None,
+            radius: 0.0,
+            exact: false,
+            opaque: false,
+            loose: true,
+            end_balls: None,
         }
     }
 }
@@ -162,7 +190,7 @@ impl Placed {
 /// kernel; 0 for exact pairs. Only a cost trade: every bound used is a true one.
 #[inline]
 pub fn slack(a: &Placed, b: &Placed) -> f32 {
-    if a.opaque || b.opaque {
+    if a.opaque || b.opaque || a.loose || b.loose {
         return f32::INFINITY;
     }
     let one = |p: &Placed| if p.exact { 0.0 } else { 0.3 * p.radius };
@@ -213,7 +241,12 @@ fn bound<const RIM: bool>(a: &Placed, b: &Placed, horizon: f32) -> Option<(f32, 
         )
     };
     let mut d = core - radii;
-    let rim = |p: &Placed, beyond: f32| if p.exact { 0.0 } else { p.radius * beyond };
+    // a loose box may leave its shape any distance short: always worth a certificate
+    let rim = |p: &Placed, beyond: f32| match (p.exact, p.loose) {
+        (_, true) => f32::INFINITY,
+        (true, false) => 0.0,
+        (false, false) => p.radius * beyond,
+    };
     let rim = rim(a, beyond_a) + rim(b, beyond_b);
     if d >= horizon {
         return Some((d, rim));
