@@ -121,7 +121,7 @@ impl Hull {
         let half = (hi - lo) * 0.5;
         let bx = (
             (lo + hi) * 0.5,
-            half + (half.abs() + (lo.abs() + hi.abs())) * 1e-6,
+            half + (half + (lo.abs() + hi.abs())) * 1e-6,
         );
         let mut hull = Hull {
             pts,

@@ -129,6 +129,8 @@ impl Kept {
     /// The store of `model` (made on first use), moved to the front.
     fn store(&mut self, model: u64, dof: usize, block: usize) -> &mut Store {
         match self.stores.iter().position(|s| s.model == model) {
+            // already in front, as on every call but the first after a switch of model
+            Some(0) => {}
             Some(i) => {
                 let s = self.stores.remove(i);
                 self.stores.insert(0, s);
